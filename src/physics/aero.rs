@@ -1,0 +1,263 @@
+//! The aerodynamic coefficient model (conventions.md §3).
+//!
+//! Each coefficient is a sum of terms `c_j · α_t^(a_j) · (M − M_ref)^(b_j)`, α_t in radians.
+//! A term absent from a model is zero.
+
+use super::scalar::{c, Scalar};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// One of the seven aerodynamic coefficients of the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Coefficient {
+    /// Axial force `C_A` (positive rearward: drag-like).
+    CA,
+    /// Normal force `C_N` along −e_c.
+    CN,
+    /// Pitching moment `C_m` (stable: < 0 for α_t > 0).
+    Cm,
+    /// Pitch-damping sum `C_mq + C_mα̇` (damping: < 0).
+    Cmqs,
+    /// Roll damping `C_lp` (damping: < 0).
+    Clp,
+    /// Roll-driving moment `C_l0` (fin cant).
+    Cl0,
+    /// Magnus moment `C_np`.
+    Cnp,
+}
+
+impl Coefficient {
+    /// All coefficients, in model order.
+    pub const ALL: [Coefficient; 7] = [
+        Coefficient::CA,
+        Coefficient::CN,
+        Coefficient::Cm,
+        Coefficient::Cmqs,
+        Coefficient::Clp,
+        Coefficient::Cl0,
+        Coefficient::Cnp,
+    ];
+
+    /// The key used in files (`CA`, `CN`, `Cm`, `Cmqs`, `Clp`, `Cl0`, `Cnp`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Coefficient::CA => "CA",
+            Coefficient::CN => "CN",
+            Coefficient::Cm => "Cm",
+            Coefficient::Cmqs => "Cmqs",
+            Coefficient::Clp => "Clp",
+            Coefficient::Cl0 => "Cl0",
+            Coefficient::Cnp => "Cnp",
+        }
+    }
+
+    /// Parse a file key.
+    pub fn from_key(s: &str) -> Option<Coefficient> {
+        Coefficient::ALL.into_iter().find(|c| c.key() == s)
+    }
+
+    /// Index 0..7 in [`Coefficient::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl fmt::Display for Coefficient {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+/// One term `value · α_t^alpha_power · (M − M_ref)^mach_power` of a coefficient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term<T = f64> {
+    /// The coefficient the term belongs to.
+    pub coefficient: Coefficient,
+    /// Exponent of α_t (rad).
+    pub alpha_power: u32,
+    /// Exponent of `(M − M_ref)`.
+    pub mach_power: u32,
+    /// The term's value.
+    pub value: T,
+}
+
+/// The exponent key of a term: `aK`, `mJ` or `aKmJ` (`a0` for the constant).
+pub fn exponent_key(alpha_power: u32, mach_power: u32) -> String {
+    match (alpha_power, mach_power) {
+        (a, 0) => format!("a{a}"),
+        (0, m) => format!("m{m}"),
+        (a, m) => format!("a{a}m{m}"),
+    }
+}
+
+/// Parse an exponent key `aK`, `mJ` or `aKmJ` into `(K, J)`.
+pub fn parse_exponent_key(s: &str) -> Option<(u32, u32)> {
+    let (a_part, m_part) = match s.find('m') {
+        Some(i) => (&s[..i], Some(&s[i + 1..])),
+        None => (s, None),
+    };
+    let a = if a_part.is_empty() {
+        0
+    } else {
+        a_part.strip_prefix('a')?.parse::<u32>().ok()?
+    };
+    let m = match m_part {
+        Some(m) => m.parse::<u32>().ok()?,
+        None => 0,
+    };
+    if a_part.is_empty() && m_part.is_none() {
+        return None;
+    }
+    // Exponents above 9 are not physical for this model and would overflow nothing useful.
+    if a > 9 || m > 9 {
+        return None;
+    }
+    Some((a, m))
+}
+
+impl<T> Term<T> {
+    /// Config key, e.g. `Cm.a3`, `CA.m1`, `Cmqs.a2m1`.
+    pub fn key(&self) -> String {
+        format!(
+            "{}.{}",
+            self.coefficient,
+            exponent_key(self.alpha_power, self.mach_power)
+        )
+    }
+
+    /// Short name, e.g. `Cma3`, `CAm1`.
+    pub fn name(&self) -> String {
+        format!(
+            "{}{}",
+            self.coefficient,
+            exponent_key(self.alpha_power, self.mach_power)
+        )
+    }
+}
+
+/// The seven coefficient values at one flight condition.
+#[derive(Debug, Clone, Copy)]
+pub struct CoefficientValues<T> {
+    /// Values indexed by [`Coefficient::index`].
+    pub v: [T; 7],
+}
+
+impl<T: Scalar> CoefficientValues<T> {
+    /// Value of one coefficient.
+    #[inline]
+    pub fn get(&self, c: Coefficient) -> T {
+        self.v[c.index()]
+    }
+}
+
+/// An aerodynamic model: a reference Mach number and a list of terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AeroModel<T = f64> {
+    /// Reference Mach number `M_ref` of the `(M − M_ref)` terms.
+    pub mach_ref: f64,
+    /// The terms; several terms of the same exponents add.
+    pub terms: Vec<Term<T>>,
+}
+
+impl<T: Scalar> AeroModel<T> {
+    /// Evaluate every coefficient at total angle of attack `alpha_t` (rad) and Mach number `mach`.
+    #[inline]
+    pub fn evaluate(&self, alpha_t: T, mach: T) -> CoefficientValues<T> {
+        let zero: T = c(0.0);
+        let mut v = [zero; 7];
+        let dm = mach - self.mach_ref;
+        for t in &self.terms {
+            let mut x = t.value;
+            if t.alpha_power > 0 {
+                x *= alpha_t.powi(t.alpha_power as i32);
+            }
+            if t.mach_power > 0 {
+                x *= dm.powi(t.mach_power as i32);
+            }
+            v[t.coefficient.index()] += x;
+        }
+        CoefficientValues { v }
+    }
+
+    /// Value of one coefficient.
+    pub fn coefficient(&self, which: Coefficient, alpha_t: T, mach: T) -> T {
+        self.evaluate(alpha_t, mach).get(which)
+    }
+}
+
+impl AeroModel<f64> {
+    /// Lift the term values into another scalar type.
+    pub fn lift<T: Scalar>(&self) -> AeroModel<T> {
+        AeroModel {
+            mach_ref: self.mach_ref,
+            terms: self
+                .terms
+                .iter()
+                .map(|t| Term {
+                    coefficient: t.coefficient,
+                    alpha_power: t.alpha_power,
+                    mach_power: t.mach_power,
+                    value: c(t.value),
+                })
+                .collect(),
+        }
+    }
+
+    /// The value of the term with these exponents (0 when absent).
+    pub fn term_value(&self, coefficient: Coefficient, alpha_power: u32, mach_power: u32) -> f64 {
+        self.terms
+            .iter()
+            .filter(|t| {
+                t.coefficient == coefficient
+                    && t.alpha_power == alpha_power
+                    && t.mach_power == mach_power
+            })
+            .map(|t| t.value)
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exponent_keys_round_trip() {
+        for (a, m) in [(0, 0), (1, 0), (3, 0), (0, 1), (0, 2), (2, 1)] {
+            assert_eq!(parse_exponent_key(&exponent_key(a, m)), Some((a, m)));
+        }
+        assert_eq!(parse_exponent_key("x1"), None);
+        assert_eq!(parse_exponent_key(""), None);
+        assert_eq!(parse_exponent_key("a"), None);
+    }
+
+    #[test]
+    fn evaluates_sum_of_terms() {
+        let m = AeroModel {
+            mach_ref: 2.5,
+            terms: vec![
+                Term {
+                    coefficient: Coefficient::CA,
+                    alpha_power: 0,
+                    mach_power: 0,
+                    value: 1.55,
+                },
+                Term {
+                    coefficient: Coefficient::CA,
+                    alpha_power: 2,
+                    mach_power: 0,
+                    value: -1.2,
+                },
+                Term {
+                    coefficient: Coefficient::CA,
+                    alpha_power: 0,
+                    mach_power: 1,
+                    value: 0.04,
+                },
+            ],
+        };
+        let v = m.coefficient(Coefficient::CA, 0.1, 3.0);
+        assert!((v - (1.55 - 1.2 * 0.01 + 0.04 * 0.5)).abs() < 1e-15);
+        assert_eq!(m.coefficient(Coefficient::Cm, 0.1, 3.0), 0.0);
+    }
+}

@@ -1,0 +1,14 @@
+//! Physics: the atmosphere, the aerodynamic model and the 6-DoF equations of motion.
+
+pub mod aero;
+pub mod atmosphere;
+pub mod body;
+pub mod eom;
+pub mod frames;
+pub mod scalar;
+
+pub use aero::{AeroModel, Coefficient, Term};
+pub use atmosphere::{AirProperties, Atmosphere, Gas};
+pub use body::BodyProperties;
+pub use eom::{FlightContext, StateVector, STATE_LEN};
+pub use scalar::Scalar;

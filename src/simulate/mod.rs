@@ -1,0 +1,8 @@
+//! Simulation: the integrator, station crossings and synthetic shots.
+
+pub mod integrator;
+pub mod spec;
+
+pub use integrator::{
+    crossings, propagate, replay, IntegratorSettings, Propagation, SimError, StepRecord,
+};
