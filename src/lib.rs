@@ -24,6 +24,8 @@
 //! - **Units**: SI and radians inside; file fields carry their unit in their name.
 #![warn(missing_docs)]
 
+pub mod cli;
+pub mod fit;
 pub mod input;
 pub mod physics;
 pub mod simulate;

@@ -8,6 +8,7 @@ pub mod error;
 pub mod facility;
 pub mod files;
 pub mod shot;
+pub mod summary;
 pub mod table;
 
 pub use error::InputError;
@@ -18,7 +19,9 @@ use crate::physics::{Atmosphere, BodyProperties};
 use std::path::PathBuf;
 
 /// A measurement channel of a station.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum Channel {
     /// Range-frame X of the CG, m.
     X,
@@ -36,8 +39,14 @@ pub enum Channel {
 
 impl Channel {
     /// All channels in table order.
-    pub const ALL: [Channel; 6] =
-        [Channel::X, Channel::Y, Channel::Z, Channel::Pitch, Channel::Yaw, Channel::Roll];
+    pub const ALL: [Channel; 6] = [
+        Channel::X,
+        Channel::Y,
+        Channel::Z,
+        Channel::Pitch,
+        Channel::Yaw,
+        Channel::Roll,
+    ];
 
     /// The column name of this channel in a measurement table.
     pub fn column(self) -> &'static str {
@@ -152,6 +161,9 @@ pub struct Shot {
 impl Shot {
     /// Number of observations that measure `c`.
     pub fn count(&self, c: Channel) -> usize {
-        self.observations.iter().filter(|o| o.get(c).is_some()).count()
+        self.observations
+            .iter()
+            .filter(|o| o.get(c).is_some())
+            .count()
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod integrator;
 pub mod spec;
+pub mod synth;
 
 pub use integrator::{
     crossings, propagate, replay, IntegratorSettings, Propagation, SimError, StepRecord,

@@ -1,0 +1,34 @@
+//! Command-line arguments and dispatch. Each subcommand lives in its own file and turns raw
+//! arguments into resolved library objects before any computation.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+pub mod check;
+pub mod simulate;
+
+/// rangefit: ballistic-range trajectory reconstruction and aerodynamic parameter identification.
+#[derive(Debug, Parser)]
+#[command(name = "rangefit", version, about, long_about = None)]
+pub struct Args {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Validate shot files and print a summary of each.
+    Check(check::CheckArgs),
+    /// Simulate a shot from a spec (truth + seeded noise) and write shot files.
+    Simulate(simulate::SimulateArgs),
+}
+
+/// Run a parsed command line; the exit code says whether everything succeeded.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    match args.command {
+        Command::Check(a) => check::run(a),
+        Command::Simulate(a) => simulate::run(a),
+    }
+}

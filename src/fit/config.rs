@@ -1,0 +1,390 @@
+//! Fit configuration (`--config FIT.toml`). The form of the fit issue is the contract:
+//!
+//! ```toml
+//! mach_ref = 2.5                 # optional; default: the shot's mean Mach, stated in the result
+//! [terms]                        # free terms by exponent: aK = α_t^K, mJ = (M − M_ref)^J, aKmJ = both
+//! CA   = ["a0", "a2", "m1"]
+//! Cm   = ["a1", "a3"]
+//! [fixed]                        # terms held at a value, not fitted
+//! "Clp.a0" = -0.02
+//! [bounds]                       # optional bounds on free terms
+//! "Cm.a1" = [-5.0, 0.0]
+//! [[constraint]]                 # optional linear inequality: Σ weight · term ≤ le
+//! terms = { "Cmqs.a0" = 1.0, "Cmqs.a2" = 0.0305 }
+//! le = 0.0
+//! [initial]                      # values for held initial-state parameters (or starts)
+//! p_rad_s = 1423.0
+//! [settings]                     # extension: solver settings, see FitSettings
+//! max_iterations = 200
+//! ```
+
+use crate::physics::aero::parse_exponent_key;
+use crate::physics::Coefficient;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Names of the initial-state parameters, in parameter order, with their units.
+pub const STATE_NAMES: [&str; 12] = [
+    "x_m",
+    "y_m",
+    "z_m",
+    "vx_m_s",
+    "vy_m_s",
+    "vz_m_s",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+];
+
+/// A linear inequality on terms: `Σ weight · term ≤ le`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintFile {
+    /// Weights by term key.
+    pub terms: BTreeMap<String, f64>,
+    /// Right-hand side.
+    pub le: f64,
+}
+
+/// Solver and diagnostics settings (the `[settings]` table). Every field has a default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FitSettings {
+    /// Most LM iterations of the final stage. Default 100.
+    pub max_iterations: usize,
+    /// Integrator local error tolerance. Default 1e-8: trajectory errors 2e-7 m and 4e-6° on the
+    /// reference capsule (measured against a 1e-12 run), ~1e-4 of shadowgraph noise.
+    pub integrator_tolerance: f64,
+    /// A residual beyond this many σ flags its station. Default 4.
+    pub outlier_sigma: f64,
+    /// Refit without the flagged measurements (repeatedly, worst first). Default false.
+    pub reject_outliers: bool,
+    /// Most measurements `reject_outliers` may drop, as a fraction of all. Default 0.1.
+    pub max_rejected_fraction: f64,
+    /// Number of pitch-frequency candidates the automatic start tries. Default 4.
+    pub start_candidates: usize,
+    /// Iterations of the staged (linear-terms) fit from each candidate before they are ranked;
+    /// the winner then continues. Default 8.
+    pub stage1_iterations: usize,
+    /// Fit the spin rate even when roll is not measured (it is then seen only through the
+    /// gyroscopic coupling of pitch and yaw; the roll angle stays held because it is degenerate
+    /// with the body rates q, r). Default false.
+    pub fit_roll: bool,
+    /// |ρ| above which a pair of parameters is flagged as highly correlated. Default 0.98.
+    pub correlation_threshold: f64,
+    /// Convergence: stop when an accepted step lowers χ² by less than this. Default 1e-6
+    /// (a millionth of the Δχ² = 1 that separates 1σ).
+    pub chi2_tolerance: f64,
+}
+
+impl Default for FitSettings {
+    fn default() -> Self {
+        FitSettings {
+            max_iterations: 100,
+            integrator_tolerance: 1e-8,
+            outlier_sigma: 4.0,
+            reject_outliers: false,
+            max_rejected_fraction: 0.1,
+            start_candidates: 4,
+            stage1_iterations: 8,
+            fit_roll: false,
+            correlation_threshold: 0.98,
+            chi2_tolerance: 1e-6,
+        }
+    }
+}
+
+impl FitSettings {
+    /// Check ranges; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.max_iterations == 0 {
+            return Err("settings.max_iterations: must be ≥ 1".into());
+        }
+        if !pos(self.integrator_tolerance) || self.integrator_tolerance > 1e-4 {
+            return Err(format!(
+                "settings.integrator_tolerance: must be in (0, 1e-4], found {}",
+                self.integrator_tolerance
+            ));
+        }
+        if !pos(self.outlier_sigma) {
+            return Err(format!(
+                "settings.outlier_sigma: must be > 0, found {}",
+                self.outlier_sigma
+            ));
+        }
+        if !(0.0..=0.5).contains(&self.max_rejected_fraction) {
+            return Err(format!(
+                "settings.max_rejected_fraction: must be in [0, 0.5], found {}",
+                self.max_rejected_fraction
+            ));
+        }
+        if self.start_candidates == 0 {
+            return Err("settings.start_candidates: must be ≥ 1".into());
+        }
+        if !(self.correlation_threshold > 0.0 && self.correlation_threshold < 1.0) {
+            return Err(format!(
+                "settings.correlation_threshold: must be in (0, 1), found {}",
+                self.correlation_threshold
+            ));
+        }
+        if !pos(self.chi2_tolerance) {
+            return Err(format!(
+                "settings.chi2_tolerance: must be > 0, found {}",
+                self.chi2_tolerance
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The fit configuration file, field for field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitConfigFile {
+    /// Reference Mach number.
+    pub mach_ref: Option<f64>,
+    /// Free terms per coefficient.
+    #[serde(default)]
+    pub terms: Option<BTreeMap<String, Vec<String>>>,
+    /// Held terms.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, f64>,
+    /// Bounds of free terms.
+    #[serde(default)]
+    pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Linear inequality constraints.
+    #[serde(default)]
+    pub constraint: Vec<ConstraintFile>,
+    /// Values of held state parameters, or starts of free ones.
+    #[serde(default)]
+    pub initial: BTreeMap<String, f64>,
+    /// Solver settings.
+    #[serde(default)]
+    pub settings: FitSettings,
+}
+
+/// A term reference: coefficient and exponents.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct TermKey {
+    /// The coefficient.
+    pub coefficient: Coefficient,
+    /// α_t exponent.
+    pub alpha_power: u32,
+    /// (M − M_ref) exponent.
+    pub mach_power: u32,
+}
+
+impl TermKey {
+    /// Parse `Cm.a3`.
+    pub fn parse(s: &str) -> Option<TermKey> {
+        let (c, e) = s.split_once('.')?;
+        let coefficient = Coefficient::from_key(c)?;
+        let (alpha_power, mach_power) = parse_exponent_key(e)?;
+        Some(TermKey {
+            coefficient,
+            alpha_power,
+            mach_power,
+        })
+    }
+
+    /// `Cm.a3`.
+    pub fn key(&self) -> String {
+        format!(
+            "{}.{}",
+            self.coefficient,
+            crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
+        )
+    }
+}
+
+/// A resolved fit configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitConfig {
+    /// Reference Mach (None: the shot's mean Mach).
+    pub mach_ref: Option<f64>,
+    /// Free terms.
+    pub free: Vec<TermKey>,
+    /// Held terms and values.
+    pub fixed: Vec<(TermKey, f64)>,
+    /// Bounds of free terms.
+    pub bounds: Vec<(TermKey, f64, f64)>,
+    /// Linear constraints `Σ w·term ≤ le`.
+    pub constraints: Vec<(Vec<(TermKey, f64)>, f64)>,
+    /// Initial-state values by name (see [`STATE_NAMES`]).
+    pub initial: BTreeMap<String, f64>,
+    /// Settings.
+    pub settings: FitSettings,
+}
+
+/// Error in a fit configuration; names the file and field.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct ConfigError {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Default for FitConfig {
+    /// The default model: the classical linear set `CA.a0, CN.a1, Cm.a1, Cmqs.a0`.
+    fn default() -> Self {
+        let k = |c, a| TermKey {
+            coefficient: c,
+            alpha_power: a,
+            mach_power: 0,
+        };
+        FitConfig {
+            mach_ref: None,
+            free: vec![
+                k(Coefficient::CA, 0),
+                k(Coefficient::CN, 1),
+                k(Coefficient::Cm, 1),
+                k(Coefficient::Cmqs, 0),
+            ],
+            fixed: vec![],
+            bounds: vec![],
+            constraints: vec![],
+            initial: BTreeMap::new(),
+            settings: FitSettings::default(),
+        }
+    }
+}
+
+impl FitConfig {
+    /// Resolve a parsed file; `path` names the file in errors.
+    pub fn from_file(f: FitConfigFile, path: &Path) -> Result<FitConfig, ConfigError> {
+        let err = |m: String| ConfigError {
+            path: path.to_path_buf(),
+            message: m,
+        };
+        let parse = |field: &str, k: &str| {
+            TermKey::parse(k).ok_or_else(|| {
+                err(format!(
+                    "{field}: '{k}' is not a term key (expected e.g. 'Cm.a1', 'CA.m1', 'Cmqs.a2m1'; coefficients CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
+                ))
+            })
+        };
+        let mut cfg = FitConfig {
+            free: vec![],
+            ..FitConfig::default()
+        };
+        if let Some(m) = f.mach_ref {
+            if !m.is_finite() || m < 0.0 {
+                return Err(err(format!(
+                    "mach_ref: must be a finite number ≥ 0, found {m}"
+                )));
+            }
+            cfg.mach_ref = Some(m);
+        }
+        match f.terms {
+            None => cfg.free = FitConfig::default().free,
+            Some(t) => {
+                for (coef, list) in t {
+                    let c = Coefficient::from_key(&coef).ok_or_else(|| {
+                        err(format!("terms: unknown coefficient '{coef}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"))
+                    })?;
+                    for e in list {
+                        let (a, m) = parse_exponent_key(&e).ok_or_else(|| {
+                            err(format!("terms.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ, e.g. a0, a2, m1, a2m1)"))
+                        })?;
+                        let k = TermKey {
+                            coefficient: c,
+                            alpha_power: a,
+                            mach_power: m,
+                        };
+                        if cfg.free.contains(&k) {
+                            return Err(err(format!("terms.{coef}: '{e}' listed twice")));
+                        }
+                        cfg.free.push(k);
+                    }
+                }
+            }
+        }
+        for (k, v) in &f.fixed {
+            let key = parse(&format!("fixed.\"{k}\""), k)?;
+            if !v.is_finite() {
+                return Err(err(format!("fixed.\"{k}\": must be finite")));
+            }
+            if cfg.free.contains(&key) {
+                return Err(err(format!(
+                    "fixed.\"{k}\": the term is also listed as free in [terms]"
+                )));
+            }
+            cfg.fixed.push((key, *v));
+        }
+        for (k, [lo, hi]) in &f.bounds {
+            let key = parse(&format!("bounds.\"{k}\""), k)?;
+            if !cfg.free.contains(&key) {
+                return Err(err(format!(
+                    "bounds.\"{k}\": bounds apply to free terms; '{k}' is not in [terms]"
+                )));
+            }
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
+                return Err(err(format!(
+                    "bounds.\"{k}\": need lower < upper, found [{lo}, {hi}]"
+                )));
+            }
+            cfg.bounds.push((key, *lo, *hi));
+        }
+        for (i, c) in f.constraint.iter().enumerate() {
+            let mut row = vec![];
+            for (k, w) in &c.terms {
+                let key = parse(&format!("constraint[{i}].terms"), k)?;
+                if !cfg.free.contains(&key) {
+                    return Err(err(format!(
+                        "constraint[{i}].terms: '{k}' is not a free term"
+                    )));
+                }
+                if !w.is_finite() {
+                    return Err(err(format!(
+                        "constraint[{i}].terms.\"{k}\": weight must be finite"
+                    )));
+                }
+                row.push((key, *w));
+            }
+            if row.is_empty() || !c.le.is_finite() {
+                return Err(err(format!(
+                    "constraint[{i}]: needs at least one term and a finite 'le'"
+                )));
+            }
+            cfg.constraints.push((row, c.le));
+        }
+        for (k, v) in &f.initial {
+            if !STATE_NAMES.contains(&k.as_str()) {
+                return Err(err(format!(
+                    "initial.{k}: unknown state parameter (expected one of {})",
+                    STATE_NAMES.join(", ")
+                )));
+            }
+            if !v.is_finite() {
+                return Err(err(format!("initial.{k}: must be finite")));
+            }
+            cfg.initial.insert(k.clone(), *v);
+        }
+        f.settings.validate().map_err(err)?;
+        cfg.settings = f.settings;
+        if cfg.free.is_empty() {
+            return Err(err("terms: no free term; a fit needs at least one".into()));
+        }
+        Ok(cfg)
+    }
+
+    /// Read and resolve a configuration file.
+    pub fn load(path: &Path) -> Result<FitConfig, ConfigError> {
+        let err = |m: String| ConfigError {
+            path: path.to_path_buf(),
+            message: m,
+        };
+        let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|_| err("not UTF-8 text".into()))?;
+        let f: FitConfigFile =
+            toml::from_str(&text).map_err(|e| err(format!("{}", e.to_string().trim_end())))?;
+        FitConfig::from_file(f, path)
+    }
+}

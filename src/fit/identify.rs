@@ -1,0 +1,938 @@
+//! Fitting one shot: build the problem, start automatically, solve in stages, assess.
+
+use super::config::{FitConfig, TermKey, STATE_NAMES};
+use super::problem::{outputs, Cell, FitProblem, Param, ParamKind, ShotBlock};
+use super::result::*;
+use super::solver::{solve, LmOutcome, LmRun};
+use super::start::{start_points, StartError, StartPoint};
+use super::uncertainty::{covariance, t_quantile_975, Covariance};
+use crate::input::{Channel, Shot};
+use crate::physics::eom::flow_angles;
+use crate::physics::frames::wrap_pi;
+use crate::physics::{Coefficient, FlightContext};
+use crate::simulate::IntegratorSettings;
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+/// Why a fit could not be set up (bad input for the requested model). A fit that runs but does not
+/// converge is a [`FitStatus`], not an error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// The automatic start needs more data.
+    #[error("{shot}: cannot start the fit: {source}")]
+    Start {
+        /// Shot file.
+        shot: String,
+        /// Cause.
+        source: StartError,
+    },
+    /// Fewer residuals than free parameters.
+    #[error("{shot}: too few measurements: {residuals} measured values for {params} free parameters ({terms} aerodynamic terms + {states} initial-state parameters); fix terms or add stations")]
+    TooFewMeasurements {
+        /// Shot file.
+        shot: String,
+        /// Residual count.
+        residuals: usize,
+        /// Free parameter count.
+        params: usize,
+        /// Free aero terms.
+        terms: usize,
+        /// Free state parameters.
+        states: usize,
+    },
+    /// Fewer stations than the model needs to separate its terms.
+    #[error("{shot}: {stations} stations with angles is too few for {terms} free aerodynamic terms (need at least {need})")]
+    TooFewStations {
+        /// Shot file.
+        shot: String,
+        /// Stations with pitch and yaw.
+        stations: usize,
+        /// Free aero terms.
+        terms: usize,
+        /// Needed.
+        need: usize,
+    },
+}
+
+/// Integrator tolerance of the Jacobian while iterating: 1e-6 gives sensitivities to ~1e-4
+/// relative (trajectory errors 2e-5 m, 4e-4° on the reference capsule), ample for the step
+/// direction, at a third of the steps of the residual model.
+pub const JACOBIAN_TOLERANCE: f64 = 1e-6;
+
+/// A start candidate whose epicyclic fit leaves more than this multiple of the best candidate's
+/// residual is not tried in 6-DoF: its frequency does not describe the angular motion.
+pub const CANDIDATE_SCREEN: f64 = 20.0;
+
+/// Which state components are free for this shot.
+pub fn free_states(shot: &Shot, config: &FitConfig) -> [bool; 12] {
+    let roll_measured = shot.count(Channel::Roll) >= 2;
+    let mut f = [true; 12];
+    f[6] = roll_measured;
+    f[9] = roll_measured || config.settings.fit_roll;
+    f
+}
+
+/// The linear terms a staged start fits first.
+fn is_stage1(k: &TermKey) -> bool {
+    k.mach_power == 0
+        && matches!(
+            (k.coefficient, k.alpha_power),
+            (Coefficient::CA, 0)
+                | (Coefficient::CN, 1)
+                | (Coefficient::Cm, 1)
+                | (Coefficient::Cmqs, 0)
+        )
+}
+
+fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
+    if k.mach_power != 0 {
+        return 0.0;
+    }
+    match (k.coefficient, k.alpha_power) {
+        (Coefficient::CA, 0) => sp.ca0,
+        (Coefficient::CN, 1) => sp.cna,
+        (Coefficient::Cm, 1) => sp.cma,
+        (Coefficient::Cmqs, 0) => sp.cmqs0,
+        _ => 0.0,
+    }
+}
+
+/// The measured cells of a shot, minus rejected ones, as residual cells.
+pub fn cells_of(shot: &Shot, rejected: &BTreeSet<(usize, Channel)>) -> Vec<Cell> {
+    let mut cells = vec![];
+    for (i, o) in shot.observations.iter().enumerate() {
+        for c in Channel::ALL {
+            if let Some(v) = o.get(c) {
+                if !rejected.contains(&(i, c)) {
+                    cells.push(Cell {
+                        time_index: i,
+                        channel: c,
+                        value: v,
+                        sigma: o.sigma[c.index()],
+                    });
+                }
+            }
+        }
+    }
+    cells
+}
+
+/// Parameter layout for a set of shots sharing aero terms.
+pub struct Layout {
+    /// The problem (parameters, blocks).
+    pub problem: FitProblem,
+    /// Starting parameter vector.
+    pub p0: Vec<f64>,
+}
+
+/// Build a problem over `shots` with aero terms `free_terms` free (others of the config held,
+/// `zero_terms` held at 0), starting from `aero_start` and each shot's `state_start`.
+#[allow(clippy::too_many_arguments)]
+pub fn layout(
+    shots: &[&Shot],
+    ctxs: &[FlightContext],
+    config: &FitConfig,
+    mach_ref: f64,
+    free_terms: &[TermKey],
+    zero_terms: &[TermKey],
+    aero_start: &dyn Fn(&TermKey) -> f64,
+    state_start: &[[f64; 12]],
+    rejected: &[BTreeSet<(usize, Channel)>],
+) -> Layout {
+    let mut params = vec![];
+    let mut p0 = vec![];
+    let mut aero_terms = vec![];
+    for k in free_terms {
+        let (lo, hi) = config
+            .bounds
+            .iter()
+            .find(|b| b.0 == *k)
+            .map(|b| (b.1, b.2))
+            .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        aero_terms.push((*k, Some(params.len()), 0.0));
+        p0.push(aero_start(k).clamp(lo, hi));
+        params.push(Param {
+            name: k.key(),
+            kind: ParamKind::Aero(*k),
+            lower: lo,
+            upper: hi,
+        });
+    }
+    for k in zero_terms {
+        aero_terms.push((*k, None, 0.0));
+    }
+    for (k, v) in &config.fixed {
+        aero_terms.push((*k, None, *v));
+    }
+    let multi = shots.len() > 1;
+    let mut blocks = vec![];
+    for (b, shot) in shots.iter().enumerate() {
+        let free = free_states(shot, config);
+        let mut base = state_start[b];
+        let mut state_param = [None; 12];
+        for i in 0..12 {
+            if !free[i] {
+                // Held: the configured value (deg for angles) or the start's.
+                if let Some(v) = config.initial.get(STATE_NAMES[i]) {
+                    base[i] = if STATE_NAMES[i].ends_with("_deg") {
+                        v.to_radians()
+                    } else {
+                        *v
+                    };
+                }
+                continue;
+            }
+            state_param[i] = Some(params.len());
+            p0.push(base[i]);
+            let name = if multi {
+                format!("{}:{}", shot.id, STATE_NAMES[i])
+            } else {
+                STATE_NAMES[i].to_string()
+            };
+            params.push(Param {
+                name,
+                kind: ParamKind::State { block: b, index: i },
+                lower: f64::NEG_INFINITY,
+                upper: f64::INFINITY,
+            });
+        }
+        blocks.push(ShotBlock {
+            id: shot.id.clone(),
+            ctx: ctxs[b],
+            times_s: shot.observations.iter().map(|o| o.t_s).collect(),
+            stations: shot
+                .observations
+                .iter()
+                .map(|o| o.station.clone())
+                .collect(),
+            cells: cells_of(shot, &rejected[b]),
+            state_base: base,
+            state_param,
+        });
+    }
+    let mut constraints = vec![];
+    for (row, le) in &config.constraints {
+        let mut r = vec![];
+        for (k, w) in row {
+            if let Some(i) = free_terms.iter().position(|f| f == k) {
+                r.push((i, *w));
+            }
+        }
+        if !r.is_empty() {
+            constraints.push((r, *le));
+        }
+    }
+    let problem = FitProblem {
+        mach_ref,
+        aero_terms,
+        params,
+        blocks,
+        constraints,
+        integrator: IntegratorSettings {
+            tolerance: config.settings.integrator_tolerance,
+            // A real flight needs ~10³ steps; a trial point needing 50× more is a diverging
+            // model, rejected by the solver as a failed step rather than integrated at length.
+            max_steps: 50_000,
+            ..Default::default()
+        },
+        jacobian_tolerance: Some(JACOBIAN_TOLERANCE),
+    };
+    Layout { problem, p0 }
+}
+
+/// The 12 state values of block `b` at `p`.
+pub fn block_state(problem: &FitProblem, b: usize, p: &[f64]) -> [f64; 12] {
+    problem.state_params(b, p)
+}
+
+/// Mean Mach number over the stations, estimated from the start (V decays as e^{−ρSC_A s/(2m)}).
+fn mean_mach(shot: &Shot, ctx: &FlightContext, sp: &StartPoint) -> f64 {
+    let v0 = (sp.state[3].powi(2) + sp.state[4].powi(2) + sp.state[5].powi(2)).sqrt();
+    let k = ctx.density_kg_m3 * ctx.area_m2 * sp.ca0 / (2.0 * ctx.mass_kg);
+    let xs: Vec<f64> = shot
+        .observations
+        .iter()
+        .filter_map(|o| o.get(Channel::X))
+        .collect();
+    if xs.is_empty() {
+        return v0 / ctx.speed_of_sound_m_s;
+    }
+    let x0 = sp.state[0];
+    xs.iter().map(|x| v0 * (-k * (x - x0)).exp()).sum::<f64>()
+        / xs.len() as f64
+        / ctx.speed_of_sound_m_s
+}
+
+/// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
+pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
+    let t_start = Instant::now();
+    let shot_name = shot.path.display().to_string();
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
+        shot: shot_name.clone(),
+        source,
+    })?;
+    let free_terms = config.free.clone();
+    let n_terms = free_terms.len();
+    let free = free_states(shot, config);
+    let n_states = free.iter().filter(|f| **f).count();
+    let n_cells = cells_of(shot, &BTreeSet::new()).len();
+    if n_cells <= n_terms + n_states {
+        return Err(FitError::TooFewMeasurements {
+            shot: shot_name,
+            residuals: n_cells,
+            params: n_terms + n_states,
+            terms: n_terms,
+            states: n_states,
+        });
+    }
+    let angle_stations = shot
+        .observations
+        .iter()
+        .filter(|o| o.get(Channel::Pitch).is_some() && o.get(Channel::Yaw).is_some())
+        .count();
+    // Each station with both angles gives two equations; the epicyclic motion alone uses ~6
+    // (two complex amplitudes, frequency, damping): leave at least one station per aero term.
+    let need = n_terms + 4;
+    if angle_stations < need {
+        return Err(FitError::TooFewStations {
+            shot: shot_name,
+            stations: angle_stations,
+            terms: n_terms,
+            need,
+        });
+    }
+    let mach_ref = config
+        .mach_ref
+        .unwrap_or_else(|| (mean_mach(shot, &ctx, &starts[0]) * 100.0).round() / 100.0);
+    let stage1_terms: Vec<TermKey> = free_terms.iter().copied().filter(is_stage1).collect();
+    let later_terms: Vec<TermKey> = free_terms
+        .iter()
+        .copied()
+        .filter(|k| !is_stage1(k))
+        .collect();
+    let no_reject = vec![BTreeSet::new()];
+
+    // Stage 1 from every candidate: linear terms + state; the rest held at zero.
+    let mut candidates = vec![];
+    let mut best: Option<(usize, f64, Vec<f64>, FitProblem)> = None;
+    let mut iterations = 0;
+    let mut history = vec![];
+    if std::env::var_os("RANGEFIT_TRACE").is_some() {
+        for sp in &starts {
+            eprintln!(
+                "candidate {}: epicyclic ss {:.4e}",
+                sp.label, sp.epicyclic_ss
+            );
+        }
+    }
+    let best_ss = starts
+        .iter()
+        .map(|s| s.epicyclic_ss)
+        .fold(f64::INFINITY, f64::min);
+    for (ci, sp) in starts.iter().enumerate() {
+        if ci > 0 && sp.epicyclic_ss > CANDIDATE_SCREEN * best_ss {
+            candidates.push(StartCandidate {
+                label: format!(
+                    "{} (screened out: epicyclic residual {:.0}× the best)",
+                    sp.label,
+                    sp.epicyclic_ss / best_ss
+                ),
+                wavelength_m: sp.wavelength_m,
+                chi2_stage1: None,
+            });
+            continue;
+        }
+        let mut state = sp.state;
+        for (i, name) in STATE_NAMES.iter().enumerate() {
+            if free[i] {
+                if let Some(v) = config.initial.get(*name) {
+                    state[i] = if name.ends_with("_deg") {
+                        v.to_radians()
+                    } else {
+                        *v
+                    };
+                }
+            }
+        }
+        let lay = layout(
+            &[shot],
+            &[ctx],
+            config,
+            mach_ref,
+            &stage1_terms,
+            &later_terms,
+            &|k| start_value(k, sp),
+            &[state],
+            &no_reject,
+        );
+        let run = if stage1_terms.is_empty() {
+            LmRun {
+                p: lay.p0.clone(),
+                outcome: LmOutcome::Converged,
+                iterations: 0,
+                history: vec![],
+                lin: None,
+            }
+        } else {
+            solve(
+                &lay.problem,
+                lay.p0.clone(),
+                config.settings.stage1_iterations,
+                config.settings.chi2_tolerance,
+            )
+        };
+        iterations += run.iterations;
+        let chi2 = run.lin.as_ref().map(|l| l.chi2()).or_else(|| {
+            lay.problem
+                .residuals(&run.p)
+                .ok()
+                .map(|r| r.iter().map(|v| v * v).sum())
+        });
+        candidates.push(StartCandidate {
+            label: sp.label.clone(),
+            wavelength_m: sp.wavelength_m,
+            chi2_stage1: chi2,
+        });
+        if let Some(c) = chi2 {
+            if c.is_finite() && best.as_ref().map(|b| c < b.1).unwrap_or(true) {
+                best = Some((ci, c, run.p.clone(), lay.problem.clone()));
+                history = run.history.clone();
+            }
+        }
+    }
+    let start_info = |winner: usize| {
+        StartInfo {
+        method: "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".into(),
+        candidates: candidates.clone(),
+        winner,
+    }
+    };
+    let Some((winner, _, p1, prob1)) = best else {
+        return Ok(failed_result(
+            shot,
+            config,
+            mach_ref,
+            &ctx,
+            start_info(0),
+            "the model could not be simulated from any start",
+            t_start,
+        ));
+    };
+
+    let trace = std::env::var_os("RANGEFIT_TRACE").is_some();
+    if trace {
+        eprintln!(
+            "stage 1 candidates ranked after {:.3} s",
+            t_start.elapsed().as_secs_f64()
+        );
+    }
+    // The winner continues its staged fit to convergence before the nonlinear terms are freed.
+    let run1 = solve(
+        &prob1,
+        p1,
+        config.settings.max_iterations,
+        config.settings.chi2_tolerance,
+    );
+    iterations += run1.iterations;
+    let off1 = history.len();
+    history.extend(run1.history.iter().skip(1).map(|h| IterationRecord {
+        iteration: h.iteration + off1,
+        ..h.clone()
+    }));
+    let p1 = run1.p;
+    if trace {
+        eprintln!(
+            "stage 1 done after {:.3} s ({} iterations)",
+            t_start.elapsed().as_secs_f64(),
+            run1.iterations
+        );
+    }
+
+    // Stage 2: every free term, from the stage-1 point.
+    let state1 = block_state(&prob1, 0, &p1);
+    let aero1 = prob1.aero(&p1);
+    let aero_start = |k: &TermKey| aero1.term_value(k.coefficient, k.alpha_power, k.mach_power);
+    let mut rejected = vec![BTreeSet::new()];
+    let mut lay = layout(
+        &[shot],
+        &[ctx],
+        config,
+        mach_ref,
+        &free_terms,
+        &[],
+        &aero_start,
+        &[state1],
+        &rejected,
+    );
+    let mut run = solve(
+        &lay.problem,
+        lay.p0.clone(),
+        config.settings.max_iterations,
+        config.settings.chi2_tolerance,
+    );
+    iterations += run.iterations;
+    let offset = history.len();
+    history.extend(run.history.iter().map(|h| IterationRecord {
+        iteration: h.iteration + offset,
+        ..h.clone()
+    }));
+
+    // Outlier rejection: drop the worst cell beyond the threshold and refit, while allowed.
+    if config.settings.reject_outliers {
+        let max_rej = (config.settings.max_rejected_fraction * n_cells as f64).floor() as usize;
+        while rejected[0].len() < max_rej {
+            let Some(lin) = run.lin.as_ref() else { break };
+            let (mut worst, mut wi) = (0.0, None);
+            for (k, c) in lay.problem.blocks[0].cells.iter().enumerate() {
+                let z = lin.r[k].abs();
+                if z > config.settings.outlier_sigma && z > worst {
+                    worst = z;
+                    wi = Some((c.time_index, c.channel));
+                }
+            }
+            let Some(cell) = wi else { break };
+            rejected[0].insert(cell);
+            let st = block_state(&lay.problem, 0, &run.p);
+            let am = lay.problem.aero(&run.p);
+            let a_start = |k: &TermKey| am.term_value(k.coefficient, k.alpha_power, k.mach_power);
+            lay = layout(
+                &[shot],
+                &[ctx],
+                config,
+                mach_ref,
+                &free_terms,
+                &[],
+                &a_start,
+                &[st],
+                &rejected,
+            );
+            run = solve(
+                &lay.problem,
+                lay.p0.clone(),
+                config.settings.max_iterations,
+                config.settings.chi2_tolerance,
+            );
+            iterations += run.iterations;
+        }
+    }
+    Ok(assemble(
+        shot,
+        config,
+        &lay.problem,
+        &run,
+        iterations,
+        history,
+        start_info(winner),
+        &rejected[0],
+        &ctx,
+        t_start,
+    ))
+}
+
+fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo) -> FitResult {
+    let _ = ctx;
+    FitResult {
+        tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
+        shot: shot.id.clone(),
+        shot_file: shot.path.display().to_string(),
+        facility: shot.facility.name.clone(),
+        status: FitStatus::SimulationFailed,
+        message: String::new(),
+        iterations: 0,
+        mach_ref,
+        chi2: f64::NAN,
+        n_residuals: 0,
+        n_free: 0,
+        dof: 0,
+        reduced_chi2: f64::NAN,
+        coefficients: vec![],
+        initial_state: InitialStateEstimate {
+            t_s: shot.observations.first().map(|o| o.t_s).unwrap_or(0.0),
+            values: vec![],
+        },
+        residual_rms: ResidualRms::default(),
+        correlation: Correlation::default(),
+        flags: vec![],
+        mach_range: [f64::NAN; 2],
+        reynolds_range: [f64::NAN; 2],
+        alpha_t_range_deg: [f64::NAN; 2],
+        stations: vec![],
+        rejected: vec![],
+        start,
+        history: vec![],
+        body: shot.body,
+        atmosphere: shot.atmosphere,
+        gravity_m_s2: shot.facility.gravity_m_s2,
+        elapsed_s: 0.0,
+    }
+}
+
+fn failed_result(
+    shot: &Shot,
+    _config: &FitConfig,
+    mach_ref: f64,
+    ctx: &FlightContext,
+    start: StartInfo,
+    why: &str,
+    t0: Instant,
+) -> FitResult {
+    let mut r = base_result(shot, mach_ref, ctx, start);
+    r.message = why.to_string();
+    r.flags.push(Flag {
+        kind: "not_converged".into(),
+        message: why.to_string(),
+    });
+    r.elapsed_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// Unit conversion of a state parameter for the result (rad → deg for angles).
+pub fn state_to_result_unit(i: usize, v: f64) -> f64 {
+    if STATE_NAMES[i].ends_with("_deg") {
+        v.to_degrees()
+    } else {
+        v
+    }
+}
+
+/// Relative closeness to a bound that counts as "at the bound".
+const AT_BOUND_REL: f64 = 1e-7;
+
+fn at_bound(v: f64, lo: f64, hi: f64) -> bool {
+    let near = |b: f64| b.is_finite() && (v - b).abs() <= AT_BOUND_REL * (1.0 + b.abs());
+    near(lo) || near(hi)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    shot: &Shot,
+    config: &FitConfig,
+    problem: &FitProblem,
+    run: &LmRun,
+    iterations: usize,
+    history: Vec<IterationRecord>,
+    start: StartInfo,
+    rejected: &BTreeSet<(usize, Channel)>,
+    ctx: &FlightContext,
+    t0: Instant,
+) -> FitResult {
+    let mut r = base_result(shot, problem.mach_ref, ctx, start);
+    r.iterations = iterations;
+    r.history = history;
+    let p = &run.p;
+    let exact = FitProblem {
+        jacobian_tolerance: None,
+        ..problem.clone()
+    };
+    let Some(lin) = exact.linearise(p).ok() else {
+        r.message = "the model could not be simulated at the solution".into();
+        r.elapsed_s = t0.elapsed().as_secs_f64();
+        return r;
+    };
+    let n = problem.n_params();
+    let m = lin.r.len();
+    r.chi2 = lin.chi2();
+    r.n_residuals = m;
+    r.n_free = n;
+    r.dof = m.saturating_sub(n);
+    r.reduced_chi2 = if r.dof > 0 {
+        r.chi2 / r.dof as f64
+    } else {
+        f64::NAN
+    };
+    let (h, _) = lin.normal_equations(n);
+    let bound: Vec<bool> = problem
+        .params
+        .iter()
+        .zip(p)
+        .map(|(q, v)| at_bound(*v, q.lower, q.upper))
+        .collect();
+    let index: Vec<usize> = (0..n).filter(|i| !bound[*i]).collect();
+    let cov = covariance(
+        &h,
+        &index,
+        if r.reduced_chi2.is_finite() {
+            r.reduced_chi2
+        } else {
+            1.0
+        },
+    );
+    let t975 = t_quantile_975(r.dof);
+    let pos = |i: usize| cov.index.iter().position(|&k| k == i);
+    let sig = |i: usize, crb: bool| {
+        pos(i).map(|k| {
+            if crb {
+                cov.crb[(k, k)].max(0.0).sqrt()
+            } else {
+                cov.scaled[(k, k)].max(0.0).sqrt()
+            }
+        })
+    };
+
+    // Coefficients: free terms then held ones.
+    for (k, idx, held) in &problem.aero_terms {
+        let (value, sigma, crb, fixed, atb) = match idx {
+            Some(i) => (p[*i], sig(*i, false), sig(*i, true), false, bound[*i]),
+            None => (*held, None, None, true, false),
+        };
+        r.coefficients.push(CoefficientEstimate {
+            name: format!(
+                "{}{}",
+                k.coefficient,
+                crate::physics::aero::exponent_key(k.alpha_power, k.mach_power)
+            ),
+            key: k.key(),
+            coefficient: k.coefficient,
+            alpha_power: k.alpha_power,
+            mach_power: k.mach_power,
+            value,
+            sigma,
+            sigma_crb: crb,
+            ci95: sigma.map(|s| [value - t975 * s, value + t975 * s]),
+            fixed,
+            at_bound: atb,
+        });
+        if atb {
+            r.flags.push(Flag {
+                kind: "at_bound".into(),
+                message: format!(
+                    "{} = {value:.6} is at a bound; left out of the covariance",
+                    k.key()
+                ),
+            });
+        }
+    }
+    let s_all = problem.state_params(0, p);
+    let blk = &problem.blocks[0];
+    for i in 0..12 {
+        let (sigma, fixed) = match blk.state_param[i] {
+            Some(j) => (sig(j, false).map(|s| state_to_result_unit(i, s)), false),
+            None => (None, true),
+        };
+        r.initial_state.values.push(StateEstimate {
+            name: STATE_NAMES[i].into(),
+            value: state_to_result_unit(i, s_all[i]),
+            sigma,
+            fixed,
+        });
+    }
+    if blk.state_param[6].is_none() && blk.state_param[9].is_none() {
+        r.flags.push(Flag {
+            kind: "held_state".into(),
+            message: format!(
+                "roll not measured: roll angle held at {:.3} deg and spin at {:.3} rad/s (set [initial] roll_deg/p_rad_s, or settings.fit_roll = true)",
+                s_all[6].to_degrees(),
+                s_all[9]
+            ),
+        });
+    }
+    // Correlation.
+    let corr = cov.correlation();
+    r.correlation = Correlation {
+        names: cov
+            .index
+            .iter()
+            .map(|&i| problem.params[i].name.clone())
+            .collect(),
+        matrix: (0..corr.nrows())
+            .map(|i| (0..corr.ncols()).map(|j| corr[(i, j)]).collect())
+            .collect(),
+    };
+    let thr = config.settings.correlation_threshold;
+    for a in 0..corr.nrows() {
+        for b in (a + 1)..corr.ncols() {
+            if corr[(a, b)].abs() > thr {
+                let (na, nb) = (&r.correlation.names[a], &r.correlation.names[b]);
+                r.flags.push(Flag {
+                    kind: "high_correlation".into(),
+                    message: format!(
+                        "{na} and {nb} are correlated at ρ = {:+.3}: the data barely separate them; fix one (e.g. [fixed] from another shot) or fit several shots together (campaign group)",
+                        corr[(a, b)]
+                    ),
+                });
+            }
+        }
+    }
+    report_singular(&mut r, &cov, problem);
+
+    // Residuals per station and ranges.
+    fill_stations(
+        &mut r,
+        shot,
+        problem,
+        p,
+        0,
+        rejected,
+        config.settings.outlier_sigma,
+    );
+    r.status = match run.outcome {
+        LmOutcome::Converged if cov.singular => FitStatus::Singular,
+        LmOutcome::Converged => FitStatus::Converged,
+        LmOutcome::MaxIterations => FitStatus::MaxIterations,
+        LmOutcome::Stalled => FitStatus::Stalled,
+        LmOutcome::SimulationFailed => FitStatus::SimulationFailed,
+    };
+    r.message = match r.status {
+        FitStatus::Converged => format!("converged in {iterations} iterations"),
+        FitStatus::Singular => "converged, but the information matrix is singular: some parameters are not determined by these data".into(),
+        FitStatus::MaxIterations => format!("stopped at the iteration limit ({}) before convergence", config.settings.max_iterations),
+        FitStatus::Stalled => "stalled: no step lowers χ² further, but the convergence test was not met".into(),
+        FitStatus::SimulationFailed => "the model could not be simulated".into(),
+    };
+    if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
+        r.flags.push(Flag {
+            kind: "not_converged".into(),
+            message: r.message.clone(),
+        });
+    }
+    if r.reduced_chi2.is_finite() && r.dof > 10 {
+        // χ²_ν beyond 1 ± 4·sqrt(2/ν) (4σ of its sampling distribution) means the stated σ's or the
+        // model do not describe the data.
+        let band = 4.0 * (2.0 / r.dof as f64).sqrt();
+        if (r.reduced_chi2 - 1.0).abs() > band {
+            r.flags.push(Flag {
+                kind: "chi2".into(),
+                message: format!(
+                    "reduced χ² = {:.3} is outside 1 ± {band:.2}: the stated σ's or the model do not match the data; the scaled σ's account for it",
+                    r.reduced_chi2
+                ),
+            });
+        }
+    }
+    r.elapsed_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// Flag a (near-)singular information matrix, naming the weakest combination.
+pub fn report_singular(r: &mut FitResult, cov: &Covariance, problem: &FitProblem) {
+    // Condition above 1e10 (eigenvalue ratio): σ's are dominated by one poorly determined direction.
+    if cov.singular || cov.condition > 1e10 {
+        let names: Vec<String> = cov
+            .weakest
+            .iter()
+            .take(3)
+            .filter(|w| w.1.abs() > 0.2)
+            .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
+            .collect();
+        r.flags.push(Flag {
+            kind: "near_singular".into(),
+            message: format!(
+                "information matrix condition {:.2e}: the weakest direction is {}; fix one of these terms or fit several shots together",
+                cov.condition,
+                names.join(", ")
+            ),
+        });
+    }
+}
+
+/// Fill per-station residuals, RMS and ranges of block `b` of `problem` at `p`.
+pub fn fill_stations(
+    r: &mut FitResult,
+    shot: &Shot,
+    problem: &FitProblem,
+    p: &[f64],
+    b: usize,
+    rejected: &BTreeSet<(usize, Channel)>,
+    outlier_sigma: f64,
+) {
+    let Ok((states, _)) = problem.simulate_block(b, p) else {
+        return;
+    };
+    let ctx = problem.blocks[b].ctx;
+    let mut sums = [0.0f64; 6];
+    let mut counts = [0usize; 6];
+    let (mut mach, mut re, mut al) = (
+        [f64::INFINITY, f64::NEG_INFINITY],
+        [f64::INFINITY, f64::NEG_INFINITY],
+        [f64::INFINITY, f64::NEG_INFINITY],
+    );
+    for (i, (o, y)) in shot.observations.iter().zip(&states).enumerate() {
+        let out = outputs(y);
+        let fa = flow_angles(y, &ctx);
+        let mut st = StationResidual {
+            station: o.station.clone(),
+            t_s: o.t_s,
+            x_model_m: y[0],
+            residual: [None; 6],
+            normalized: [None; 6],
+            sigma: [0.0; 6],
+            flagged: vec![],
+            rejected: vec![],
+            alpha_t_deg: fa.alpha_t_rad.to_degrees(),
+            mach: fa.mach,
+        };
+        for c in Channel::ALL {
+            let k = c.index();
+            let unit = if c.is_angle() {
+                180.0 / std::f64::consts::PI
+            } else {
+                1000.0
+            };
+            st.sigma[k] = o.sigma[k] * unit;
+            if let Some(v) = o.get(c) {
+                let model = match c {
+                    Channel::X => out[0],
+                    Channel::Y => out[1],
+                    Channel::Z => out[2],
+                    Channel::Pitch => out[3],
+                    Channel::Yaw => out[4],
+                    Channel::Roll => out[5],
+                };
+                let d = if c.is_angle() {
+                    wrap_pi(v - model)
+                } else {
+                    v - model
+                };
+                let z = d / o.sigma[k];
+                st.residual[k] = Some(d * unit);
+                st.normalized[k] = Some(z);
+                if rejected.contains(&(i, c)) {
+                    st.rejected.push(c.column().to_string());
+                    r.rejected.push(format!("{}:{}", o.station, c.column()));
+                } else {
+                    sums[k] += (d * unit).powi(2);
+                    counts[k] += 1;
+                    if z.abs() > outlier_sigma {
+                        st.flagged.push(c.column().to_string());
+                    }
+                }
+            }
+        }
+        if !st.flagged.is_empty() {
+            r.flags.push(Flag {
+                kind: "outlier".into(),
+                message: format!(
+                    "station {} (line {}): {} beyond {outlier_sigma}σ",
+                    o.station,
+                    o.line,
+                    st.flagged.join(", ")
+                ),
+            });
+        }
+        mach = [mach[0].min(fa.mach), mach[1].max(fa.mach)];
+        let rey = ctx.reynolds(fa.speed_m_s);
+        re = [re[0].min(rey), re[1].max(rey)];
+        let a = fa.alpha_t_rad.to_degrees();
+        al = [al[0].min(a), al[1].max(a)];
+        r.stations.push(st);
+    }
+    if !r.rejected.is_empty() {
+        r.flags.push(Flag {
+            kind: "rejected".into(),
+            message: format!("left out as outliers: {}", r.rejected.join(", ")),
+        });
+    }
+    let rms = |k: usize| (counts[k] > 0).then(|| (sums[k] / counts[k] as f64).sqrt());
+    r.residual_rms = ResidualRms {
+        x_mm: rms(0),
+        y_mm: rms(1),
+        z_mm: rms(2),
+        pitch_deg: rms(3),
+        yaw_deg: rms(4),
+        roll_deg: rms(5),
+    };
+    r.mach_range = mach;
+    r.reynolds_range = re;
+    r.alpha_t_range_deg = al;
+}

@@ -1,0 +1,13 @@
+//! Identification: the problem, the automatic start, the solver, the uncertainty, multiple fits.
+
+pub mod config;
+pub mod identify;
+pub mod problem;
+pub mod result;
+pub mod solver;
+pub mod start;
+pub mod uncertainty;
+
+pub use config::{FitConfig, FitSettings};
+pub use identify::{fit_shot, FitError};
+pub use result::{FitResult, FitStatus};

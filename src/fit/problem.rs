@@ -1,0 +1,326 @@
+//! The identification problem: a named, bounded parameter vector mapped to weighted residuals
+//! `(measured − model)/σ` and their exact Jacobian.
+//!
+//! The problem is made of shot blocks that share the aerodynamic parameters and each own their
+//! initial state (one block for a single fit, several for a multiple fit). The Jacobian of a block
+//! is computed by replaying the integrator's recorded steps with dual numbers
+//! ([`crate::simulate::replay`]), [`CHUNK`] parameters at a time: the exact derivative of the
+//! discretised model, no difference steps to tune.
+
+use super::config::{TermKey, STATE_NAMES};
+use crate::input::Channel;
+use crate::physics::frames::{euler_from_quat, quat_from_euler, wrap_pi};
+use crate::physics::scalar::Scalar;
+use crate::physics::{AeroModel, FlightContext, StateVector, Term};
+use crate::simulate::{propagate, replay, IntegratorSettings, SimError, StepRecord};
+use nalgebra::{Const, DMatrix, U1};
+use num_dual::DualSVec64;
+
+/// Number of derivative directions carried per dual-number replay.
+pub const CHUNK: usize = 8;
+
+/// What a parameter is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamKind {
+    /// An aerodynamic term, shared by all blocks.
+    Aero(TermKey),
+    /// Initial-state component `index` (see [`STATE_NAMES`]) of block `block`.
+    State {
+        /// Block (shot) index.
+        block: usize,
+        /// Index into [`STATE_NAMES`].
+        index: usize,
+    },
+}
+
+/// A free parameter (SI internally: angles in rad).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    /// Name (term name or state name; prefixed by the shot id in multiple fits).
+    pub name: String,
+    /// What it is.
+    pub kind: ParamKind,
+    /// Lower bound (−∞ when none).
+    pub lower: f64,
+    /// Upper bound (+∞ when none).
+    pub upper: f64,
+}
+
+/// One measured cell that contributes a residual.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// Index of the station time in the block's `times_s`.
+    pub time_index: usize,
+    /// Channel.
+    pub channel: Channel,
+    /// Measured value, SI.
+    pub value: f64,
+    /// 1-σ, SI.
+    pub sigma: f64,
+}
+
+/// One shot of the problem.
+#[derive(Debug, Clone)]
+pub struct ShotBlock {
+    /// Shot id.
+    pub id: String,
+    /// Air, body, gravity.
+    pub ctx: FlightContext,
+    /// Station times, s (the first is the epoch of the initial state).
+    pub times_s: Vec<f64>,
+    /// Station ids, parallel to `times_s`.
+    pub stations: Vec<String>,
+    /// Cells that contribute residuals.
+    pub cells: Vec<Cell>,
+    /// Values of all 12 state parameters (held ones stay; free ones are overwritten by p).
+    pub state_base: [f64; 12],
+    /// Parameter index of each free state component.
+    pub state_param: [Option<usize>; 12],
+}
+
+/// The whole problem.
+#[derive(Debug, Clone)]
+pub struct FitProblem {
+    /// Reference Mach number.
+    pub mach_ref: f64,
+    /// Aerodynamic terms: key, parameter index if free, else the held value.
+    pub aero_terms: Vec<(TermKey, Option<usize>, f64)>,
+    /// Free parameters.
+    pub params: Vec<Param>,
+    /// Shot blocks.
+    pub blocks: Vec<ShotBlock>,
+    /// Linear constraints `Σ w_j p_j ≤ le` over parameter indices.
+    pub constraints: Vec<(Vec<(usize, f64)>, f64)>,
+    /// Integrator settings.
+    pub integrator: IntegratorSettings,
+    /// When set, the Jacobian is the exact derivative of a coarser discretisation at this
+    /// tolerance (cheaper; used while iterating). The residuals always use `integrator`, so the
+    /// minimum found is that of the accurate model; the covariance uses the accurate Jacobian.
+    pub jacobian_tolerance: Option<f64>,
+}
+
+/// Residuals and Jacobian of the problem at a point.
+#[derive(Debug, Clone)]
+pub struct Linearisation {
+    /// Weighted residuals, all blocks stacked.
+    pub r: Vec<f64>,
+    /// Per block: the parameter indices of the block's Jacobian columns and the dense block
+    /// (rows = the block's residuals). The full Jacobian is block-sparse.
+    pub blocks: Vec<(Vec<usize>, DMatrix<f64>)>,
+}
+
+impl Linearisation {
+    /// χ².
+    pub fn chi2(&self) -> f64 {
+        self.r.iter().map(|v| v * v).sum()
+    }
+
+    /// `JᵀJ` (n × n, dense) and `Jᵀr`.
+    pub fn normal_equations(&self, n: usize) -> (DMatrix<f64>, Vec<f64>) {
+        let mut h = DMatrix::zeros(n, n);
+        let mut g = vec![0.0; n];
+        let mut row0 = 0;
+        for (cols, j) in &self.blocks {
+            let jtj = j.tr_mul(j);
+            for (a, &ca) in cols.iter().enumerate() {
+                for (b, &cb) in cols.iter().enumerate() {
+                    h[(ca, cb)] += jtj[(a, b)];
+                }
+                let mut s = 0.0;
+                for i in 0..j.nrows() {
+                    s += j[(i, a)] * self.r[row0 + i];
+                }
+                g[ca] += s;
+            }
+            row0 += j.nrows();
+        }
+        (h, g)
+    }
+
+    /// The dense Jacobian (rows = all residuals).
+    pub fn dense_jacobian(&self, n: usize) -> DMatrix<f64> {
+        let m = self.r.len();
+        let mut out = DMatrix::zeros(m, n);
+        let mut row0 = 0;
+        for (cols, j) in &self.blocks {
+            for i in 0..j.nrows() {
+                for (a, &c) in cols.iter().enumerate() {
+                    out[(row0 + i, c)] = j[(i, a)];
+                }
+            }
+            row0 += j.nrows();
+        }
+        out
+    }
+}
+
+/// Model outputs `[X, Y, Z, θ, ψ, φ]` of a state.
+#[inline]
+pub fn outputs<T: Scalar>(y: &StateVector<T>) -> [T; 6] {
+    let (roll, pitch, yaw) = euler_from_quat(&[y[6], y[7], y[8], y[9]]);
+    [y[0], y[1], y[2], pitch, yaw, roll]
+}
+
+fn channel_output<T: Scalar>(o: &[T; 6], c: Channel) -> T {
+    match c {
+        Channel::X => o[0],
+        Channel::Y => o[1],
+        Channel::Z => o[2],
+        Channel::Pitch => o[3],
+        Channel::Yaw => o[4],
+        Channel::Roll => o[5],
+    }
+}
+
+/// State vector from the 12 state parameters `[x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r]` (SI).
+pub fn state_from_params<T: Scalar>(s: &[T; 12]) -> StateVector<T> {
+    let q = quat_from_euler(s[6], s[7], s[8]);
+    [
+        s[0], s[1], s[2], s[3], s[4], s[5], q[0], q[1], q[2], q[3], s[9], s[10], s[11],
+    ]
+}
+
+impl FitProblem {
+    /// Number of free parameters.
+    pub fn n_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Number of residuals.
+    pub fn n_residuals(&self) -> usize {
+        self.blocks.iter().map(|b| b.cells.len()).sum()
+    }
+
+    /// The aerodynamic model at parameters `p` (any scalar type).
+    pub fn aero<T: Scalar>(&self, p: &[T]) -> AeroModel<T> {
+        AeroModel {
+            mach_ref: self.mach_ref,
+            terms: self
+                .aero_terms
+                .iter()
+                .map(|(k, idx, v)| Term {
+                    coefficient: k.coefficient,
+                    alpha_power: k.alpha_power,
+                    mach_power: k.mach_power,
+                    value: match idx {
+                        Some(i) => p[*i],
+                        None => T::from(*v),
+                    },
+                })
+                .collect(),
+        }
+    }
+
+    /// The 12 state parameters of block `b` at `p`.
+    pub fn state_params<T: Scalar>(&self, b: usize, p: &[T]) -> [T; 12] {
+        let blk = &self.blocks[b];
+        let mut s = [T::from(0.0); 12];
+        for i in 0..12 {
+            s[i] = match blk.state_param[i] {
+                Some(j) => p[j],
+                None => T::from(blk.state_base[i]),
+            };
+        }
+        s
+    }
+
+    /// Simulate block `b` at `p` (f64): the states at its station times and the step record.
+    pub fn simulate_block(
+        &self,
+        b: usize,
+        p: &[f64],
+    ) -> Result<(Vec<StateVector<f64>>, StepRecord), SimError> {
+        let blk = &self.blocks[b];
+        let aero = self.aero(p);
+        let y0 = state_from_params(&self.state_params(b, p));
+        let t0 = blk.times_s[0];
+        let prop = propagate(&blk.ctx, &aero, t0, y0, &blk.times_s, self.integrator)?;
+        Ok((prop.states, prop.record))
+    }
+
+    fn block_residuals(&self, b: usize, states: &[StateVector<f64>], out: &mut Vec<f64>) {
+        let blk = &self.blocks[b];
+        let outs: Vec<[f64; 6]> = states.iter().map(outputs).collect();
+        for c in &blk.cells {
+            let m = channel_output(&outs[c.time_index], c.channel);
+            let d = if c.channel.is_angle() {
+                wrap_pi(c.value - m)
+            } else {
+                c.value - m
+            };
+            out.push(d / c.sigma);
+        }
+    }
+
+    /// Weighted residuals at `p`.
+    pub fn residuals(&self, p: &[f64]) -> Result<Vec<f64>, SimError> {
+        let mut r = Vec::with_capacity(self.n_residuals());
+        for b in 0..self.blocks.len() {
+            let (states, _) = self.simulate_block(b, p)?;
+            self.block_residuals(b, &states, &mut r);
+        }
+        Ok(r)
+    }
+
+    /// Parameter indices that influence block `b`: the free aero terms then its own free states.
+    pub fn block_columns(&self, b: usize) -> Vec<usize> {
+        let mut cols: Vec<usize> = self.aero_terms.iter().filter_map(|(_, i, _)| *i).collect();
+        cols.extend(self.blocks[b].state_param.iter().flatten().copied());
+        cols
+    }
+
+    /// Residuals and exact Jacobian at `p`.
+    pub fn linearise(&self, p: &[f64]) -> Result<Linearisation, SimError> {
+        let mut r = Vec::with_capacity(self.n_residuals());
+        let mut blocks = Vec::with_capacity(self.blocks.len());
+        for b in 0..self.blocks.len() {
+            let (states, mut record) = self.simulate_block(b, p)?;
+            self.block_residuals(b, &states, &mut r);
+            if let Some(tol) = self.jacobian_tolerance {
+                let blk = &self.blocks[b];
+                let aero = self.aero(p);
+                let y0 = state_from_params(&self.state_params(b, p));
+                let coarse = IntegratorSettings {
+                    tolerance: tol,
+                    ..self.integrator
+                };
+                record =
+                    propagate(&blk.ctx, &aero, blk.times_s[0], y0, &blk.times_s, coarse)?.record;
+            }
+            let cols = self.block_columns(b);
+            let blk = &self.blocks[b];
+            let mut j = DMatrix::zeros(blk.cells.len(), cols.len());
+            for (chunk_i, chunk) in cols.chunks(CHUNK).enumerate() {
+                let mut pd: Vec<DualSVec64<CHUNK>> =
+                    p.iter().map(|&v| DualSVec64::from_re(v)).collect();
+                for (k, &c) in chunk.iter().enumerate() {
+                    pd[c] = DualSVec64::from_re(p[c]).derivative(k);
+                }
+                let aero = self.aero(&pd);
+                let y0 = state_from_params(&self.state_params(b, &pd));
+                let ys = replay(&blk.ctx, &aero, y0, &record);
+                let outs: Vec<[DualSVec64<CHUNK>; 6]> = ys.iter().map(outputs).collect();
+                for (row, c) in blk.cells.iter().enumerate() {
+                    let m = channel_output(&outs[c.time_index], c.channel);
+                    let d = m.eps.unwrap_generic(Const::<CHUNK>, U1);
+                    for k in 0..chunk.len() {
+                        // r = (meas − model)/σ  ⇒  ∂r/∂p = −∂model/∂p / σ.
+                        j[(row, chunk_i * CHUNK + k)] = -d[k] / c.sigma;
+                    }
+                }
+            }
+            if j.iter().any(|v| !v.is_finite()) {
+                return Err(SimError::NonFinite {
+                    t_s: blk.times_s[0],
+                });
+            }
+            blocks.push((cols, j));
+        }
+        Ok(Linearisation { r, blocks })
+    }
+
+    /// Name of state component `i` in result units.
+    pub fn state_name(i: usize) -> &'static str {
+        STATE_NAMES[i]
+    }
+}

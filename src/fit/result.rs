@@ -1,0 +1,313 @@
+//! The result of a fit, as written to `<id>.fit.json` (schema documented in the README).
+
+use crate::physics::{AeroModel, Atmosphere, BodyProperties, Coefficient, Term};
+use serde::{Deserialize, Serialize};
+
+/// How a fit ended. A fit that runs but fails is a status, not an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitStatus {
+    /// The χ² change and the step fell below their thresholds.
+    Converged,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// No step could reduce χ² (damping exhausted) before convergence.
+    Stalled,
+    /// Converged, but the information matrix is (near-)singular: some parameters are not determined.
+    Singular,
+    /// The model could not be simulated at the start or during the fit.
+    SimulationFailed,
+}
+
+impl FitStatus {
+    /// Whether the estimates are usable (converged, possibly with flags).
+    pub fn is_success(self) -> bool {
+        matches!(self, FitStatus::Converged)
+    }
+}
+
+/// One aerodynamic term of the result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoefficientEstimate {
+    /// Short name, e.g. `Cma3`.
+    pub name: String,
+    /// Config key, e.g. `Cm.a3`.
+    pub key: String,
+    /// Coefficient (`CA` … `Cnp`).
+    pub coefficient: Coefficient,
+    /// Exponent of α_t.
+    pub alpha_power: u32,
+    /// Exponent of (M − M_ref).
+    pub mach_power: u32,
+    /// Estimate (or the held value).
+    pub value: f64,
+    /// 1-σ, covariance scaled by the reduced χ²; `None` when fixed or at a bound.
+    pub sigma: Option<f64>,
+    /// 1-σ Cramér–Rao bound at the stated measurement σ's.
+    pub sigma_crb: Option<f64>,
+    /// 95 % interval `[lo, hi]` (Student t on the residual degrees of freedom).
+    pub ci95: Option<[f64; 2]>,
+    /// Held at a value, not fitted.
+    pub fixed: bool,
+    /// Estimate on a bound (left out of the covariance).
+    pub at_bound: bool,
+}
+
+/// One initial-state parameter of the result (at `InitialStateEstimate::t_s`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StateEstimate {
+    /// Name with unit, e.g. `vx_m_s`, `pitch_deg`.
+    pub name: String,
+    /// Value in the unit of the name.
+    pub value: f64,
+    /// 1-σ (scaled), same unit; `None` when held.
+    pub sigma: Option<f64>,
+    /// Held, not fitted.
+    pub fixed: bool,
+}
+
+/// The fitted initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InitialStateEstimate {
+    /// Epoch of the state (the first station time), s.
+    pub t_s: f64,
+    /// Parameters: x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, roll_deg, pitch_deg, yaw_deg, p_rad_s,
+    /// q_rad_s, r_rad_s.
+    pub values: Vec<StateEstimate>,
+}
+
+impl InitialStateEstimate {
+    /// Value of a named parameter.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values.iter().find(|v| v.name == name).map(|v| v.value)
+    }
+
+    /// State vector at `t_s`.
+    pub fn state_vector(&self) -> crate::physics::StateVector<f64> {
+        let g = |n: &str| self.get(n).unwrap_or(0.0);
+        crate::simulate::spec::InitialStateFile {
+            t_s: self.t_s,
+            x_m: g("x_m"),
+            y_m: g("y_m"),
+            z_m: g("z_m"),
+            vx_m_s: g("vx_m_s"),
+            vy_m_s: g("vy_m_s"),
+            vz_m_s: g("vz_m_s"),
+            pitch_deg: g("pitch_deg"),
+            yaw_deg: g("yaw_deg"),
+            roll_deg: g("roll_deg"),
+            p_rad_s: g("p_rad_s"),
+            q_rad_s: g("q_rad_s"),
+            r_rad_s: g("r_rad_s"),
+        }
+        .state_vector()
+    }
+}
+
+/// RMS of the residuals (measured − model) per channel; `None` for a channel not measured.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResidualRms {
+    /// X, mm.
+    pub x_mm: Option<f64>,
+    /// Y, mm.
+    pub y_mm: Option<f64>,
+    /// Z, mm.
+    pub z_mm: Option<f64>,
+    /// Pitch, deg.
+    pub pitch_deg: Option<f64>,
+    /// Yaw, deg.
+    pub yaw_deg: Option<f64>,
+    /// Roll, deg.
+    pub roll_deg: Option<f64>,
+}
+
+/// Residuals of one station.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StationResidual {
+    /// Station id.
+    pub station: String,
+    /// Station time, s.
+    pub t_s: f64,
+    /// Model downrange position, m.
+    pub x_model_m: f64,
+    /// Residual per channel (x, y, z in mm; pitch, yaw, roll in deg); `None` when not measured.
+    pub residual: [Option<f64>; 6],
+    /// Residual divided by its σ.
+    pub normalized: [Option<f64>; 6],
+    /// The σ used per channel (mm, deg).
+    pub sigma: [f64; 6],
+    /// Channels beyond the outlier threshold.
+    pub flagged: Vec<String>,
+    /// Channels left out of the fit (rejected outliers).
+    pub rejected: Vec<String>,
+    /// Model α_t at the station, deg.
+    pub alpha_t_deg: f64,
+    /// Model Mach number at the station.
+    pub mach: f64,
+}
+
+/// The correlation matrix of the free, non-bound parameters.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Correlation {
+    /// Parameter names (aero term names and state names).
+    pub names: Vec<String>,
+    /// Row-major matrix.
+    pub matrix: Vec<Vec<f64>>,
+}
+
+/// A diagnostic finding about the fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Flag {
+    /// Kind: `high_correlation`, `near_singular`, `at_bound`, `outlier`, `rejected`,
+    /// `not_converged`, `held_state`, `chi2`, `few_stations`…
+    pub kind: String,
+    /// What was found and what to do.
+    pub message: String,
+}
+
+/// A start candidate tried by the automatic start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StartCandidate {
+    /// What the candidate was, e.g. the pitch frequency it assumed.
+    pub label: String,
+    /// Pitch wavelength of the candidate, m.
+    pub wavelength_m: f64,
+    /// χ² after the staged (linear-terms) fit from this candidate.
+    pub chi2_stage1: Option<f64>,
+}
+
+/// How the fit was started.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StartInfo {
+    /// The method, in words.
+    pub method: String,
+    /// Candidates tried.
+    pub candidates: Vec<StartCandidate>,
+    /// Index of the winning candidate.
+    pub winner: usize,
+}
+
+/// One solver iteration, for the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// Iteration number.
+    pub iteration: usize,
+    /// χ² after the iteration.
+    pub chi2: f64,
+    /// LM damping λ.
+    pub lambda: f64,
+}
+
+/// The result of fitting one shot (or a group of shots, see `fit::multi`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitResult {
+    /// Tool name and version.
+    pub tool: String,
+    /// Shot id.
+    pub shot: String,
+    /// Shot file as given.
+    pub shot_file: String,
+    /// Facility name.
+    pub facility: String,
+    /// How the fit ended.
+    pub status: FitStatus,
+    /// Status in words.
+    pub message: String,
+    /// Solver iterations (all stages).
+    pub iterations: usize,
+    /// Reference Mach number of the `(M − M_ref)` terms.
+    pub mach_ref: f64,
+    /// χ² = Σ ((measured − model)/σ)².
+    pub chi2: f64,
+    /// Number of residuals.
+    pub n_residuals: usize,
+    /// Number of free parameters.
+    pub n_free: usize,
+    /// Degrees of freedom N − n.
+    pub dof: usize,
+    /// χ² / dof.
+    pub reduced_chi2: f64,
+    /// Aerodynamic terms.
+    pub coefficients: Vec<CoefficientEstimate>,
+    /// Initial state with σ's.
+    pub initial_state: InitialStateEstimate,
+    /// Residual RMS per channel.
+    pub residual_rms: ResidualRms,
+    /// Correlation matrix of the free parameters.
+    pub correlation: Correlation,
+    /// Diagnostics.
+    pub flags: Vec<Flag>,
+    /// Mach range over the stations `[min, max]`.
+    pub mach_range: [f64; 2],
+    /// Reynolds number (diameter) range `[min, max]`.
+    pub reynolds_range: [f64; 2],
+    /// Model α_t range over the stations, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Per-station residuals.
+    pub stations: Vec<StationResidual>,
+    /// Rejected outliers as `station:channel`.
+    pub rejected: Vec<String>,
+    /// The start.
+    pub start: StartInfo,
+    /// Solver history.
+    pub history: Vec<IterationRecord>,
+    /// Body properties used.
+    pub body: BodyProperties,
+    /// Atmosphere used.
+    pub atmosphere: Atmosphere,
+    /// Gravity used, m/s².
+    pub gravity_m_s2: f64,
+    /// Wall time of the fit, s.
+    pub elapsed_s: f64,
+}
+
+impl FitResult {
+    /// The fitted aerodynamic model.
+    pub fn aero_model(&self) -> AeroModel {
+        AeroModel {
+            mach_ref: self.mach_ref,
+            terms: self
+                .coefficients
+                .iter()
+                .map(|c| Term {
+                    coefficient: c.coefficient,
+                    alpha_power: c.alpha_power,
+                    mach_power: c.mach_power,
+                    value: c.value,
+                })
+                .collect(),
+        }
+    }
+
+    /// The flight context (air, body, gravity) of the fit.
+    pub fn flight_context(&self) -> crate::physics::FlightContext {
+        crate::physics::FlightContext::new(&self.body, &self.atmosphere, self.gravity_m_s2)
+    }
+
+    /// The estimate of a term by config key (`Cm.a1`).
+    pub fn term(&self, key: &str) -> Option<&CoefficientEstimate> {
+        self.coefficients.iter().find(|c| c.key == key)
+    }
+}
+
+impl FitResult {
+    /// One line per start candidate, for summaries.
+    pub fn candidates_summary(&self) -> Vec<String> {
+        self.start
+            .candidates
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                format!(
+                    "{} start {}: {}, χ² after staged fit {}",
+                    if i == self.start.winner { "*" } else { " " },
+                    i + 1,
+                    c.label,
+                    c.chi2_stage1
+                        .map(|v| format!("{v:.1}"))
+                        .unwrap_or_else(|| "not run".into())
+                )
+            })
+            .collect()
+    }
+}

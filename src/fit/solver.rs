@@ -1,0 +1,341 @@
+//! Bounded Levenberg–Marquardt, driven through argmin's `Executor`.
+//!
+//! Each step solves the quadratic programme
+//! `min ½ dᵀ(JᵀJ + λD)d + (Jᵀr)ᵀd  s.t.  lb − p ≤ d ≤ ub − p,  A(p + d) ≤ b`
+//! with clarabel (Goulart & Chen, "Clarabel: an interior-point solver for conic programs with
+//! quadratic objectives", arXiv:2405.12762, 2024). `D = diag(JᵀJ)` is Marquardt's scaling
+//! (Marquardt 1963, *J. SIAM* 11(2), 431–441); λ follows Nielsen's gain-ratio update (Madsen,
+//! Nielsen & Tingleff, *Methods for Non-Linear Least Squares Problems*, 2nd ed., 2004, §3.2,
+//! eq. 3.16). The solver knows nothing of ballistics: it sees a [`FitProblem`] as residuals and a
+//! Jacobian.
+
+use super::problem::{FitProblem, Linearisation};
+use super::result::IterationRecord;
+use argmin::core::{
+    Executor, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV,
+};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DMatrix;
+
+/// argmin iteration state of the LM solver.
+pub type LmState = IterState<Vec<f64>, (), (), (), (), f64>;
+
+/// Starting damping λ relative to the Marquardt scaling.
+const LAMBDA_START: f64 = 1e-3;
+/// Damping beyond which no useful step exists: the solver has stalled.
+const LAMBDA_MAX: f64 = 1e16;
+/// Floor of the Marquardt scaling relative to its largest entry (keeps D positive definite when a
+/// parameter has no influence at the current point).
+const SCALE_FLOOR: f64 = 1e-14;
+
+/// How the LM run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LmOutcome {
+    /// χ² change and predicted reduction below tolerance.
+    Converged,
+    /// Iteration limit.
+    MaxIterations,
+    /// λ grew past its limit without an acceptable step.
+    Stalled,
+    /// The model failed at the starting point.
+    SimulationFailed,
+}
+
+/// The bounded LM solver (an argmin [`Solver`]).
+#[derive(Debug, Clone)]
+pub struct BoundedLm {
+    /// Stop when an accepted step lowers χ² by less than this and predicts less.
+    pub chi2_tolerance: f64,
+    lambda: f64,
+    nu: f64,
+    lin: Option<Linearisation>,
+    /// χ² after each iteration.
+    pub history: Vec<IterationRecord>,
+    /// Set when the run ends for a solver reason.
+    pub outcome: Option<LmOutcome>,
+    /// Linearisation at the final point.
+    pub final_lin: Option<Linearisation>,
+}
+
+impl BoundedLm {
+    /// A solver with this χ² tolerance.
+    pub fn new(chi2_tolerance: f64) -> Self {
+        BoundedLm {
+            chi2_tolerance,
+            lambda: LAMBDA_START,
+            nu: 2.0,
+            lin: None,
+            history: vec![],
+            outcome: None,
+            final_lin: None,
+        }
+    }
+}
+
+/// Solve the damped, bounded step QP. Returns `None` when clarabel fails.
+fn qp_step(
+    problem: &FitProblem,
+    p: &[f64],
+    h: &DMatrix<f64>,
+    g: &[f64],
+    lambda: f64,
+    scale: &[f64],
+) -> Option<Vec<f64>> {
+    let n = p.len();
+    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..=j {
+            let mut v = h[(i, j)];
+            if i == j {
+                v += lambda * scale[i];
+            }
+            if v != 0.0 {
+                pi.push(i);
+                pj.push(j);
+                pv.push(v);
+            }
+        }
+    }
+    let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+    let (mut ai, mut aj, mut av, mut b) = (vec![], vec![], vec![], vec![]);
+    let mut row = 0;
+    for (k, prm) in problem.params.iter().enumerate() {
+        if prm.upper.is_finite() {
+            ai.push(row);
+            aj.push(k);
+            av.push(1.0);
+            b.push(prm.upper - p[k]);
+            row += 1;
+        }
+        if prm.lower.is_finite() {
+            ai.push(row);
+            aj.push(k);
+            av.push(-1.0);
+            b.push(p[k] - prm.lower);
+            row += 1;
+        }
+    }
+    for (terms, le) in &problem.constraints {
+        let mut lhs = 0.0;
+        for &(k, w) in terms {
+            ai.push(row);
+            aj.push(k);
+            av.push(w);
+            lhs += w * p[k];
+        }
+        b.push(le - lhs);
+        row += 1;
+    }
+    let am = CscMatrix::new_from_triplets(row, n, ai, aj, av);
+    let cones = if row > 0 {
+        vec![SupportedConeT::NonnegativeConeT(row)]
+    } else {
+        vec![]
+    };
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .ok()?;
+    let mut solver = DefaultSolver::new(&pm, g, &am, &b, &cones, settings).ok()?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let d = solver.solution.x.clone();
+            d.iter().all(|v| v.is_finite()).then_some(d)
+        }
+        _ => None,
+    }
+}
+
+/// Project a point into the bounds (the QP can leave a point a hair outside by its tolerance).
+fn clamp(problem: &FitProblem, p: &mut [f64]) {
+    for (v, prm) in p.iter_mut().zip(&problem.params) {
+        *v = v.clamp(prm.lower, prm.upper);
+    }
+}
+
+impl Solver<FitProblem, LmState> for BoundedLm {
+    fn name(&self) -> &str {
+        "bounded Levenberg–Marquardt (clarabel QP steps)"
+    }
+
+    fn init(
+        &mut self,
+        problem: &mut Problem<FitProblem>,
+        state: LmState,
+    ) -> Result<(LmState, Option<KV>), argmin::core::Error> {
+        let fp = problem
+            .problem
+            .as_ref()
+            .ok_or_else(|| argmin::core::Error::msg("no problem"))?;
+        let mut p = state
+            .get_param()
+            .cloned()
+            .ok_or_else(|| argmin::core::Error::msg("no start"))?;
+        clamp(fp, &mut p);
+        match fp.linearise(&p) {
+            Ok(lin) => {
+                let c = lin.chi2();
+                self.lin = Some(lin);
+                self.history.push(IterationRecord {
+                    iteration: 0,
+                    chi2: c,
+                    lambda: self.lambda,
+                });
+                Ok((state.param(p).cost(c), None))
+            }
+            Err(_) => {
+                self.outcome = Some(LmOutcome::SimulationFailed);
+                Ok((state.param(p).cost(f64::INFINITY), None))
+            }
+        }
+    }
+
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<FitProblem>,
+        state: LmState,
+    ) -> Result<(LmState, Option<KV>), argmin::core::Error> {
+        let fp = problem
+            .problem
+            .as_ref()
+            .ok_or_else(|| argmin::core::Error::msg("no problem"))?;
+        let p = state
+            .get_param()
+            .cloned()
+            .ok_or_else(|| argmin::core::Error::msg("no param"))?;
+        let Some(lin) = self.lin.take() else {
+            return Ok((state, None));
+        };
+        let n = p.len();
+        let chi2 = lin.chi2();
+        let (h, g) = lin.normal_equations(n);
+        let dmax = (0..n).map(|i| h[(i, i)]).fold(0.0, f64::max).max(1e-300);
+        let scale: Vec<f64> = (0..n).map(|i| h[(i, i)].max(SCALE_FLOOR * dmax)).collect();
+        loop {
+            if self.lambda > LAMBDA_MAX {
+                self.outcome = Some(LmOutcome::Stalled);
+                self.final_lin = Some(lin);
+                return Ok((state, None));
+            }
+            let Some(d) = qp_step(fp, &p, &h, &g, self.lambda, &scale) else {
+                self.lambda *= self.nu;
+                self.nu *= 2.0;
+                continue;
+            };
+            // Predicted χ² reduction of the Gauss–Newton model: −(2gᵀd + dᵀHd).
+            let hd = &h * nalgebra::DVector::from_column_slice(&d);
+            let pred = -(2.0 * d.iter().zip(&g).map(|(a, b)| a * b).sum::<f64>()
+                + d.iter().zip(hd.iter()).map(|(a, b)| a * b).sum::<f64>());
+            let mut trial: Vec<f64> = p.iter().zip(&d).map(|(a, b)| a + b).collect();
+            clamp(fp, &mut trial);
+            let trial_lin = fp.linearise(&trial).ok();
+            let new_chi2 = trial_lin
+                .as_ref()
+                .map(|l| l.chi2())
+                .unwrap_or(f64::INFINITY);
+            let actual = chi2 - new_chi2;
+            if new_chi2.is_finite() && actual > 0.0 {
+                let rho = if pred > 0.0 { actual / pred } else { 1.0 };
+                self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                self.nu = 2.0;
+                self.lambda = self.lambda.max(1e-12);
+                let it = state.get_iter() as usize + 1;
+                self.history.push(IterationRecord {
+                    iteration: it,
+                    chi2: new_chi2,
+                    lambda: self.lambda,
+                });
+                if actual < self.chi2_tolerance && pred.abs() < 10.0 * self.chi2_tolerance {
+                    self.outcome = Some(LmOutcome::Converged);
+                }
+                match fp.linearise(&trial) {
+                    Ok(l) => self.lin = Some(l),
+                    Err(_) => {
+                        self.outcome = Some(LmOutcome::SimulationFailed);
+                        return Ok((state, None));
+                    }
+                }
+                if self.outcome.is_some() {
+                    self.final_lin = self.lin.clone();
+                }
+                return Ok((state.param(trial).cost(new_chi2), None));
+            }
+            // A rejected step that the model says is negligible: we are at the minimum.
+            if pred.abs() < self.chi2_tolerance && actual.abs() < 10.0 * self.chi2_tolerance {
+                self.outcome = Some(LmOutcome::Converged);
+                self.final_lin = Some(lin);
+                return Ok((state, None));
+            }
+            self.lambda *= self.nu;
+            self.nu *= 2.0;
+        }
+    }
+
+    fn terminate(&mut self, _state: &LmState) -> TerminationStatus {
+        match self.outcome {
+            Some(LmOutcome::Converged) => {
+                TerminationStatus::Terminated(TerminationReason::SolverConverged)
+            }
+            Some(o) => {
+                TerminationStatus::Terminated(TerminationReason::SolverExit(format!("{o:?}")))
+            }
+            None => TerminationStatus::NotTerminated,
+        }
+    }
+}
+
+/// Result of [`solve`].
+#[derive(Debug, Clone)]
+pub struct LmRun {
+    /// Final parameters.
+    pub p: Vec<f64>,
+    /// How it ended.
+    pub outcome: LmOutcome,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// χ² history.
+    pub history: Vec<IterationRecord>,
+    /// Linearisation at `p` (None if the model failed there).
+    pub lin: Option<Linearisation>,
+}
+
+/// Run bounded LM from `p0` for at most `max_iterations`.
+pub fn solve(
+    problem: &FitProblem,
+    p0: Vec<f64>,
+    max_iterations: usize,
+    chi2_tolerance: f64,
+) -> LmRun {
+    let solver = BoundedLm::new(chi2_tolerance);
+    let res = Executor::new(problem.clone(), solver)
+        .configure(|s| s.param(p0.clone()).max_iters(max_iterations as u64))
+        .timer(false)
+        .run();
+    match res {
+        Ok(r) => {
+            let iterations = r.state.get_iter() as usize;
+            let p = r.state.get_param().cloned().unwrap_or(p0);
+            let s = r.solver;
+            let outcome = s.outcome.unwrap_or(LmOutcome::MaxIterations);
+            let lin = s.final_lin.or(s.lin);
+            LmRun {
+                p,
+                outcome,
+                iterations,
+                history: s.history,
+                lin,
+            }
+        }
+        Err(_) => LmRun {
+            p: p0,
+            outcome: LmOutcome::SimulationFailed,
+            iterations: 0,
+            history: vec![],
+            lin: None,
+        },
+    }
+}

@@ -1,0 +1,465 @@
+//! Automatic start: initial state and linear aerodynamic terms from the data alone.
+//!
+//! 1. **Trajectory**: least-squares polynomials `X(t)` (cubic), `Y(t)`, `Z(t)` (quadratic) give the
+//!    position and velocity at the first station and the deceleration, hence `C_A0 = −2 m Ẍ/(ρ S V²)`.
+//! 2. **Angular motion**: the nose direction relative to the velocity, `ξ = (ψ − χ) + i(θ − γ)`
+//!    (γ climb and χ heading of the velocity from the polynomials), is fitted in distance `s` by the
+//!    linear-theory epicyclic solution with a trim term (Murphy, *Free Flight Motion of Symmetric
+//!    Missiles*, BRL Report 1216, 1963, ch. 4; McCoy, *Modern Exterior Ballistics*, 1999, ch. 10):
+//!    `ξ(s) = K₁e^{(λ₁+iω₁)s} + K₂e^{(λ₂+iω₂)s} + K₃`. A scan over a grid of frequency and damping with
+//!    the K's solved linearly (variable projection, Golub & Pereyra 1973) finds every local minimum:
+//!    on clustered stations several frequencies alias, so each distinct minimum becomes a start
+//!    candidate for the 6-DoF fit, which decides.
+//! 3. **Coefficients** from the modal parameters (per metre of flight, same references):
+//!    `ω₁ω₂ = −M` with `M = ρSD C_mα/(2I_yy)` ⇒ `C_mα = 2 I_yy ω₁ω₂/(ρSD)`;
+//!    `λ₁ + λ₂ = −H` with `H = ρS/(2m)(C_Nα − 2C_A) − ρSD² C_mqs/(4 I_yy)` (the qD/2V convention)
+//!    ⇒ `C_mqs = 4I_yy/(ρSD²) [ρS/(2m)(C_Nα − 2C_A) + λ₁ + λ₂]`; `ω₁ + ω₂ = I_xx p/(I_yy V)`.
+
+use super::config::FitConfig;
+use crate::input::{Channel, Shot};
+use crate::physics::frames::wrap_pi;
+use crate::physics::FlightContext;
+use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
+
+type C64 = Complex<f64>;
+
+/// A start for the 6-DoF fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartPoint {
+    /// Description, e.g. `λ = 24.8 m`.
+    pub label: String,
+    /// Pitch wavelength assumed, m (∞ when no oscillation was fitted).
+    pub wavelength_m: f64,
+    /// Initial state `[x, y, z, vx, vy, vz, φ, θ, ψ, p, q, r]` (SI) at the first station time.
+    pub state: [f64; 12],
+    /// `C_A0`, `C_Nα`, `C_mα`, `C_mqs0` estimates.
+    pub ca0: f64,
+    /// Normal-force slope estimate.
+    pub cna: f64,
+    /// Pitching-moment slope estimate.
+    pub cma: f64,
+    /// Pitch-damping sum estimate.
+    pub cmqs0: f64,
+    /// Residual of the epicyclic fit, rad² (sum of squares).
+    pub epicyclic_ss: f64,
+}
+
+/// Why no start could be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// A channel the start needs has too few values.
+    #[error("channel '{channel}' has {have} measured values; at least {need} are needed")]
+    TooFew {
+        /// Column name.
+        channel: &'static str,
+        /// Values present.
+        have: usize,
+        /// Values needed.
+        need: usize,
+    },
+    /// The stations span no distance or time.
+    #[error("the stations span no time")]
+    NoSpan,
+}
+
+/// Least-squares polynomial of degree `deg` in `t`; coefficients low to high.
+pub fn polyfit(t: &[f64], y: &[f64], deg: usize) -> Option<Vec<f64>> {
+    let n = t.len();
+    let k = deg + 1;
+    if n < k {
+        return None;
+    }
+    // Scale t for conditioning.
+    let ts = t.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300);
+    let a = DMatrix::from_fn(n, k, |i, j| (t[i] / ts).powi(j as i32));
+    let b = DVector::from_column_slice(y);
+    let svd = a.svd(true, true);
+    let x = svd.solve(&b, 1e-12).ok()?;
+    Some((0..k).map(|j| x[j] / ts.powi(j as i32)).collect())
+}
+
+fn polyval(c: &[f64], t: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &v| acc * t + v)
+}
+
+fn polyder(c: &[f64]) -> Vec<f64> {
+    c.iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, &v)| v * i as f64)
+        .collect()
+}
+
+/// Linear solve of the epicyclic amplitudes for fixed modal parameters; returns (K, sum of squares).
+fn epicyclic_linear(
+    s: &[f64],
+    xi: &[C64],
+    l1: f64,
+    w1: f64,
+    l2: f64,
+    w2: f64,
+) -> Option<([C64; 3], f64)> {
+    let mut ata = Matrix3::<C64>::zeros();
+    let mut atb = Vector3::<C64>::zeros();
+    let e1 = C64::new(l1, w1);
+    let e2 = C64::new(l2, w2);
+    for (&si, &x) in s.iter().zip(xi) {
+        let row = [(e1 * si).exp(), (e2 * si).exp(), C64::new(1.0, 0.0)];
+        for a in 0..3 {
+            for b in 0..3 {
+                ata[(a, b)] += row[a].conj() * row[b];
+            }
+            atb[a] += row[a].conj() * x;
+        }
+    }
+    // Tikhonov floor keeps the 3×3 system solvable when two columns coincide (ω → 0).
+    let tr = (ata[(0, 0)].re + ata[(1, 1)].re + ata[(2, 2)].re) * 1e-10;
+    for a in 0..3 {
+        ata[(a, a)] += C64::new(tr, 0.0);
+    }
+    let k = ata.lu().solve(&atb)?;
+    let mut ss = 0.0;
+    for (&si, &x) in s.iter().zip(xi) {
+        let m = k[0] * (e1 * si).exp() + k[1] * (e2 * si).exp() + k[2];
+        ss += (x - m).norm_sqr();
+    }
+    ss.is_finite().then_some(([k[0], k[1], k[2]], ss))
+}
+
+/// Modal frequencies from `(ω, P)`: `ω₁ = ω + P/2`, `ω₂ = −ω + P/2` (symmetric about the
+/// gyroscopic term `P = I_xx p/(I_yy V)`, per metre).
+fn modes(u: &[f64; 4]) -> [f64; 4] {
+    [u[0], u[2] + 0.5 * u[3], u[1], -u[2] + 0.5 * u[3]]
+}
+
+/// Refine `u = (λ₁, λ₂, ω, P)` by Levenberg–Marquardt on the variable-projection residual with
+/// forward differences; `P` is held unless `free_p` (spin fitted). Returns `(λ₁, ω₁, λ₂, ω₂)`.
+/// Holding the modes symmetric about the known spin keeps the refinement from sliding onto an
+/// alias of the sampling (a mode pair that only uniform stations cannot tell apart).
+fn refine_modes(s: &[f64], xi: &[C64], mut th: [f64; 4], free_p: bool) -> [f64; 4] {
+    let resid = |u: &[f64; 4]| -> Option<Vec<f64>> {
+        let m = modes(u);
+        let (k, _) = epicyclic_linear(s, xi, m[0], m[1], m[2], m[3])?;
+        let e1 = C64::new(m[0], m[1]);
+        let e2 = C64::new(m[2], m[3]);
+        let mut r = Vec::with_capacity(2 * s.len());
+        for (&si, &x) in s.iter().zip(xi) {
+            let d = x - (k[0] * (e1 * si).exp() + k[1] * (e2 * si).exp() + k[2]);
+            r.push(d.re);
+            r.push(d.im);
+        }
+        Some(r)
+    };
+    let np = if free_p { 4 } else { 3 };
+    let Some(mut r) = resid(&th) else {
+        return modes(&th);
+    };
+    let mut cost: f64 = r.iter().map(|v| v * v).sum();
+    let mut lambda = 1e-3;
+    let span = s.last().copied().unwrap_or(1.0).max(1e-6);
+    for _ in 0..40 {
+        let h = 1e-6 / span;
+        let mut j = DMatrix::zeros(r.len(), np);
+        for k in 0..np {
+            let mut t2 = th;
+            t2[k] += h;
+            let Some(r2) = resid(&t2) else {
+                return modes(&th);
+            };
+            for i in 0..r.len() {
+                j[(i, k)] = (r2[i] - r[i]) / h;
+            }
+        }
+        let jtj = j.tr_mul(&j);
+        let jtr = j.tr_mul(&DVector::from_column_slice(&r));
+        let mut improved = false;
+        for _ in 0..10 {
+            let mut a = jtj.clone();
+            for k in 0..np {
+                a[(k, k)] += lambda * jtj[(k, k)].max(1e-30);
+            }
+            let Some(d) = a.lu().solve(&(-&jtr)) else {
+                break;
+            };
+            let mut t2 = th;
+            for k in 0..np {
+                t2[k] += d[k];
+            }
+            if let Some(r2) = resid(&t2) {
+                let c2: f64 = r2.iter().map(|v| v * v).sum();
+                if c2 < cost {
+                    let rel = (cost - c2) / cost.max(1e-300);
+                    th = t2;
+                    r = r2;
+                    cost = c2;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = true;
+                    if rel < 1e-12 {
+                        return modes(&th);
+                    }
+                    break;
+                }
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    modes(&th)
+}
+
+/// Build start candidates for a shot (best epicyclic fit first).
+pub fn start_points(
+    shot: &Shot,
+    ctx: &FlightContext,
+    config: &FitConfig,
+) -> Result<Vec<StartPoint>, StartError> {
+    let obs = &shot.observations;
+    let t0 = obs.first().map(|o| o.t_s).ok_or(StartError::NoSpan)?;
+    let series = |c: Channel| -> (Vec<f64>, Vec<f64>) {
+        obs.iter()
+            .filter_map(|o| o.get(c).map(|v| (o.t_s - t0, v)))
+            .unzip()
+    };
+    let need = |c: Channel, n: usize| -> Result<(Vec<f64>, Vec<f64>), StartError> {
+        let (t, v) = series(c);
+        if t.len() < n {
+            return Err(StartError::TooFew {
+                channel: c.column(),
+                have: t.len(),
+                need: n,
+            });
+        }
+        Ok((t, v))
+    };
+    let (tx, xv) = need(Channel::X, 3)?;
+    let (ty, yv) = need(Channel::Y, 2)?;
+    let (tz, zv) = need(Channel::Z, 2)?;
+    let (_, _) = need(Channel::Pitch, 3)?;
+    let (_, _) = need(Channel::Yaw, 3)?;
+    let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
+    if !(span > 0.0) {
+        return Err(StartError::NoSpan);
+    }
+    let px = polyfit(&tx, &xv, (tx.len() - 1).min(3)).ok_or(StartError::NoSpan)?;
+    let py = polyfit(&ty, &yv, (ty.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
+    let pz = polyfit(&tz, &zv, (tz.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
+    let (dx, dy, dz) = (polyder(&px), polyder(&py), polyder(&pz));
+    let ddx = polyder(&dx);
+    let vx0 = polyval(&dx, 0.0);
+    let v0 = [vx0, polyval(&dy, 0.0), polyval(&dz, 0.0)];
+    let speed0 = (v0[0] * v0[0] + v0[1] * v0[1] + v0[2] * v0[2])
+        .sqrt()
+        .max(1e-6);
+    let rho = ctx.density_kg_m3;
+    let (s_ref, d_ref, m) = (ctx.area_m2, ctx.diameter_m, ctx.mass_kg);
+    let iyy = ctx.inertia[1][1];
+    let ixx = ctx.inertia[0][0];
+    // Mean deceleration over the flight (the cubic's second derivative at mid-span).
+    let ax_mid = polyval(&ddx, 0.5 * span);
+    let v_mid = polyval(&dx, 0.5 * span).max(1e-6);
+    let ca0_raw = -2.0 * m * ax_mid / (rho * s_ref * v_mid * v_mid);
+    // Drag from noisy positions can come out ≤ 0 over short ranges; a small positive value keeps the
+    // start physical and the fit frees it anyway.
+    let ca0 = if ca0_raw.is_finite() && ca0_raw > 0.01 {
+        ca0_raw
+    } else {
+        0.1
+    };
+
+    // Angles relative to the velocity, in distance.
+    let mut s = vec![];
+    let mut xi = vec![];
+    for o in obs {
+        let (Some(th), Some(ps)) = (o.get(Channel::Pitch), o.get(Channel::Yaw)) else {
+            continue;
+        };
+        let t = o.t_s - t0;
+        let (vx, vy, vz) = (polyval(&dx, t), polyval(&dy, t), polyval(&dz, t));
+        let gamma = (-vz).atan2((vx * vx + vy * vy).sqrt());
+        let chi = vy.atan2(vx);
+        s.push(polyval(&px, t) - px[0]);
+        xi.push(C64::new(wrap_pi(ps - chi), wrap_pi(th - gamma)));
+    }
+    let gamma0 = (-v0[2]).atan2((v0[0] * v0[0] + v0[1] * v0[1]).sqrt());
+    let chi0 = v0[1].atan2(v0[0]);
+    let gamma_dot = {
+        let az = polyval(&polyder(&dz), 0.0);
+        -az / speed0
+    };
+    let chi_dot = polyval(&polyder(&dy), 0.0) / speed0;
+    let length = s.last().copied().unwrap_or(0.0).max(1e-3);
+
+    // Frequency grid: from a quarter cycle over the range to the Nyquist limit of the closest
+    // station pair, with ten points per 2π/L (the resolution of the range length).
+    let mut min_gap = f64::INFINITY;
+    for w in s.windows(2) {
+        let g = w[1] - w[0];
+        if g > 1e-6 {
+            min_gap = min_gap.min(g);
+        }
+    }
+    if !min_gap.is_finite() {
+        min_gap = length;
+    }
+    let w_min = 0.25 * 2.0 * std::f64::consts::PI / length;
+    let w_max = (std::f64::consts::PI / min_gap).max(2.0 * w_min);
+    let dw = 2.0 * std::f64::consts::PI / length / 10.0;
+    let n_w = (((w_max - w_min) / dw).ceil() as usize).clamp(2, 20_000);
+    // Damping grid: e^{λL} from 1/8 to 8 (amplitude change over the range).
+    let lambdas: Vec<f64> = [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0]
+        .iter()
+        .map(|k: &f64| k / length)
+        .collect();
+    let roll_meas: Vec<(f64, f64)> = obs
+        .iter()
+        .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - t0, v)))
+        .collect();
+    // Roll: measured → linear fit of the unwrapped angle; else the configured or zero value.
+    let (roll0, roll_rate) = if roll_meas.len() >= 2 {
+        let mut unwrapped = vec![roll_meas[0].1];
+        for w in roll_meas.windows(2) {
+            let last = *unwrapped.last().unwrap_or(&0.0);
+            unwrapped.push(last + wrap_pi(w[1].1 - w[0].1));
+        }
+        let tt: Vec<f64> = roll_meas.iter().map(|r| r.0).collect();
+        match polyfit(&tt, &unwrapped, 1) {
+            Some(c) => (wrap_pi(c[0]), c[1]),
+            None => (roll_meas[0].1, 0.0),
+        }
+    } else {
+        (
+            config
+                .initial
+                .get("roll_deg")
+                .map(|v| v.to_radians())
+                .unwrap_or(0.0),
+            config.initial.get("p_rad_s").copied().unwrap_or(0.0),
+        )
+    };
+    // Gyroscopic splitting of the modes per metre, P = I_xx p/(I_yy V) (Murphy 1963, ch. 4).
+    let p_gyro = ixx * roll_rate / (iyy * speed0);
+    let free_p = roll_meas.len() < 2 && config.settings.fit_roll;
+    let mut scan = Vec::with_capacity(n_w);
+    for i in 0..n_w {
+        let w = w_min + i as f64 * (w_max - w_min) / (n_w - 1) as f64;
+        let mut best = (f64::INFINITY, 0.0);
+        for &l in &lambdas {
+            let m = modes(&[l, l, w, p_gyro]);
+            if let Some((_, ss)) = epicyclic_linear(&s, &xi, m[0], m[1], m[2], m[3]) {
+                if ss < best.0 {
+                    best = (ss, l);
+                }
+            }
+        }
+        scan.push((w, best.1, best.0));
+    }
+    // Local minima of the scan, best first, at least a grid resolution apart.
+    let mut minima: Vec<(f64, f64, f64)> = (0..scan.len())
+        .filter(|&i| {
+            let c = scan[i].2;
+            (i == 0 || scan[i - 1].2 >= c)
+                && (i + 1 == scan.len() || scan[i + 1].2 >= c)
+                && c.is_finite()
+        })
+        .map(|i| scan[i])
+        .collect();
+    minima.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let n_cand = config.settings.start_candidates.max(1);
+    let mut out = Vec::new();
+    for &(w, l, _) in minima.iter() {
+        if out.len() >= n_cand {
+            break;
+        }
+        let th = refine_modes(&s, &xi, [l, l, w, p_gyro], free_p);
+        let Some((k, ss)) = epicyclic_linear(&s, &xi, th[0], th[1], th[2], th[3]) else {
+            continue;
+        };
+        let w_eff = 0.5 * (th[1] - th[3]).abs();
+        // A mode pair refined past the Nyquist limit of the closest stations is an alias.
+        if w_eff > 1.05 * w_max {
+            continue;
+        }
+        if out.iter().any(|p: &StartPoint| {
+            let w2 = 2.0 * std::f64::consts::PI / p.wavelength_m;
+            (w2 - w_eff).abs() < 0.5 * dw
+        }) {
+            continue;
+        }
+        let e1 = C64::new(th[0], th[1]);
+        let e2 = C64::new(th[2], th[3]);
+        let xi0 = k[0] + k[1] + k[2];
+        let dxi0 = k[0] * e1 + k[1] * e2;
+        let (alpha0, b0) = (xi0.im, xi0.re);
+        let pitch0 = alpha0 + gamma0;
+        let yaw0 = b0 + chi0;
+        let theta_dot = dxi0.im * speed0 + gamma_dot;
+        let psi_dot = dxi0.re * speed0 + chi_dot;
+        let (sph, cph) = roll0.sin_cos();
+        // Roll measured: p from the Euler-rate relation; else p is the held (or configured) spin.
+        let p_body = if roll_meas.len() >= 2 {
+            roll_rate - psi_dot * pitch0.sin()
+        } else {
+            roll_rate
+        };
+        let q_body = theta_dot * cph + psi_dot * pitch0.cos() * sph;
+        let r_body = -theta_dot * sph + psi_dot * pitch0.cos() * cph;
+        let cma = 2.0 * iyy * th[1] * th[3] / (rho * s_ref * d_ref);
+        let cna = 0.0;
+        let cmqs0 = 4.0 * iyy / (rho * s_ref * d_ref * d_ref)
+            * (rho * s_ref / (2.0 * m) * (cna - 2.0 * ca0) + th[0] + th[2]);
+        let wavelength_m = 2.0 * std::f64::consts::PI / w_eff.max(1e-12);
+        out.push(StartPoint {
+            label: format!("pitch wavelength {wavelength_m:.2} m"),
+            wavelength_m,
+            state: [
+                px[0],
+                polyval(&py, 0.0),
+                polyval(&pz, 0.0),
+                v0[0],
+                v0[1],
+                v0[2],
+                roll0,
+                pitch0,
+                yaw0,
+                p_body,
+                q_body,
+                r_body,
+            ],
+            ca0,
+            cna,
+            cma: if cma.is_finite() { cma } else { 0.0 },
+            cmqs0: if cmqs0.is_finite() { cmqs0 } else { 0.0 },
+            epicyclic_ss: ss,
+        });
+    }
+    if out.is_empty() {
+        // No oscillation could be fitted: start from the trajectory alone at zero incidence.
+        let b0 = xi.first().copied().unwrap_or_default();
+        out.push(StartPoint {
+            label: "no oscillation fitted; angles from the first station".into(),
+            wavelength_m: f64::INFINITY,
+            state: [
+                px[0],
+                polyval(&py, 0.0),
+                polyval(&pz, 0.0),
+                v0[0],
+                v0[1],
+                v0[2],
+                0.0,
+                b0.im + gamma0,
+                b0.re + chi0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            ca0,
+            cna: 0.0,
+            cma: 0.0,
+            cmqs0: 0.0,
+            epicyclic_ss: f64::INFINITY,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,168 @@
+//! Uncertainty of the estimates from the information matrix `JᵀWJ` of the weighted residuals.
+//!
+//! Covariance `(JᵀWJ)⁻¹` is the Cramér–Rao bound at the stated measurement σ's; scaled by the
+//! reduced χ² `s² = χ²/(N − n)` it is the usual least-squares estimate (Bard, *Nonlinear Parameter
+//! Estimation*, 1974, §7-5; Seber & Wild, *Nonlinear Regression*, 1989, §5.1). The inverse is taken
+//! in the diagonally scaled (correlation) form by symmetric eigen-decomposition, so that a
+//! near-singular direction is seen, named and left out (pseudo-inverse) instead of poisoning all σ's.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+
+/// Smallest eigenvalue of the scaled information matrix, relative to the largest, treated as
+/// non-zero. Below it the direction is undetermined by the data (1e-12 ≈ 1e4 × f64 precision on
+/// a matrix of squares).
+pub const SINGULAR_RATIO: f64 = 1e-12;
+
+/// A covariance over a subset of the parameters.
+#[derive(Debug, Clone)]
+pub struct Covariance {
+    /// Parameter indices (into the problem's parameter list) covered, in order.
+    pub index: Vec<usize>,
+    /// Covariance at the stated σ's (Cramér–Rao bound).
+    pub crb: DMatrix<f64>,
+    /// Covariance scaled by the reduced χ².
+    pub scaled: DMatrix<f64>,
+    /// Condition number of the scaled information matrix.
+    pub condition: f64,
+    /// Whether some direction is undetermined.
+    pub singular: bool,
+    /// The weakest direction: `(parameter index, component)` of the eigenvector of the smallest
+    /// eigenvalue, largest components first.
+    pub weakest: Vec<(usize, f64)>,
+}
+
+impl Covariance {
+    /// Correlation matrix.
+    pub fn correlation(&self) -> DMatrix<f64> {
+        let n = self.index.len();
+        DMatrix::from_fn(n, n, |i, j| {
+            let d = (self.crb[(i, i)] * self.crb[(j, j)]).sqrt();
+            if d > 0.0 {
+                self.crb[(i, j)] / d
+            } else {
+                0.0
+            }
+        })
+    }
+}
+
+/// Covariance of the parameters `index` from the full information matrix `h` (= JᵀJ of the
+/// σ-weighted residuals) with reduced χ² `s2`.
+pub fn covariance(h: &DMatrix<f64>, index: &[usize], s2: f64) -> Covariance {
+    let n = index.len();
+    let sub = DMatrix::from_fn(n, n, |i, j| h[(index[i], index[j])]);
+    let d: Vec<f64> = (0..n).map(|i| sub[(i, i)].max(0.0).sqrt()).collect();
+    let scaled_h = DMatrix::from_fn(n, n, |i, j| {
+        if d[i] > 0.0 && d[j] > 0.0 {
+            sub[(i, j)] / (d[i] * d[j])
+        } else if i == j {
+            0.0
+        } else {
+            0.0
+        }
+    });
+    let eig = SymmetricEigen::new(scaled_h);
+    let (mut emax, mut emin, mut imin) = (0.0f64, f64::INFINITY, 0);
+    for (k, &e) in eig.eigenvalues.iter().enumerate() {
+        emax = emax.max(e);
+        if e < emin {
+            emin = e;
+            imin = k;
+        }
+    }
+    let thresh = SINGULAR_RATIO * emax;
+    let mut inv = DMatrix::zeros(n, n);
+    for (k, &e) in eig.eigenvalues.iter().enumerate() {
+        if e > thresh {
+            let v = eig.eigenvectors.column(k);
+            inv += (v * v.transpose()) / e;
+        }
+    }
+    let crb = DMatrix::from_fn(n, n, |i, j| {
+        if d[i] > 0.0 && d[j] > 0.0 {
+            inv[(i, j)] / (d[i] * d[j])
+        } else {
+            0.0
+        }
+    });
+    let mut weakest: Vec<(usize, f64)> = if n > 0 {
+        eig.eigenvectors
+            .column(imin)
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| (index[i], v))
+            .collect()
+    } else {
+        vec![]
+    };
+    weakest.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+    let singular = n > 0 && (emin <= thresh || d.iter().any(|&v| v == 0.0));
+    let scaled = &crb * s2;
+    Covariance {
+        index: index.to_vec(),
+        crb,
+        scaled,
+        condition: if emin > 0.0 {
+            emax / emin
+        } else {
+            f64::INFINITY
+        },
+        singular,
+        weakest,
+    }
+}
+
+/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
+/// expansion, Abramowitz & Stegun 26.7.5; error < 1e-3 for dof ≥ 3, exact limit 1.95996 as dof → ∞).
+pub fn t_quantile_975(dof: usize) -> f64 {
+    let z: f64 = 1.959_963_984_540_054;
+    match dof {
+        0 => f64::INFINITY,
+        1 => 12.706,
+        2 => 4.303,
+        _ => {
+            let n = dof as f64;
+            let z3 = z.powi(3);
+            let z5 = z.powi(5);
+            let z7 = z.powi(7);
+            z + (z3 + z) / (4.0 * n)
+                + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n)
+                + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n.powi(3))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn t_quantiles() {
+        // Tables: t(0.975; 5) = 2.571, 10 → 2.228, 30 → 2.042, 100 → 1.984.
+        for (n, t) in [(5, 2.571), (10, 2.228), (30, 2.042), (100, 1.984)] {
+            assert!(
+                (t_quantile_975(n) - t).abs() < 2e-3,
+                "{n}: {}",
+                t_quantile_975(n)
+            );
+        }
+    }
+
+    #[test]
+    fn inverse_of_well_posed_matrix() {
+        let h = DMatrix::from_row_slice(2, 2, &[4.0, 1.0, 1.0, 3.0]);
+        let c = covariance(&h, &[0, 1], 1.0);
+        let inv = h.try_inverse().unwrap();
+        assert!((c.crb - inv).abs().max() < 1e-14);
+        assert!(!c.singular);
+    }
+
+    #[test]
+    fn singular_direction_is_named() {
+        let h = DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 2.0]);
+        let c = covariance(&h, &[0, 1, 2], 1.0);
+        assert!(c.singular);
+        let top: Vec<usize> = c.weakest.iter().take(2).map(|w| w.0).collect();
+        assert!(top.contains(&0) && top.contains(&1));
+    }
+}

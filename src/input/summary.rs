@@ -1,0 +1,279 @@
+//! The text summary of a loaded shot printed by `rangefit check`.
+//!
+//! The speed comes from least-squares fits of the measured `x(t)`: a straight line over all rows
+//! (mean speed) and over each half (the change between halves shows the deceleration), and, with
+//! three or more rows, a parabola `x = a + bτ + cτ²` (τ = t − mean t) whose slope `b + 2cτ` gives
+//! the speed at the first and last station. Mach is `V/a` and the Reynolds number `ρVD/μ` is based
+//! on the model diameter, with the shot's air (conventions.md §2).
+
+use super::{Channel, Shot};
+use std::fmt::Write as _;
+
+/// A short multi-line summary of a shot: ids and files, stations used and missing, missing cells per
+/// channel, time span, speed (mean, per half, start and end), Mach and Reynolds number, warnings.
+/// Quantities that need more rows than the shot has are printed as `n/a`.
+pub fn check_summary(shot: &Shot) -> String {
+    let mut s = String::new();
+    // Writing to a String cannot fail; the results are ignored on purpose.
+    let _ = write_summary(&mut s, shot);
+    s
+}
+
+fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
+    let f = &shot.facility;
+    writeln!(
+        s,
+        "shot {} ({}), table {}",
+        shot.id,
+        shot.path.display(),
+        shot.table_path.display()
+    )?;
+    writeln!(
+        s,
+        "facility {}: {} stations ({})",
+        f.name,
+        f.stations.len(),
+        f.path.display()
+    )?;
+
+    let known = shot
+        .observations
+        .iter()
+        .filter(|o| f.station(&o.station).is_some())
+        .count();
+    let unused: Vec<&str> = f
+        .stations
+        .iter()
+        .filter(|st| !shot.observations.iter().any(|o| o.station == st.id))
+        .map(|st| st.id.as_str())
+        .collect();
+    writeln!(
+        s,
+        "rows: {} ({} at stations of the facility); facility stations without a row: {}",
+        shot.observations.len(),
+        known,
+        if unused.is_empty() {
+            "none".to_string()
+        } else {
+            unused.join(", ")
+        }
+    )?;
+
+    let n = shot.observations.len();
+    let missing: Vec<String> = Channel::ALL
+        .iter()
+        .map(|&c| {
+            let m = n - shot.count(c);
+            if m == n && n > 0 {
+                format!("{} {m} (not measured)", c.column())
+            } else {
+                format!("{} {m}", c.column())
+            }
+        })
+        .collect();
+    writeln!(s, "missing cells: {}", missing.join(", "))?;
+
+    match (shot.observations.first(), shot.observations.last()) {
+        (Some(a), Some(b)) => writeln!(
+            s,
+            "time: {} s to {} s, duration {} s",
+            a.t_s,
+            b.t_s,
+            sig6(b.t_s - a.t_s)
+        )?,
+        _ => writeln!(s, "time: n/a (no rows)")?,
+    }
+
+    let pts: Vec<(f64, f64)> = shot
+        .observations
+        .iter()
+        .filter_map(|o| o.get(Channel::X).map(|x| (o.t_s, x)))
+        .collect();
+    let half = pts.len() / 2;
+    let v_mean = line_slope(&pts);
+    let v_first = pts.get(..half).and_then(line_slope);
+    let v_last = pts.get(half..).and_then(line_slope);
+    let quad = quadratic_speeds(&pts);
+    let (v_start, v_end, decel) = match quad {
+        Some((a, b, d)) => (Some(a), Some(b), Some(d)),
+        None => (None, None, None),
+    };
+    writeln!(
+        s,
+        "speed from x(t), line fit: mean {}; first half {}, last half {}",
+        fmt(v_mean, 1, " m/s"),
+        fmt(v_first, 1, " m/s"),
+        fmt(v_last, 1, " m/s")
+    )?;
+    writeln!(
+        s,
+        "speed from x(t), quadratic fit (approximate): start {}, end {}, deceleration {}",
+        fmt(v_start, 1, " m/s"),
+        fmt(v_end, 1, " m/s"),
+        fmt(decel, 1, " m/s²")
+    )?;
+
+    let air = shot.atmosphere.properties();
+    let mach = |v: Option<f64>| v.map(|v| v / air.speed_of_sound_m_s);
+    let reynolds = |v: Option<f64>| {
+        v.map(|v| air.density_kg_m3 * v * shot.body.diameter_m / air.viscosity_pa_s)
+    };
+    writeln!(
+        s,
+        "air: {} Pa, {} K, ρ = {:.4} kg/m³, a = {:.2} m/s, μ = {:.4e} Pa s",
+        shot.atmosphere.pressure_pa,
+        shot.atmosphere.temperature_k,
+        air.density_kg_m3,
+        air.speed_of_sound_m_s,
+        air.viscosity_pa_s
+    )?;
+    writeln!(
+        s,
+        "Mach: mean {}, start {}, end {}",
+        fmt(mach(v_mean), 3, ""),
+        fmt(mach(v_start), 3, ""),
+        fmt(mach(v_end), 3, "")
+    )?;
+    writeln!(
+        s,
+        "Reynolds number (diameter {} m): mean {}, start {}, end {}",
+        shot.body.diameter_m,
+        fmt_e(reynolds(v_mean)),
+        fmt_e(reynolds(v_start)),
+        fmt_e(reynolds(v_end))
+    )?;
+
+    if shot.warnings.is_empty() {
+        writeln!(s, "warnings: none")?;
+    } else {
+        writeln!(s, "warnings: {}", shot.warnings.len())?;
+        for w in &shot.warnings {
+            writeln!(s, "  {w}")?;
+        }
+    }
+    Ok(())
+}
+
+/// `v` with `decimals` decimals and its unit, or `n/a`.
+fn fmt(v: Option<f64>, decimals: usize, unit: &str) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.decimals$}{unit}"),
+        _ => "n/a".to_string(),
+    }
+}
+
+/// `v` to six significant digits, trailing zeros dropped.
+fn sig6(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let magnitude = v.abs().log10().floor();
+    let decimals = if magnitude >= 5.0 {
+        0
+    } else {
+        (5.0 - magnitude) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+fn fmt_e(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.3e}"),
+        _ => "n/a".to_string(),
+    }
+}
+
+/// Slope of the least-squares line through `(t, x)`; `None` with fewer than two distinct times.
+fn line_slope(pts: &[(f64, f64)]) -> Option<f64> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let tm = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let xm = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let stt: f64 = pts.iter().map(|p| (p.0 - tm).powi(2)).sum();
+    let stx: f64 = pts.iter().map(|p| (p.0 - tm) * (p.1 - xm)).sum();
+    (stt > 0.0).then(|| stx / stt).filter(|v| v.is_finite())
+}
+
+/// Speeds at the first and last point, and the deceleration, from the least-squares parabola
+/// through `(t, x)`; `None` with fewer than three points or a singular fit.
+fn quadratic_speeds(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let (t0, t1) = (pts.first()?.0, pts.last()?.0);
+    let n = pts.len() as f64;
+    let tm = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    // Scale τ to order one so the normal equations are well conditioned.
+    let scale = pts.iter().map(|p| (p.0 - tm).abs()).fold(0.0, f64::max);
+    if scale <= 0.0 || !scale.is_finite() {
+        return None;
+    }
+    let mut m = [[0.0; 3]; 3];
+    let mut r = [0.0; 3];
+    for &(t, x) in pts {
+        let u = (t - tm) / scale;
+        let basis = [1.0, u, u * u];
+        for i in 0..3 {
+            r[i] += basis[i] * x;
+            for j in 0..3 {
+                m[i][j] += basis[i] * basis[j];
+            }
+        }
+    }
+    let [_, b, c] = solve3(m, r)?;
+    // x = a + b u + c u², u = (t − tm)/scale ⇒ dx/dt = (b + 2 c u)/scale.
+    let speed = |t: f64| (b + 2.0 * c * (t - tm) / scale) / scale;
+    let decel = -2.0 * c / (scale * scale);
+    let out = (speed(t0), speed(t1), decel);
+    (out.0.is_finite() && out.1.is_finite() && out.2.is_finite()).then_some(out)
+}
+
+/// Solve a 3×3 linear system by Cramer's rule; `None` if singular.
+fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |a: &[[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(&m);
+    if d.abs() <= 1e-12 || !d.is_finite() {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut a = m;
+        for (row, &rv) in a.iter_mut().zip(r.iter()) {
+            row[k] = rv;
+        }
+        *o = det(&a) / d;
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fits_recover_a_decelerating_flight() {
+        // x = 1000 t − 250 t² ⇒ V(0) = 1000, V(0.4) = 800, deceleration 500 m/s².
+        let pts: Vec<(f64, f64)> = (0..=8)
+            .map(|i| 0.05 * f64::from(i))
+            .map(|t| (t, 1000.0 * t - 250.0 * t * t))
+            .collect();
+        let (v0, v1, d) = quadratic_speeds(&pts).unwrap();
+        assert!(
+            (v0 - 1000.0).abs() < 1e-6 && (v1 - 800.0).abs() < 1e-6 && (d - 500.0).abs() < 1e-6
+        );
+        assert!((line_slope(&pts).unwrap() - 900.0).abs() < 1e-6);
+        assert_eq!(line_slope(&pts[..1]), None);
+        assert_eq!(quadratic_speeds(&pts[..2]), None);
+    }
+}

@@ -1,0 +1,442 @@
+//! Text pages as SVG: a small page builder, a flowing document that breaks pages and repeats table
+//! headers, and number formatting.
+//!
+//! Every table cell is placed at its own x (`text-anchor` start or end): SVG collapses runs of
+//! spaces, so padding with spaces cannot align columns (shared/stack.md, "Plots and PDF").
+//! Page canvases are [`PAGE_W`] × [`PAGE_H`] user units, the A4 aspect; [`super::pdf`] maps each
+//! onto an A4 page (1 unit ≈ 0.595 pt).
+
+use super::style::{self, FONT_FAMILY};
+use plotters::style::RGBColor;
+use std::fmt::Write as _;
+
+/// Page canvas width, SVG user units.
+pub const PAGE_W: f64 = 1000.0;
+/// Page canvas height (A4 aspect √2), SVG user units.
+pub const PAGE_H: f64 = 1414.0;
+/// Left and right margin.
+pub const MARGIN_X: f64 = 60.0;
+/// Top of the text block (below the running header).
+pub const TOP: f64 = 90.0;
+/// Bottom of the text block (above the footer).
+pub const BOTTOM: f64 = PAGE_H - 80.0;
+
+/// Body text size, units (≈ 10 pt).
+pub const BODY: f64 = 17.0;
+/// Table text size, units (≈ 8.9 pt).
+pub const SMALL: f64 = 15.0;
+/// Section heading size.
+pub const HEADING: f64 = 25.0;
+/// Document title size.
+pub const TITLE: f64 = 34.0;
+
+/// Horizontal alignment of a text item.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Align {
+    /// Start at x.
+    Left,
+    /// End at x (numbers).
+    Right,
+    /// Centred on x.
+    Centre,
+}
+
+/// Escape text for SVG.
+pub fn escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            _ => o.push(c),
+        }
+    }
+    o
+}
+
+fn rgb(c: RGBColor) -> String {
+    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+}
+
+/// SVG elements of a text at baseline `(x, y)`.
+pub fn text_element(x: f64, y: f64, px: f64, bold: bool, align: Align, c: RGBColor, s: &str) -> String {
+    let anchor = match align {
+        Align::Left => "start",
+        Align::Right => "end",
+        Align::Centre => "middle",
+    };
+    format!(
+        "<text x=\"{x:.1}\" y=\"{y:.1}\" font-family=\"{FONT_FAMILY}\" font-size=\"{px}\"{} \
+         text-anchor=\"{anchor}\" fill=\"{}\">{}</text>\n",
+        if bold { " font-weight=\"bold\"" } else { "" },
+        rgb(c),
+        escape(s)
+    )
+}
+
+/// One SVG page under construction.
+#[derive(Debug, Clone, Default)]
+pub struct SvgPage {
+    body: String,
+}
+
+impl SvgPage {
+    /// A text item at baseline `(x, y)`.
+    pub fn text(&mut self, x: f64, y: f64, px: f64, bold: bool, align: Align, s: &str) {
+        self.body
+            .push_str(&text_element(x, y, px, bold, align, style::INK, s));
+    }
+
+    /// Muted text.
+    pub fn muted(&mut self, x: f64, y: f64, px: f64, align: Align, s: &str) {
+        self.body
+            .push_str(&text_element(x, y, px, false, align, style::MUTED, s));
+    }
+
+    /// A horizontal rule.
+    pub fn rule(&mut self, x0: f64, x1: f64, y: f64, c: RGBColor, width: f64) {
+        let _ = writeln!(
+            self.body,
+            "<line x1=\"{x0:.1}\" y1=\"{y:.1}\" x2=\"{x1:.1}\" y2=\"{y:.1}\" stroke=\"{}\" stroke-width=\"{width}\"/>",
+            rgb(c)
+        );
+    }
+
+    /// A filled rectangle.
+    pub fn rect(&mut self, x: f64, y: f64, w: f64, h: f64, c: RGBColor) {
+        let _ = writeln!(
+            self.body,
+            "<rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{}\"/>",
+            rgb(c)
+        );
+    }
+
+    /// The complete SVG document.
+    pub fn finish(self) -> String {
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{PAGE_W}\" height=\"{PAGE_H}\" \
+             viewBox=\"0 0 {PAGE_W} {PAGE_H}\">\n<rect x=\"0\" y=\"0\" width=\"{PAGE_W}\" \
+             height=\"{PAGE_H}\" fill=\"#ffffff\"/>\n{}</svg>\n",
+            self.body
+        )
+    }
+}
+
+/// Break text into lines of at most `max_chars` characters at spaces.
+pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > max_chars {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
+/// Characters of DejaVu Sans at `px` that fit in `width` units (average advance ≈ 0.56 em).
+pub fn chars_fitting(width: f64, px: f64) -> usize {
+    (width / (0.56 * px)).floor().max(10.0) as usize
+}
+
+/// A table column: header, x of its anchor, alignment.
+#[derive(Debug, Clone)]
+pub struct Column {
+    /// Header text.
+    pub header: String,
+    /// x of the anchor, units.
+    pub x: f64,
+    /// Alignment of header and cells.
+    pub align: Align,
+}
+
+impl Column {
+    /// A column.
+    pub fn new(header: &str, x: f64, align: Align) -> Self {
+        Column {
+            header: header.to_string(),
+            x,
+            align,
+        }
+    }
+}
+
+/// A document of flowing text pages, plus pages made elsewhere (figures).
+#[derive(Debug, Clone)]
+pub struct Document {
+    header: String,
+    pages: Vec<String>,
+    page: Option<SvgPage>,
+    y: f64,
+}
+
+impl Document {
+    /// A document whose pages carry `header` (left) in their running header.
+    pub fn new(header: &str) -> Self {
+        Document {
+            header: header.to_string(),
+            pages: Vec::new(),
+            page: None,
+            y: TOP,
+        }
+    }
+
+    fn current(&mut self) -> &mut SvgPage {
+        if self.page.is_none() {
+            self.page = Some(SvgPage::default());
+            self.y = TOP;
+        }
+        self.page.as_mut().expect("a page")
+    }
+
+    /// End the current text page (if it has content).
+    pub fn break_page(&mut self) {
+        if let Some(p) = self.page.take() {
+            self.pages.push(p.finish());
+        }
+        self.y = TOP;
+    }
+
+    /// Start a new page unless `h` more units fit on the current one.
+    pub fn ensure(&mut self, h: f64) {
+        if self.page.is_some() && self.y + h > BOTTOM {
+            self.break_page();
+        }
+        self.current();
+    }
+
+    /// Vertical space.
+    pub fn space(&mut self, h: f64) {
+        self.y += h;
+    }
+
+    /// The document title.
+    pub fn title(&mut self, s: &str) {
+        self.ensure(TITLE * 2.0);
+        let y = self.y + TITLE;
+        self.current().text(MARGIN_X, y, TITLE, true, Align::Left, s);
+        self.y = y + 0.6 * TITLE;
+    }
+
+    /// A section heading with a rule under it.
+    pub fn heading(&mut self, s: &str) {
+        self.ensure(HEADING * 3.0);
+        let y = self.y + HEADING * 1.4;
+        let p = self.current();
+        p.text(MARGIN_X, y, HEADING, true, Align::Left, s);
+        p.rule(MARGIN_X, PAGE_W - MARGIN_X, y + 8.0, style::GRID_BOLD, 1.5);
+        self.y = y + 8.0 + 0.9 * BODY;
+    }
+
+    /// A wrapped paragraph.
+    pub fn paragraph(&mut self, s: &str, px: f64, muted: bool) {
+        let max = chars_fitting(PAGE_W - 2.0 * MARGIN_X, px);
+        for line in wrap(s, max) {
+            self.ensure(px * 1.45);
+            let y = self.y + px * 1.2;
+            let p = self.current();
+            if muted {
+                p.muted(MARGIN_X, y, px, Align::Left, &line);
+            } else {
+                p.text(MARGIN_X, y, px, false, Align::Left, &line);
+            }
+            self.y += px * 1.45;
+        }
+    }
+
+    /// Key–value lines: key at the margin, value (wrapped) at `value_x`.
+    pub fn key_values(&mut self, rows: &[(String, String)], value_x: f64) {
+        let max = chars_fitting(PAGE_W - MARGIN_X - value_x, BODY);
+        for (k, v) in rows {
+            let lines = wrap(v, max);
+            let n = lines.len().max(1);
+            self.ensure(BODY * 1.5 * n as f64);
+            let y0 = self.y + BODY * 1.2;
+            let p = self.current();
+            p.muted(MARGIN_X, y0, BODY, Align::Left, k);
+            for (i, l) in lines.iter().enumerate() {
+                p.text(value_x, y0 + i as f64 * BODY * 1.35, BODY, false, Align::Left, l);
+            }
+            self.y += BODY * 1.5 + (n - 1) as f64 * BODY * 1.35;
+        }
+    }
+
+    /// A table; the header is repeated on each page it spans. Rows alternate a light tint.
+    pub fn table(&mut self, cols: &[Column], rows: &[Vec<String>], px: f64) {
+        let row_h = px * 1.55;
+        let header = |doc: &mut Document| {
+            let y = doc.y + px * 1.2;
+            let p = doc.current();
+            for c in cols {
+                p.text(c.x, y, px, true, c.align, &c.header);
+            }
+            p.rule(MARGIN_X, PAGE_W - MARGIN_X, y + px * 0.45, style::INK, 1.0);
+            doc.y += row_h + px * 0.2;
+        };
+        self.ensure(row_h * 3.0);
+        header(self);
+        for (i, r) in rows.iter().enumerate() {
+            if self.y + row_h > BOTTOM {
+                self.break_page();
+                self.current();
+                header(self);
+            }
+            let y = self.y + px * 1.15;
+            let top = self.y;
+            let p = self.current();
+            if i % 2 == 1 {
+                p.rect(
+                    MARGIN_X,
+                    top + 0.5,
+                    PAGE_W - 2.0 * MARGIN_X,
+                    row_h - 1.0,
+                    RGBColor(245, 245, 245),
+                );
+            }
+            for (c, cell) in cols.iter().zip(r) {
+                p.text(c.x, y, px, false, c.align, cell);
+            }
+            self.y += row_h;
+        }
+        let y = self.y + 2.0;
+        self.current()
+            .rule(MARGIN_X, PAGE_W - MARGIN_X, y, style::INK, 1.0);
+        self.y += px * 0.8;
+    }
+
+    /// Append a finished page (e.g. a figure page), after ending the current text page.
+    pub fn push_page(&mut self, svg: String) {
+        self.break_page();
+        self.pages.push(svg);
+    }
+
+    /// The pages, each with the running header and a "page k of n" footer.
+    pub fn finish(mut self, right_header: &str) -> Vec<String> {
+        self.break_page();
+        let n = self.pages.len();
+        self.pages
+            .into_iter()
+            .enumerate()
+            .map(|(i, svg)| {
+                let mut extra = String::new();
+                extra.push_str(&text_element(
+                    MARGIN_X,
+                    50.0,
+                    SMALL,
+                    false,
+                    Align::Left,
+                    style::MUTED,
+                    &self.header,
+                ));
+                extra.push_str(&text_element(
+                    PAGE_W - MARGIN_X,
+                    50.0,
+                    SMALL,
+                    false,
+                    Align::Right,
+                    style::MUTED,
+                    right_header,
+                ));
+                extra.push_str(&format!(
+                    "<line x1=\"{MARGIN_X}\" y1=\"60\" x2=\"{}\" y2=\"60\" stroke=\"#d6d6d6\" stroke-width=\"1\"/>\n",
+                    PAGE_W - MARGIN_X
+                ));
+                extra.push_str(&text_element(
+                    PAGE_W / 2.0,
+                    PAGE_H - 40.0,
+                    SMALL,
+                    false,
+                    Align::Centre,
+                    style::MUTED,
+                    &format!("page {} of {n}", i + 1),
+                ));
+                match svg.rfind("</svg>") {
+                    Some(k) => format!("{}{}{}", &svg[..k], extra, &svg[k..]),
+                    None => svg,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Format a value with its 1σ: σ to two significant digits, the value to the same decimal place;
+/// without σ, six significant digits. Scientific notation below 1e-4 and from 1e5 in magnitude.
+/// ASCII minus, so the numbers copy into other tools.
+pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
+    if !value.is_finite() {
+        return (format!("{value}"), sigma.map_or(String::new(), |s| format!("{s}")));
+    }
+    let sci = |v: f64| v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5);
+    match sigma {
+        Some(s) if s.is_finite() && s > 0.0 => {
+            let ms = s.log10().floor() as i32;
+            if sci(value) || sci(s) {
+                // Mantissa digits of the value so that σ keeps two significant digits.
+                let mv = if value == 0.0 { ms } else { value.abs().log10().floor() as i32 };
+                let digits = (mv - ms + 1).clamp(1, 12) as usize;
+                (format!("{value:.digits$e}"), format!("{s:.1e}"))
+            } else {
+                let decimals = (1 - ms).max(0) as usize;
+                (format!("{value:.decimals$}"), format!("{s:.decimals$}"))
+            }
+        }
+        _ => (format_number(value), String::new()),
+    }
+}
+
+/// Six significant digits (scientific below 1e-4 and from 1e5 in magnitude), trailing zeros kept
+/// off.
+pub fn format_number(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5) {
+        return format!("{v:.5e}");
+    }
+    let mag = if v == 0.0 { 0 } else { v.abs().log10().floor() as i32 };
+    let decimals = (5 - mag).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimates_round_to_sigma() {
+        assert_eq!(
+            format_estimate(-0.120134, Some(0.00123)),
+            ("-0.1201".to_string(), "0.0012".to_string())
+        );
+        assert_eq!(
+            format_estimate(-8.03, Some(0.31)),
+            ("-8.03".to_string(), "0.31".to_string())
+        );
+        assert_eq!(
+            format_estimate(1.5, None),
+            ("1.5".to_string(), String::new())
+        );
+        let (v, s) = format_estimate(2.1e-6, Some(3.3e-8));
+        assert_eq!((v.as_str(), s.as_str()), ("2.100e-6", "3.3e-8"));
+    }
+
+    #[test]
+    fn wrapping_keeps_words() {
+        assert_eq!(wrap("aa bb cc", 5), vec!["aa bb", "cc"]);
+        assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+    }
+}

@@ -1,0 +1,489 @@
+//! The shot report: every figure and the PDF are written, figures are not blank, the PDF has the
+//! expected pages and its text holds the term names and values, pages are opaque (no PDF
+//! transparency groups), and `rangefit report` finds the shot of a result.
+//!
+//! The fit result is built from the truth of the reference shot REF-CAP-01 (the true model,
+//! propagated to the first station; made-up σ's and correlations; residuals against the real
+//! noisy measurements, with one flagged and one rejected channel) so that the report is tested
+//! apart from the fitter, quickly and deterministically.
+//!
+//! The PDF text check needs `pdftotext` (poppler-utils); without it that assertion is skipped with
+//! a note.
+
+use rangefit::fit::result::{
+    CoefficientEstimate, Correlation, Flag, InitialStateEstimate, ResidualRms, StartInfo,
+    StateEstimate, StationResidual,
+};
+use rangefit::fit::{FitResult, FitStatus};
+use rangefit::input::{load_shot, Channel, Shot};
+use rangefit::physics::eom::flow_angles;
+use rangefit::physics::frames::{euler_from_quat, wrap_pi};
+use rangefit::report::pages::format_estimate;
+use rangefit::report::{pdf, write_shot_report, Figure, ReportData};
+use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
+use rangefit::simulate::{propagate, IntegratorSettings};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-shots")
+}
+
+#[derive(Deserialize)]
+struct Case {
+    aero: AeroTermsFile,
+    mach_ref: f64,
+    initial: InitialStateFile,
+}
+#[derive(Deserialize)]
+struct Truth {
+    case: Case,
+}
+
+/// The state names of a fit result, in order.
+const STATE_NAMES: [&str; 12] = [
+    "x_m",
+    "y_m",
+    "z_m",
+    "vx_m_s",
+    "vy_m_s",
+    "vz_m_s",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+];
+
+/// A fit result of REF-CAP-01 built from its truth (see the module comment).
+fn truth_fit(shot: &Shot) -> FitResult {
+    let text = std::fs::read_to_string(reference_dir().join("REF-CAP-01.truth.json")).unwrap();
+    let truth: Truth = serde_json::from_str(&text).unwrap();
+    let aero = aero_from_file(&truth.case.aero, truth.case.mach_ref).unwrap();
+    let ctx = rangefit::physics::FlightContext::new(
+        &shot.body,
+        &shot.atmosphere,
+        shot.facility.gravity_m_s2,
+    );
+    let y_truth0 = truth.case.initial.state_vector();
+    let t1 = shot.observations[0].t_s;
+    let times: Vec<f64> = shot.observations.iter().map(|o| o.t_s).collect();
+    let p = propagate(
+        &ctx,
+        &aero,
+        truth.case.initial.t_s,
+        y_truth0,
+        &times,
+        IntegratorSettings::default(),
+    )
+    .unwrap();
+    let init = InitialStateFile::from_state(t1, &p.states[0]);
+    let init_values = [
+        init.x_m,
+        init.y_m,
+        init.z_m,
+        init.vx_m_s,
+        init.vy_m_s,
+        init.vz_m_s,
+        init.roll_deg,
+        init.pitch_deg,
+        init.yaw_deg,
+        init.p_rad_s,
+        init.q_rad_s,
+        init.r_rad_s,
+    ];
+    let coefficients: Vec<CoefficientEstimate> = aero
+        .terms
+        .iter()
+        .map(|t| {
+            let sigma = 0.02 * t.value.abs() + 1e-3;
+            CoefficientEstimate {
+                name: t.name(),
+                key: t.key(),
+                coefficient: t.coefficient,
+                alpha_power: t.alpha_power,
+                mach_power: t.mach_power,
+                value: t.value,
+                sigma: Some(sigma),
+                sigma_crb: Some(0.8 * sigma),
+                ci95: Some([t.value - 2.0 * sigma, t.value + 2.0 * sigma]),
+                fixed: false,
+                at_bound: false,
+            }
+        })
+        .collect();
+    let values: Vec<StateEstimate> = STATE_NAMES
+        .iter()
+        .zip(init_values)
+        .map(|(n, v)| StateEstimate {
+            name: n.to_string(),
+            value: v,
+            sigma: Some(1e-3 * v.abs().max(1e-3)),
+            fixed: *n == "roll_deg" || *n == "p_rad_s",
+        })
+        .collect();
+    let mut names: Vec<String> = coefficients.iter().map(|c| c.name.clone()).collect();
+    names.extend(
+        STATE_NAMES
+            .iter()
+            .filter(|n| **n != "roll_deg" && **n != "p_rad_s")
+            .map(|s| s.to_string()),
+    );
+    let n = names.len();
+    let mut matrix = vec![vec![0.0; n]; n];
+    for (i, row) in matrix.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = if i == j {
+                1.0
+            } else {
+                // A smooth, symmetric, positive-definite pattern with strong neighbours.
+                0.85f64.powi((i as i32 - j as i32).abs())
+                    * if (i + j) % 3 == 0 { -1.0 } else { 1.0 }
+            };
+        }
+    }
+    let deg = 1f64.to_degrees();
+    let mut stations = Vec::new();
+    let (mut m_lo, mut m_hi, mut a_lo, mut a_hi, mut re_lo, mut re_hi) = (
+        f64::INFINITY,
+        0.0f64,
+        f64::INFINITY,
+        0.0f64,
+        f64::INFINITY,
+        0.0f64,
+    );
+    let mut chi2 = 0.0;
+    let mut n_res = 0;
+    for (k, (o, y)) in shot.observations.iter().zip(&p.states).enumerate() {
+        let (roll, pitch, yaw) = euler_from_quat(&[y[6], y[7], y[8], y[9]]);
+        let model = [y[0], y[1], y[2], pitch, yaw, roll];
+        let mut residual = [None; 6];
+        let mut normalized = [None; 6];
+        let mut sigma = [0.0; 6];
+        for ch in Channel::ALL {
+            let i = ch.index();
+            let scale = if ch.is_angle() { deg } else { 1e3 };
+            sigma[i] = o.sigma[i] * scale;
+            if let Some(v) = o.get(ch) {
+                let r = if ch.is_angle() {
+                    wrap_pi(v - model[i])
+                } else {
+                    v - model[i]
+                };
+                residual[i] = Some(r * scale);
+                normalized[i] = Some(r / o.sigma[i]);
+                chi2 += (r / o.sigma[i]).powi(2);
+                n_res += 1;
+            }
+        }
+        let f = flow_angles(y, &ctx);
+        m_lo = m_lo.min(f.mach);
+        m_hi = m_hi.max(f.mach);
+        a_lo = a_lo.min(f.alpha_t_rad * deg);
+        a_hi = a_hi.max(f.alpha_t_rad * deg);
+        re_lo = re_lo.min(ctx.reynolds(f.speed_m_s));
+        re_hi = re_hi.max(ctx.reynolds(f.speed_m_s));
+        stations.push(StationResidual {
+            station: o.station.clone(),
+            t_s: o.t_s,
+            x_model_m: y[0],
+            residual,
+            normalized,
+            sigma,
+            flagged: if k == 9 {
+                vec!["pitch_deg".into()]
+            } else {
+                vec![]
+            },
+            rejected: if k == 20 { vec!["y_m".into()] } else { vec![] },
+            alpha_t_deg: f.alpha_t_rad * deg,
+            mach: f.mach,
+        });
+    }
+    let n_free = names.len();
+    FitResult {
+        tool: "rangefit test helper".into(),
+        shot: shot.id.clone(),
+        shot_file: shot.path.display().to_string(),
+        facility: shot.facility.name.clone(),
+        status: FitStatus::Converged,
+        message: "built from the truth of the reference shot".into(),
+        iterations: 0,
+        mach_ref: truth.case.mach_ref,
+        chi2,
+        n_residuals: n_res,
+        n_free,
+        dof: n_res - n_free,
+        reduced_chi2: chi2 / (n_res - n_free) as f64,
+        coefficients,
+        initial_state: InitialStateEstimate { t_s: t1, values },
+        residual_rms: ResidualRms {
+            x_mm: Some(0.5),
+            y_mm: Some(0.5),
+            z_mm: Some(0.5),
+            pitch_deg: Some(0.15),
+            yaw_deg: Some(0.15),
+            roll_deg: None,
+        },
+        correlation: Correlation { names, matrix },
+        flags: vec![Flag {
+            kind: "high_correlation".into(),
+            message:
+                "CAa0 and CAm1 are correlated at 0.85: a test flag long enough to wrap onto a \
+                      second line of the title page so that wrapping is exercised as well."
+                    .into(),
+        }],
+        mach_range: [m_lo, m_hi],
+        reynolds_range: [re_lo, re_hi],
+        alpha_t_range_deg: [a_lo, a_hi],
+        stations,
+        rejected: vec![],
+        start: StartInfo::default(),
+        history: vec![],
+        body: shot.body,
+        atmosphere: shot.atmosphere,
+        gravity_m_s2: shot.facility.gravity_m_s2,
+        elapsed_s: 0.0,
+    }
+}
+
+fn reference_shot() -> Shot {
+    load_shot(&reference_dir().join("REF-CAP-01.toml")).unwrap()
+}
+
+/// PNG width and height from the IHDR chunk.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}
+
+/// Page objects in a PDF written by pdf-writer (page dictionaries are not compressed).
+fn count_pages(pdf: &[u8]) -> usize {
+    let s = String::from_utf8_lossy(pdf);
+    s.matches("/Type /Page").count() - s.matches("/Type /Pages").count()
+}
+
+fn pdftotext(path: &Path) -> Option<String> {
+    let out = std::process::Command::new("pdftotext")
+        .args(["-layout"])
+        .arg(path)
+        .arg("-")
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn report_writes_every_figure_and_the_pdf() {
+    let shot = reference_shot();
+    let fit = truth_fit(&shot);
+    let dir = tempfile::tempdir().unwrap();
+    let files = write_shot_report(&fit, &shot, dir.path()).unwrap();
+
+    // Every figure, named <shot>-<figure>.png, a real PNG of the stated size, not blank.
+    assert_eq!(files.figures.len(), Figure::ALL.len());
+    for f in &files.figures {
+        let name = f.path.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(name, format!("REF-CAP-01-{}.png", f.figure.slug()));
+        let bytes = std::fs::read(&f.path).unwrap();
+        assert_eq!(png_size(&bytes), (f.stats.width, f.stats.height), "{name}");
+        // Not blank: axes, text and data cover a few per cent of the canvas in many colours.
+        assert!(f.stats.ink_fraction > 0.02, "{name}: {:?}", f.stats);
+        assert!(f.stats.distinct_colours > 8, "{name}: {:?}", f.stats);
+        // The figures with a fitted curve show it (plotters lines are not anti-aliased).
+        let has_curve = !matches!(f.figure, Figure::Residuals | Figure::Correlation);
+        if has_curve {
+            assert!(f.stats.fit_pixels > 1000, "{name}: {:?}", f.stats);
+        }
+    }
+    // No temporaries left behind.
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+
+    // The PDF: title + tables, one page per figure, residual table (48 stations fit on one page).
+    assert_eq!(
+        files.pdf.file_name().unwrap().to_string_lossy(),
+        "REF-CAP-01-report.pdf"
+    );
+    let bytes = std::fs::read(&files.pdf).unwrap();
+    assert!(bytes.starts_with(b"%PDF-"));
+    let pages = count_pages(&bytes);
+    assert_eq!(pages, files.pdf_pages);
+    let front = 2;
+    assert!(
+        pages >= front + Figure::ALL.len() + 1 && pages <= front + Figure::ALL.len() + 3,
+        "{pages} pages"
+    );
+    assert!(
+        String::from_utf8_lossy(&bytes).contains("/FontFile2"),
+        "no embedded font"
+    );
+
+    match pdftotext(&files.pdf) {
+        None => eprintln!(
+            "note: pdftotext not found, PDF text not checked (apt-get install poppler-utils)"
+        ),
+        Some(text) => {
+            assert!(text.contains("Shot report: REF-CAP-01"), "title missing");
+            for c in &fit.coefficients {
+                assert!(text.contains(&c.name), "term {} missing", c.name);
+                let (v, s) = format_estimate(c.value, c.sigma);
+                assert!(text.contains(&v), "value {v} of {} missing", c.name);
+                assert!(text.contains(&s), "sigma {s} of {} missing", c.name);
+            }
+            for s in [
+                "S001",
+                "S048",
+                "Figure 1.",
+                "Figure 8.",
+                "downrange distance X (m)",
+            ] {
+                assert!(text.contains(s), "'{s}' missing from the PDF text");
+            }
+            for f in Figure::ALL {
+                // Titles are drawn by plotters into the figure pages.
+                let first_word = f.title().split(':').next().unwrap();
+                assert!(
+                    text.contains(first_word),
+                    "figure title '{first_word}' missing"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn pages_are_opaque_and_parse() {
+    let shot = reference_shot();
+    let fit = truth_fit(&shot);
+    let d = ReportData::new(&fit, &shot).unwrap();
+    let pages = rangefit::report::report_pages(&d, [2024, 1, 2, 3, 4, 5]).unwrap();
+    for (i, p) in pages.iter().enumerate() {
+        // Each translucent element would become its own PDF transparency group (bloat).
+        assert_eq!(
+            pdf::translucent_elements(p),
+            0,
+            "page {} is translucent",
+            i + 1
+        );
+    }
+    let bytes = pdf::assemble(
+        &pages.into_iter().map(pdf::Page::a4).collect::<Vec<_>>(),
+        &pdf::DocumentInfo::default(),
+    )
+    .unwrap();
+    // Opaque vector pages with font subsets stay small (measured ~0.4 MB for this shot).
+    assert!(bytes.len() < 2_000_000, "{} bytes", bytes.len());
+}
+
+#[test]
+fn envelope_follows_the_growing_amplitude() {
+    // REF-CAP-01 grows from ~1.5 deg to ~12.6 deg (reference-shots/README.md).
+    let shot = reference_shot();
+    let fit = truth_fit(&shot);
+    let d = ReportData::new(&fit, &shot).unwrap();
+    let peaks = &d.envelope.peaks;
+    assert!(peaks.len() >= 4, "{} peaks", peaks.len());
+    let first = peaks.first().unwrap().alpha_t_rad.to_degrees();
+    let last = peaks.last().unwrap().alpha_t_rad.to_degrees();
+    assert!(last > 2.0 * first, "{first} -> {last}");
+    // Every peak is at least the fitted α_t at every station next to it in time.
+    let max_station = d
+        .stations
+        .iter()
+        .map(|s| s.model.alpha_t_rad)
+        .fold(0.0, f64::max);
+    let max_peak = peaks.iter().map(|p| p.alpha_t_rad).fold(0.0, f64::max);
+    assert!(max_peak >= max_station - 1e-6);
+}
+
+#[test]
+fn coefficient_band_is_the_delta_method() {
+    let shot = reference_shot();
+    let fit = truth_fit(&shot);
+    let d = ReportData::new(&fit, &shot).unwrap();
+    let cm = d
+        .curves
+        .iter()
+        .find(|c| c.coefficient == rangefit::physics::Coefficient::Cm)
+        .unwrap();
+    // Cm = Cma1 α + Cma3 α³: var = α² σ1² + α⁶ σ3² + 2 α⁴ ρ σ1 σ3.
+    let t1 = fit.coefficients.iter().find(|c| c.name == "Cma1").unwrap();
+    let t3 = fit.coefficients.iter().find(|c| c.name == "Cma3").unwrap();
+    let i1 = fit
+        .correlation
+        .names
+        .iter()
+        .position(|n| n == "Cma1")
+        .unwrap();
+    let i3 = fit
+        .correlation
+        .names
+        .iter()
+        .position(|n| n == "Cma3")
+        .unwrap();
+    let rho = fit.correlation.matrix[i1][i3];
+    let (s1, s3) = (t1.sigma.unwrap(), t3.sigma.unwrap());
+    let k = cm.alpha_t_deg.len() / 2;
+    let a = cm.alpha_t_deg[k].to_radians();
+    let var = a * a * s1 * s1 + a.powi(6) * s3 * s3 + 2.0 * a.powi(4) * rho * s1 * s3;
+    // Same arithmetic in another order: rounding only.
+    assert!((cm.sigma[k] - var.sqrt()).abs() <= 1e-12 * var.sqrt().max(1e-300));
+    assert!((cm.value[k] - (t1.value * a + t3.value * a.powi(3))).abs() < 1e-14);
+    assert_eq!(cm.sigma[0], 0.0, "no variance at α_t = 0 for odd terms");
+}
+
+#[test]
+fn report_command_finds_the_shot_beside_the_result() {
+    let shot = reference_shot();
+    let mut fit = truth_fit(&shot);
+    let dir = tempfile::tempdir().unwrap();
+    // Results moved together with their shot files: the recorded path is relative and only
+    // resolves beside the JSON.
+    for f in ["REF-CAP-01.toml", "REF-CAP-01.csv", "ref-arf-207m.toml"] {
+        std::fs::copy(reference_dir().join(f), dir.path().join(f)).unwrap();
+    }
+    fit.shot_file = "no/such/dir/REF-CAP-01.toml".into();
+    let json = dir.path().join("REF-CAP-01.fit.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&fit).unwrap()).unwrap();
+    let resolved = rangefit::cli::report::resolve_shot_file(&json, &fit.shot_file).unwrap();
+    assert_eq!(resolved, dir.path().join("REF-CAP-01.toml"));
+
+    let out = dir.path().join("out");
+    let code = rangefit::cli::report::run(rangefit::cli::report::ReportArgs {
+        fit: json.clone(),
+        out: Some(out.clone()),
+        shot: None,
+    })
+    .unwrap();
+    assert_eq!(code, std::process::ExitCode::SUCCESS);
+    assert!(out.join("REF-CAP-01-report.pdf").is_file());
+    for f in Figure::ALL {
+        assert!(out.join(format!("REF-CAP-01-{}.png", f.slug())).is_file());
+    }
+
+    // A shot file that is nowhere: the message names the result and what was tried.
+    fit.shot_file = "missing.toml".into();
+    std::fs::write(&json, serde_json::to_string(&fit).unwrap()).unwrap();
+    let err = rangefit::cli::report::run(rangefit::cli::report::ReportArgs {
+        fit: json.clone(),
+        out: Some(out),
+        shot: None,
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("REF-CAP-01.fit.json") && err.contains("missing.toml"),
+        "{err}"
+    );
+    assert!(err.contains("--shot"), "{err}");
+}
