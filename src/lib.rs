@@ -24,8 +24,11 @@
 //! - **Units**: SI and radians inside; file fields carry their unit in their name.
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod cli;
 pub mod fit;
 pub mod input;
+pub mod output;
 pub mod physics;
+pub mod report;
 pub mod simulate;

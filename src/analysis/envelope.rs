@@ -42,11 +42,7 @@ pub struct Envelope {
 
 /// The extremum near interior sample `i`, refined by a parabola through `i − 1, i, i + 1`.
 fn refine(s: &[FlightSample], i: usize) -> Extremum {
-    let (a, b, c) = (
-        s[i - 1].alpha_t_rad,
-        s[i].alpha_t_rad,
-        s[i + 1].alpha_t_rad,
-    );
+    let (a, b, c) = (s[i - 1].alpha_t_rad, s[i].alpha_t_rad, s[i + 1].alpha_t_rad);
     let denom = a - 2.0 * b + c;
     // Vertex offset in samples, within (−½, ½) for a true extremum; 0 on a flat top.
     let d = if denom.abs() > 0.0 {

@@ -90,7 +90,13 @@ pub fn time_grid(t0_s: f64, t1_s: f64, n: usize) -> Vec<f64> {
     let n = n.max(2);
     let dt = (t1_s - t0_s) / (n - 1) as f64;
     (0..n)
-        .map(|i| if i + 1 == n { t1_s } else { t0_s + dt * i as f64 })
+        .map(|i| {
+            if i + 1 == n {
+                t1_s
+            } else {
+                t0_s + dt * i as f64
+            }
+        })
         .collect()
 }
 

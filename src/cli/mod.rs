@@ -5,6 +5,8 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 pub mod check;
+pub mod fit;
+pub mod report;
 pub mod simulate;
 
 /// rangefit: ballistic-range trajectory reconstruction and aerodynamic parameter identification.
@@ -23,6 +25,10 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Simulate a shot from a spec (truth + seeded noise) and write shot files.
     Simulate(simulate::SimulateArgs),
+    /// Fit a shot: identify the aerodynamic terms and the initial state.
+    Fit(fit::FitArgs),
+    /// Write the report (PNG figures + PDF) of a fit already made.
+    Report(report::ReportArgs),
 }
 
 /// Run a parsed command line; the exit code says whether everything succeeded.
@@ -30,5 +36,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     match args.command {
         Command::Check(a) => check::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Report(a) => report::run(a),
     }
 }

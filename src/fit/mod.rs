@@ -6,6 +6,7 @@ pub mod problem;
 pub mod result;
 pub mod solver;
 pub mod start;
+pub mod summary;
 pub mod uncertainty;
 
 pub use config::{FitConfig, FitSettings};

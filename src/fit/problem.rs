@@ -215,8 +215,8 @@ impl FitProblem {
     pub fn state_params<T: Scalar>(&self, b: usize, p: &[T]) -> [T; 12] {
         let blk = &self.blocks[b];
         let mut s = [T::from(0.0); 12];
-        for i in 0..12 {
-            s[i] = match blk.state_param[i] {
+        for (i, v) in s.iter_mut().enumerate() {
+            *v = match blk.state_param[i] {
                 Some(j) => p[j],
                 None => T::from(blk.state_base[i]),
             };

@@ -239,7 +239,7 @@ pub fn start_points(
     let (_, _) = need(Channel::Pitch, 3)?;
     let (_, _) = need(Channel::Yaw, 3)?;
     let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
-    if !(span > 0.0) {
+    if span.is_nan() || span <= 0.0 {
         return Err(StartError::NoSpan);
     }
     let px = polyfit(&tx, &xv, (tx.len() - 1).min(3)).ok_or(StartError::NoSpan)?;

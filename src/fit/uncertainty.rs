@@ -55,8 +55,6 @@ pub fn covariance(h: &DMatrix<f64>, index: &[usize], s2: f64) -> Covariance {
     let scaled_h = DMatrix::from_fn(n, n, |i, j| {
         if d[i] > 0.0 && d[j] > 0.0 {
             sub[(i, j)] / (d[i] * d[j])
-        } else if i == j {
-            0.0
         } else {
             0.0
         }
@@ -96,7 +94,7 @@ pub fn covariance(h: &DMatrix<f64>, index: &[usize], s2: f64) -> Covariance {
         vec![]
     };
     weakest.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
-    let singular = n > 0 && (emin <= thresh || d.iter().any(|&v| v == 0.0));
+    let singular = n > 0 && (emin <= thresh || d.contains(&0.0));
     let scaled = &crb * s2;
     Covariance {
         index: index.to_vec(),

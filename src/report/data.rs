@@ -4,7 +4,9 @@
 
 use super::ReportError;
 use crate::analysis::envelope::{envelope, Envelope};
-use crate::analysis::{measured_flow_angles, sample_flight, time_grid, FlightSample, SampledFlight};
+use crate::analysis::{
+    measured_flow_angles, sample_flight, time_grid, FlightSample, SampledFlight,
+};
 use crate::fit::result::StationResidual;
 use crate::fit::FitResult;
 use crate::input::{Channel, Observation, Shot};
@@ -100,8 +102,7 @@ impl<'a> ReportData<'a> {
         let aero = fit.aero_model();
         let t0 = fit.initial_state.t_s;
         let y0 = fit.initial_state.state_vector();
-        let mut obs: Vec<&Observation> =
-            shot.observations.iter().filter(|o| o.t_s >= t0).collect();
+        let mut obs: Vec<&Observation> = shot.observations.iter().filter(|o| o.t_s >= t0).collect();
         obs.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         if obs.is_empty() {
             return Err(ReportError::NoStations {
@@ -143,12 +144,13 @@ impl<'a> ReportData<'a> {
             })
             .collect();
 
-        let mean_mach =
-            stations.iter().map(|s| s.model.mach).sum::<f64>() / stations.len() as f64;
-        let (lo, hi) = stations.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
-            let a = s.model.alpha_t_rad.to_degrees();
-            (lo.min(a), hi.max(a))
-        });
+        let mean_mach = stations.iter().map(|s| s.model.mach).sum::<f64>() / stations.len() as f64;
+        let (lo, hi) = stations
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
+                let a = s.model.alpha_t_rad.to_degrees();
+                (lo.min(a), hi.max(a))
+            });
         let alpha_t_covered_deg = [lo, hi];
         let dense_max = dense
             .samples

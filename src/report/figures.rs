@@ -125,10 +125,7 @@ impl Figure {
                  the delta-method 1\u{3c3} band g\u{1d40}\u{3a3}g from the term \u{3c3}'s and \
                  correlations; solid over the \u{3b1}_t range the stations covered ({:.2}\u{b0} \
                  to {:.2}\u{b0}), dashed beyond it.",
-                d.mean_mach,
-                d.fit.mach_ref,
-                d.alpha_t_covered_deg[0],
-                d.alpha_t_covered_deg[1]
+                d.mean_mach, d.fit.mach_ref, d.alpha_t_covered_deg[0], d.alpha_t_covered_deg[1]
             ),
             Figure::Correlation => "Correlations of the free parameters (aerodynamic terms and \
                 initial state) from the scaled covariance; blue negative, vermillion positive."
@@ -223,7 +220,11 @@ fn frame<DB: DrawingBackend>(
         rows.last_mut().expect("a row").push((*k, label, x));
         x += wdt;
     }
-    let n_rows = if keys.is_empty() { 0 } else { rows.len() as i32 };
+    let n_rows = if keys.is_empty() {
+        0
+    } else {
+        rows.len() as i32
+    };
     for (r, row) in rows.iter().enumerate() {
         let yc = TITLE_H + 8 + r as i32 * LEGEND_ROW_H + LEGEND_ROW_H / 2;
         for &(k, label, x0) in row {
@@ -239,7 +240,11 @@ fn frame<DB: DrawingBackend>(
     Ok(area.split_vertically(top).1)
 }
 
-fn draw_key<DB: DrawingBackend>(area: &Area<DB>, k: Key, (x, y): (i32, i32)) -> Result<(), DrawError> {
+fn draw_key<DB: DrawingBackend>(
+    area: &Area<DB>,
+    k: Key,
+    (x, y): (i32, i32),
+) -> Result<(), DrawError> {
     let mid = (x + 18, y);
     match k {
         Key::Line(c) => area.draw(&PathElement::new(
@@ -468,10 +473,7 @@ where
         0.06,
     );
     let mut chart = panel(area, caption, xr, yr, "downrange distance X (m)", y_label)?;
-    chart.draw_series(LineSeries::new(
-        curve,
-        stroke(style::FIT, style::CURVE_W),
-    ))?;
+    chart.draw_series(LineSeries::new(curve, stroke(style::FIT, style::CURVE_W)))?;
     chart.draw_series(meas.iter().map(|&(x, y, s, _, _)| {
         ErrorBar::new_vertical(x, y - s, y, y + s, stroke(style::SIGMA_BAR, 1), 8)
     }))?;
@@ -487,7 +489,11 @@ where
 // ---------------------------------------------------------------------------------------------
 // The figures
 
-fn attitude<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn attitude<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -497,7 +503,10 @@ where
     }
     let mut keys = vec![
         (Key::Line(style::FIT), "fitted".to_string()),
-        (Key::PointBar(style::MEASURED), "measured \u{b1}1\u{3c3}".to_string()),
+        (
+            Key::PointBar(style::MEASURED),
+            "measured \u{b1}1\u{3c3}".to_string(),
+        ),
     ];
     keys.extend(outlier_keys(d, &channels));
     let body = frame(area, title, &keys)?;
@@ -505,9 +514,11 @@ where
     for (ch, a) in channels.iter().zip(&panels) {
         let deg = 1f64.to_degrees();
         match ch {
-            Channel::Pitch => channel_vs_x(d, a, *ch, "Pitch \u{3b8}", "\u{3b8} (deg)", deg, |s| {
-                s.euler_rad.1
-            })?,
+            Channel::Pitch => {
+                channel_vs_x(d, a, *ch, "Pitch \u{3b8}", "\u{3b8} (deg)", deg, |s| {
+                    s.euler_rad.1
+                })?
+            }
             Channel::Yaw => channel_vs_x(d, a, *ch, "Yaw \u{3c8}", "\u{3c8} (deg)", deg, |s| {
                 s.euler_rad.2
             })?,
@@ -519,7 +530,11 @@ where
     Ok(())
 }
 
-fn alpha_t<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn alpha_t<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -610,7 +625,11 @@ where
     Ok(())
 }
 
-fn yaw_plane<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn yaw_plane<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -633,7 +652,10 @@ where
     let meas: Vec<(f64, f64)> = d
         .stations
         .iter()
-        .filter_map(|s| s.measured_flow.map(|f| (f.beta_rad * deg, f.alpha_rad * deg)))
+        .filter_map(|s| {
+            s.measured_flow
+                .map(|f| (f.beta_rad * deg, f.alpha_rad * deg))
+        })
         .collect();
     let ex = extent(curve.iter().chain(&meas).map(|p| p.0)).unwrap_or((-1.0, 1.0));
     let ey = extent(curve.iter().chain(&meas).map(|p| p.1)).unwrap_or((-1.0, 1.0));
@@ -660,7 +682,11 @@ where
     )?;
     if let Some(s) = d.stations.first() {
         let p = (s.model.beta_rad * deg, s.model.alpha_rad * deg);
-        chart.draw_series(std::iter::once(Circle::new(p, 10, stroke(style::SECONDARY, 3))))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            p,
+            10,
+            stroke(style::SECONDARY, 3),
+        )))?;
     }
     Ok(())
 }
@@ -671,7 +697,10 @@ where
 {
     let mut keys = vec![
         (Key::Line(style::FIT), "fitted".to_string()),
-        (Key::PointBar(style::MEASURED), "measured \u{b1}1\u{3c3}".to_string()),
+        (
+            Key::PointBar(style::MEASURED),
+            "measured \u{b1}1\u{3c3}".to_string(),
+        ),
     ];
     keys.extend(outlier_keys(d, &[Channel::Y, Channel::Z]));
     let body = frame(area, title, &keys)?;
@@ -682,11 +711,19 @@ where
             continue;
         }
         if ch == Channel::Y {
-            channel_vs_x(d, a, ch, "Lateral Y (right looking downrange)", "Y (mm)", 1e3, |s| {
-                s.position_m[1]
-            })?;
+            channel_vs_x(
+                d,
+                a,
+                ch,
+                "Lateral Y (right looking downrange)",
+                "Y (mm)",
+                1e3,
+                |s| s.position_m[1],
+            )?;
         } else {
-            channel_vs_x(d, a, ch, "Vertical Z (down)", "Z (mm)", 1e3, |s| s.position_m[2])?;
+            channel_vs_x(d, a, ch, "Vertical Z (down)", "Z (mm)", 1e3, |s| {
+                s.position_m[2]
+            })?;
         }
     }
     Ok(())
@@ -718,7 +755,11 @@ fn measured_speeds(d: &ReportData) -> Vec<(f64, f64, f64)> {
     out
 }
 
-fn velocity<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn velocity<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -756,7 +797,10 @@ where
         "V (m/s)",
     )?;
     chart.draw_series(LineSeries::new(
-        d.dense.samples.iter().map(|s| (s.position_m[0], s.speed_m_s)),
+        d.dense
+            .samples
+            .iter()
+            .map(|s| (s.position_m[0], s.speed_m_s)),
         stroke(style::FIT, style::CURVE_W),
     ))?;
     chart.draw_series(meas.iter().map(|&(x, v, s)| {
@@ -782,7 +826,11 @@ where
     Ok(())
 }
 
-fn residuals<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn residuals<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -794,9 +842,7 @@ where
     if st.iter().any(|s| !s.flagged.is_empty()) {
         keys.push((Key::Ring(style::FLAGGED), "flagged outlier".to_string()));
     }
-    if st.iter().any(|s| !s.rejected.is_empty())
-        || !d.fit.rejected.is_empty()
-    {
+    if st.iter().any(|s| !s.rejected.is_empty()) || !d.fit.rejected.is_empty() {
         keys.push((
             Key::Cross(style::REJECTED),
             "rejected (not fitted)".to_string(),
@@ -886,7 +932,11 @@ where
 
 /// A value with `digits` significant digits and a unit.
 fn sig(v: f64, digits: usize, unit: &str) -> String {
-    let mag = if v == 0.0 { 0 } else { v.abs().log10().floor() as i32 };
+    let mag = if v == 0.0 {
+        0
+    } else {
+        v.abs().log10().floor() as i32
+    };
     let decimals = (digits as i32 - 1 - mag).max(0) as usize;
     format!("{v:.decimals$} {unit}")
 }
@@ -903,7 +953,11 @@ fn coefficient_title(c: Coefficient) -> &'static str {
     }
 }
 
-fn coefficients<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn coefficients<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -970,7 +1024,12 @@ where
         chart.draw_series(std::iter::once(Polygon::new(band, fill(style::FIT_BAND))))?;
     }
     let [lo, hi] = d.alpha_t_covered_deg;
-    let pts: Vec<(f64, f64)> = c.alpha_t_deg.iter().copied().zip(c.value.iter().copied()).collect();
+    let pts: Vec<(f64, f64)> = c
+        .alpha_t_deg
+        .iter()
+        .copied()
+        .zip(c.value.iter().copied())
+        .collect();
     let inside: Vec<(f64, f64)> = pts
         .iter()
         .copied()
@@ -988,7 +1047,10 @@ where
             ))?;
         }
     }
-    chart.draw_series(LineSeries::new(inside, stroke(style::FIT, style::CURVE_W + 1)))?;
+    chart.draw_series(LineSeries::new(
+        inside,
+        stroke(style::FIT, style::CURVE_W + 1),
+    ))?;
     // The terms, in the upper-left corner of the plotting area.
     let mut note_text = format!("terms: {}", c.terms.join(", "));
     if !c.any_free {
@@ -1002,7 +1064,11 @@ where
     Ok(())
 }
 
-fn correlation<DB: DrawingBackend>(d: &ReportData, area: &Area<DB>, title: &str) -> Result<(), DrawError>
+fn correlation<DB: DrawingBackend>(
+    d: &ReportData,
+    area: &Area<DB>,
+    title: &str,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
@@ -1028,7 +1094,11 @@ where
     let top = 4;
     for i in 0..n {
         for j in 0..n {
-            let r = m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(f64::NAN);
+            let r = m
+                .get(i)
+                .and_then(|row| row.get(j))
+                .copied()
+                .unwrap_or(f64::NAN);
             let (x0, y0) = (left + j as i32 * cell, top + i as i32 * cell);
             body.draw(&Rectangle::new(
                 [(x0, y0), (x0 + cell, y0 + cell)],
@@ -1085,9 +1155,15 @@ where
         let r = 1.0 - 2.0 * (k as f64 + 0.5) / steps as f64;
         let y0 = top + k * bh / steps;
         let y1 = top + (k + 1) * bh / steps;
-        body.draw(&Rectangle::new([(bx, y0), (bx + 24, y1)], fill(style::diverging(r))))?;
+        body.draw(&Rectangle::new(
+            [(bx, y0), (bx + 24, y1)],
+            fill(style::diverging(r)),
+        ))?;
     }
-    body.draw(&Rectangle::new([(bx, top), (bx + 24, top + bh)], stroke(style::INK, 1)))?;
+    body.draw(&Rectangle::new(
+        [(bx, top), (bx + 24, top + bh)],
+        stroke(style::INK, 1),
+    ))?;
     for (k, label) in ["+1", "0", "-1"].iter().enumerate() {
         body.draw(&Text::new(
             label.to_string(),

@@ -142,10 +142,9 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
 
 /// A hidden temporary sibling of `path`: `.<name><suffix>`.
 fn temp_sibling(path: &Path, suffix: &str) -> PathBuf {
-    let name = path.file_name().map_or_else(
-        || "report".into(),
-        |n| n.to_string_lossy().into_owned(),
-    );
+    let name = path
+        .file_name()
+        .map_or_else(|| "report".into(), |n| n.to_string_lossy().into_owned());
     path.with_file_name(format!(".{name}{suffix}"))
 }
 
@@ -201,16 +200,15 @@ pub fn figure_page(fig: Figure, number: usize, d: &ReportData) -> Result<String,
     let fh = (fw * h as f64 / w as f64).min(PAGE_H - 330.0);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (PAGE_W as u32, PAGE_H as u32))
-            .into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut svg, (PAGE_W as u32, PAGE_H as u32)).into_drawing_area();
         root.fill(&style::PAPER).map_err(|e| ReportError::Draw {
             figure: fig.slug().into(),
             message: e.to_string(),
         })?;
-        let area = root.clone().shrink(
-            (MARGIN_X as u32, pages::TOP as u32),
-            (fw as u32, fh as u32),
-        );
+        let area = root
+            .clone()
+            .shrink((MARGIN_X as u32, pages::TOP as u32), (fw as u32, fh as u32));
         fig.draw(d, &area).map_err(|e| ReportError::Draw {
             figure: fig.slug().into(),
             message: e.0,
@@ -291,7 +289,9 @@ fn range_string(r: [f64; 2], decimals: usize) -> String {
 }
 
 fn opt_unit(v: Option<f64>, unit: &str) -> String {
-    v.map_or("not measured".into(), |v| format!("{} {unit}", format_number(v)))
+    v.map_or("not measured".into(), |v| {
+        format!("{} {unit}", format_number(v))
+    })
 }
 
 /// The text pages before the figures: title block, statistics, flags, coefficient tables.
@@ -300,16 +300,15 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     let shot = d.shot;
     doc.title(&format!("Shot report: {}", fit.shot));
     doc.paragraph(
-        &format!(
-            "Fit status: {:?}. {}",
-            fit.status,
-            fit.message
-        ),
+        &format!("Fit status: {:?}. {}", fit.status, fit.message),
         pages::BODY,
         true,
     );
     let kv = |pairs: &[(&str, String)]| -> Vec<(String, String)> {
-        pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect()
     };
     let vx = MARGIN_X + 250.0;
     let n_meas = |c: Channel| shot.count(c);
@@ -369,9 +368,13 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
             ),
             (
                 "CG",
-                b.xcg_m.map_or("not stated (coefficients about the CG)".into(), |x| {
-                    format!("{} m aft of the nose (coefficients about the CG)", format_number(x))
-                }),
+                b.xcg_m
+                    .map_or("not stated (coefficients about the CG)".into(), |x| {
+                        format!(
+                            "{} m aft of the nose (coefficients about the CG)",
+                            format_number(x)
+                        )
+                    }),
             ),
         ]),
         vx,
@@ -387,8 +390,10 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
                     "{} Pa, {} K{}",
                     format_number(a.pressure_pa),
                     format_number(a.temperature_k),
-                    a.relative_humidity
-                        .map_or(String::new(), |h| format!(", relative humidity {:.0} %", 100.0 * h))
+                    a.relative_humidity.map_or(String::new(), |h| format!(
+                        ", relative humidity {:.0} %",
+                        100.0 * h
+                    ))
                 ),
             ),
             (
@@ -411,7 +416,10 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
                     format_number(a.gas.gamma)
                 ),
             ),
-            ("gravity", format!("{} m/s\u{b2}", format_number(fit.gravity_m_s2))),
+            (
+                "gravity",
+                format!("{} m/s\u{b2}", format_number(fit.gravity_m_s2)),
+            ),
         ]),
         vx,
     );
@@ -454,11 +462,11 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     doc.key_values(
         &kv(&[
             ("date", date_string(made)),
+            ("report", format!("rangefit {}", env!("CARGO_PKG_VERSION"))),
             (
-                "report",
-                format!("rangefit {}", env!("CARGO_PKG_VERSION")),
+                "fit",
+                format!("{} (fit time {:.2} s)", fit.tool, fit.elapsed_s),
             ),
-            ("fit", format!("{} (fit time {:.2} s)", fit.tool, fit.elapsed_s)),
         ]),
         vx,
     );
@@ -568,7 +576,9 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
         .iter()
         .map(|c| {
             let (v, s) = format_estimate(c.value, c.sigma);
-            let crb = c.sigma_crb.map_or(String::new(), |s| format_estimate(c.value, Some(s)).1);
+            let crb = c
+                .sigma_crb
+                .map_or(String::new(), |s| format_estimate(c.value, Some(s)).1);
             let (lo, hi) = c.ci95.map_or((String::new(), String::new()), |[lo, hi]| {
                 (
                     format_estimate(lo, c.sigma).0,
@@ -665,7 +675,11 @@ fn residual_pages(doc: &mut Document, d: &ReportData) {
                 let cell = match s.residual[i] {
                     None => "\u{2013}".to_string(),
                     Some(v) => {
-                        let t = if i < 3 { format!("{v:.2}") } else { format!("{v:.3}") };
+                        let t = if i < 3 {
+                            format!("{v:.2}")
+                        } else {
+                            format!("{v:.3}")
+                        };
                         if data::channel_listed(&s.rejected, None, ch)
                             || data::channel_listed(&d.fit.rejected, Some(&s.station), ch)
                         {

@@ -61,7 +61,15 @@ fn rgb(c: RGBColor) -> String {
 }
 
 /// SVG elements of a text at baseline `(x, y)`.
-pub fn text_element(x: f64, y: f64, px: f64, bold: bool, align: Align, c: RGBColor, s: &str) -> String {
+pub fn text_element(
+    x: f64,
+    y: f64,
+    px: f64,
+    bold: bool,
+    align: Align,
+    c: RGBColor,
+    s: &str,
+) -> String {
     let anchor = match align {
         Align::Left => "start",
         Align::Right => "end",
@@ -223,7 +231,8 @@ impl Document {
     pub fn title(&mut self, s: &str) {
         self.ensure(TITLE * 2.0);
         let y = self.y + TITLE;
-        self.current().text(MARGIN_X, y, TITLE, true, Align::Left, s);
+        self.current()
+            .text(MARGIN_X, y, TITLE, true, Align::Left, s);
         self.y = y + 0.6 * TITLE;
     }
 
@@ -264,7 +273,14 @@ impl Document {
             let p = self.current();
             p.muted(MARGIN_X, y0, BODY, Align::Left, k);
             for (i, l) in lines.iter().enumerate() {
-                p.text(value_x, y0 + i as f64 * BODY * 1.35, BODY, false, Align::Left, l);
+                p.text(
+                    value_x,
+                    y0 + i as f64 * BODY * 1.35,
+                    BODY,
+                    false,
+                    Align::Left,
+                    l,
+                );
             }
             self.y += BODY * 1.5 + (n - 1) as f64 * BODY * 1.35;
         }
@@ -373,7 +389,10 @@ impl Document {
 /// ASCII minus, so the numbers copy into other tools.
 pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
     if !value.is_finite() {
-        return (format!("{value}"), sigma.map_or(String::new(), |s| format!("{s}")));
+        return (
+            format!("{value}"),
+            sigma.map_or(String::new(), |s| format!("{s}")),
+        );
     }
     let sci = |v: f64| v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5);
     match sigma {
@@ -381,7 +400,11 @@ pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
             let ms = s.log10().floor() as i32;
             if sci(value) || sci(s) {
                 // Mantissa digits of the value so that σ keeps two significant digits.
-                let mv = if value == 0.0 { ms } else { value.abs().log10().floor() as i32 };
+                let mv = if value == 0.0 {
+                    ms
+                } else {
+                    value.abs().log10().floor() as i32
+                };
                 let digits = (mv - ms + 1).clamp(1, 12) as usize;
                 (format!("{value:.digits$e}"), format!("{s:.1e}"))
             } else {
@@ -402,7 +425,11 @@ pub fn format_number(v: f64) -> String {
     if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5) {
         return format!("{v:.5e}");
     }
-    let mag = if v == 0.0 { 0 } else { v.abs().log10().floor() as i32 };
+    let mag = if v == 0.0 {
+        0
+    } else {
+        v.abs().log10().floor() as i32
+    };
     let decimals = (5 - mag).max(0) as usize;
     let s = format!("{v:.decimals$}");
     if s.contains('.') {

@@ -212,8 +212,14 @@ mod tests {
 
     #[test]
     fn translucency_is_counted() {
-        assert_eq!(translucent_elements(r#"<rect opacity="1"/><path opacity="0.5"/>"#), 1);
-        assert_eq!(translucent_elements(r#"<rect fill-opacity="0.2" stroke-opacity="1"/>"#), 1);
+        assert_eq!(
+            translucent_elements(r#"<rect opacity="1"/><path opacity="0.5"/>"#),
+            1
+        );
+        assert_eq!(
+            translucent_elements(r#"<rect fill-opacity="0.2" stroke-opacity="1"/>"#),
+            1
+        );
     }
 
     #[test]
@@ -230,6 +236,9 @@ mod tests {
         assert!(pdf.starts_with(b"%PDF-"));
         // A font was embedded: the text did not vanish.
         let s = String::from_utf8_lossy(&pdf);
-        assert!(s.contains("/FontFile2") || s.contains("/FontFile3"), "no embedded font");
+        assert!(
+            s.contains("/FontFile2") || s.contains("/FontFile3"),
+            "no embedded font"
+        );
     }
 }

@@ -96,7 +96,11 @@ pub fn fill(c: RGBColor) -> ShapeStyle {
 /// Diverging colour of a correlation `r ∈ [−1, 1]`: white at 0, [`FIT`] blue at −1, [`FLAGGED`]
 /// vermillion at +1, linear in `|r|`.
 pub fn diverging(r: f64) -> RGBColor {
-    let r = if r.is_finite() { r.clamp(-1.0, 1.0) } else { 0.0 };
+    let r = if r.is_finite() {
+        r.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
     let end = if r < 0.0 { FIT } else { FLAGGED };
     let t = r.abs();
     let mix = |a: u8| (255.0 + (f64::from(a) - 255.0) * t).round() as u8;

@@ -324,7 +324,7 @@ pub fn propagate(
     };
     let mut prev = t0_s;
     for &t_out in out_times_s {
-        if !(t_out >= prev) {
+        if t_out.is_nan() || t_out < prev {
             return Err(SimError::BadTimes);
         }
         prev = t_out;
@@ -332,13 +332,8 @@ pub fn propagate(
         while st.t < t_out {
             let remaining = t_out - st.t;
             // Snap to the output when the remainder is within rounding of it.
-            let h_max = if remaining <= 1e-13 * t_out.abs().max(1.0) {
-                remaining
-            } else {
-                remaining
-            };
             let saved_h = st.h;
-            let (h, _, _) = st.step(h_max)?;
+            let (h, _, _) = st.step(remaining)?;
             seg.push(h);
             if (h - remaining).abs() <= f64::EPSILON * t_out.abs().max(1.0) * 4.0 || h == remaining
             {

@@ -109,7 +109,7 @@ pub fn aero_from_file(terms: &AeroTermsFile, mach_ref: f64) -> Result<AeroModel,
             format!("unknown coefficient '{key}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)")
         })?;
         for [value, a, b] in list {
-            let ok = |e: f64| e >= 0.0 && e <= 9.0 && e.fract() == 0.0;
+            let ok = |e: f64| (0.0..=9.0).contains(&e) && e.fract() == 0.0;
             if !ok(*a) || !ok(*b) || !value.is_finite() {
                 return Err(format!(
                     "{key}: term [{value}, {a}, {b}]: exponents must be whole numbers 0..9 and the value finite"

@@ -1,0 +1,145 @@
+//! Text summaries and the per-station residual table of a fit.
+
+use super::result::FitResult;
+use crate::input::Channel;
+use std::fmt::Write;
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map(|x| format!("{x:.prec$}"))
+        .unwrap_or_else(|| "—".into())
+}
+
+/// Significant-digit formatting that keeps small and large numbers readable.
+pub fn fmt_sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-3..1e5).contains(&a) {
+        let digits = (5 - a.log10().floor() as i32).clamp(0, 8) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+/// A readable multi-line summary of a fit (what `rangefit fit` prints).
+pub fn summary_text(f: &FitResult) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}  ({}, {} stations)  {}",
+        f.shot,
+        f.facility,
+        f.stations.len(),
+        f.message
+    );
+    let _ = writeln!(
+        s,
+        "  χ² = {:.2} for N = {} residuals, n = {} free → χ²_ν = {:.3};  M_ref = {:.2};  {:.3} s",
+        f.chi2, f.n_residuals, f.n_free, f.reduced_chi2, f.mach_ref, f.elapsed_s
+    );
+    let _ = writeln!(
+        s,
+        "  Mach {:.3}–{:.3}   Re_D {:.3e}–{:.3e}   α_t {:.2}–{:.2}°",
+        f.mach_range[0],
+        f.mach_range[1],
+        f.reynolds_range[0],
+        f.reynolds_range[1],
+        f.alpha_t_range_deg[0],
+        f.alpha_t_range_deg[1]
+    );
+    if let Some(c) = f.start.candidates.get(f.start.winner) {
+        let _ = writeln!(
+            s,
+            "  start: {} (candidate {} of {})",
+            c.label,
+            f.start.winner + 1,
+            f.start.candidates.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n  {:<12} {:>14} {:>12} {:>12}   {:<30}",
+        "term", "value", "σ", "σ (CRB)", "95 % interval"
+    );
+    for c in &f.coefficients {
+        let note = if c.fixed {
+            "held".to_string()
+        } else if c.at_bound {
+            "at bound".to_string()
+        } else {
+            c.ci95
+                .map(|[a, b]| format!("[{}, {}]", fmt_sig(a), fmt_sig(b)))
+                .unwrap_or_default()
+        };
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>14} {:>12} {:>12}   {note}",
+            c.key,
+            fmt_sig(c.value),
+            c.sigma.map(fmt_sig).unwrap_or_else(|| "—".into()),
+            c.sigma_crb.map(fmt_sig).unwrap_or_else(|| "—".into())
+        );
+    }
+    let _ = writeln!(s, "\n  initial state at t = {:.6} s", f.initial_state.t_s);
+    for v in &f.initial_state.values {
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>14} {:>12}{}",
+            v.name,
+            fmt_sig(v.value),
+            v.sigma.map(fmt_sig).unwrap_or_else(|| "—".into()),
+            if v.fixed { "   held" } else { "" }
+        );
+    }
+    let r = &f.residual_rms;
+    let _ = writeln!(
+        s,
+        "\n  residual RMS: x {} mm, y {} mm, z {} mm, pitch {}°, yaw {}°, roll {}°",
+        opt(r.x_mm, 3),
+        opt(r.y_mm, 3),
+        opt(r.z_mm, 3),
+        opt(r.pitch_deg, 4),
+        opt(r.yaw_deg, 4),
+        opt(r.roll_deg, 4)
+    );
+    if !f.flags.is_empty() {
+        let _ = writeln!(s, "  flags:");
+        for fl in &f.flags {
+            let _ = writeln!(s, "  - [{}] {}", fl.kind, fl.message);
+        }
+    }
+    s
+}
+
+/// The per-station residual table as CSV (residuals in mm and deg, normalised by σ).
+pub fn residual_csv(f: &FitResult) -> String {
+    let mut s = String::from("station,t_s,x_model_m,alpha_t_deg,mach");
+    for c in Channel::ALL {
+        let _ = write!(s, ",res_{}", c.column().replace("_m", "_mm"));
+    }
+    for c in Channel::ALL {
+        let _ = write!(
+            s,
+            ",z_{}",
+            c.column().trim_end_matches("_deg").trim_end_matches("_m")
+        );
+    }
+    s.push_str(",flagged,rejected\n");
+    for st in &f.stations {
+        let _ = write!(
+            s,
+            "{},{:.9},{:.6},{:.4},{:.5}",
+            st.station, st.t_s, st.x_model_m, st.alpha_t_deg, st.mach
+        );
+        for v in st.residual {
+            let _ = write!(s, ",{}", v.map(|x| format!("{x:.5}")).unwrap_or_default());
+        }
+        for v in st.normalized {
+            let _ = write!(s, ",{}", v.map(|x| format!("{x:.3}")).unwrap_or_default());
+        }
+        let _ = writeln!(s, ",{},{}", st.flagged.join(" "), st.rejected.join(" "));
+    }
+    s
+}
