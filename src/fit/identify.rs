@@ -527,6 +527,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         &rejected[0],
         &ctx,
         t_start,
+        0,
     ))
 }
 
@@ -605,7 +606,8 @@ fn at_bound(v: f64, lo: f64, hi: f64) -> bool {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn assemble(
+/// Assemble the result of block `block` of a solved problem (the whole fit when single).
+pub(crate) fn assemble(
     shot: &Shot,
     config: &FitConfig,
     problem: &FitProblem,
@@ -616,6 +618,7 @@ fn assemble(
     rejected: &BTreeSet<(usize, Channel)>,
     ctx: &FlightContext,
     t0: Instant,
+    block: usize,
 ) -> FitResult {
     let mut r = base_result(shot, problem.mach_ref, ctx, start);
     r.iterations = iterations;
@@ -703,8 +706,8 @@ fn assemble(
             });
         }
     }
-    let s_all = problem.state_params(0, p);
-    let blk = &problem.blocks[0];
+    let s_all = problem.state_params(block, p);
+    let blk = &problem.blocks[block];
     for i in 0..12 {
         let (sigma, fixed) = match blk.state_param[i] {
             Some(j) => (sig(j, false).map(|s| state_to_result_unit(i, s)), false),
@@ -727,13 +730,19 @@ fn assemble(
             ),
         });
     }
-    // Correlation.
-    let corr = cov.correlation();
+    // Correlation of the aero terms and this block's own state.
+    let full = cov.correlation();
+    let keep: Vec<usize> = (0..cov.index.len())
+        .filter(|&k| match problem.params[cov.index[k]].kind {
+            ParamKind::Aero(_) => true,
+            ParamKind::State { block: b, .. } => b == block,
+        })
+        .collect();
+    let corr = nalgebra::DMatrix::from_fn(keep.len(), keep.len(), |i, j| full[(keep[i], keep[j])]);
     r.correlation = Correlation {
-        names: cov
-            .index
+        names: keep
             .iter()
-            .map(|&i| problem.params[i].name.clone())
+            .map(|&k| problem.params[cov.index[k]].name.clone())
             .collect(),
         matrix: (0..corr.nrows())
             .map(|i| (0..corr.ncols()).map(|j| corr[(i, j)]).collect())
@@ -762,7 +771,7 @@ fn assemble(
         shot,
         problem,
         p,
-        0,
+        block,
         rejected,
         config.settings.outlier_sigma,
     );

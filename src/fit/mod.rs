@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod identify;
+pub mod multi;
 pub mod problem;
 pub mod result;
 pub mod solver;
@@ -11,4 +12,5 @@ pub mod uncertainty;
 
 pub use config::{FitConfig, FitSettings};
 pub use identify::{fit_shot, FitError};
+pub use multi::{fit_group, GroupFitResult};
 pub use result::{FitResult, FitStatus};

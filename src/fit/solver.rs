@@ -150,6 +150,26 @@ fn qp_step(
     }
 }
 
+/// Damping of the "undamped" step used in the convergence test: small enough to be Gauss–Newton,
+/// large enough to keep the QP strictly convex when JᵀJ is singular.
+const GN_LAMBDA: f64 = 1e-10;
+
+/// χ² reduction predicted by the bounded Gauss–Newton step `−(2gᵀd + dᵀHd)` (∞ if it fails).
+fn gauss_newton_prediction(
+    problem: &FitProblem,
+    p: &[f64],
+    h: &DMatrix<f64>,
+    g: &[f64],
+    scale: &[f64],
+) -> f64 {
+    let Some(d) = qp_step(problem, p, h, g, GN_LAMBDA, scale) else {
+        return f64::INFINITY;
+    };
+    let hd = h * nalgebra::DVector::from_column_slice(&d);
+    -(2.0 * d.iter().zip(g).map(|(a, b)| a * b).sum::<f64>()
+        + d.iter().zip(hd.iter()).map(|(a, b)| a * b).sum::<f64>())
+}
+
 /// Project a point into the bounds (the QP can leave a point a hair outside by its tolerance).
 fn clamp(problem: &FitProblem, p: &mut [f64]) {
     for (v, prm) in p.iter_mut().zip(&problem.params) {
@@ -249,7 +269,13 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                     chi2: new_chi2,
                     lambda: self.lambda,
                 });
-                if actual < self.chi2_tolerance && pred.abs() < 10.0 * self.chi2_tolerance {
+                // A small change with heavy damping can be a crawl along a narrow valley, not the
+                // minimum: converge only when the undamped (bounded Gauss–Newton) step from here
+                // also predicts a negligible reduction.
+                if actual < self.chi2_tolerance
+                    && pred.abs() < 10.0 * self.chi2_tolerance
+                    && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * self.chi2_tolerance
+                {
                     self.outcome = Some(LmOutcome::Converged);
                 }
                 match fp.linearise(&trial) {
@@ -265,7 +291,10 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                 return Ok((state.param(trial).cost(new_chi2), None));
             }
             // A rejected step that the model says is negligible: we are at the minimum.
-            if pred.abs() < self.chi2_tolerance && actual.abs() < 10.0 * self.chi2_tolerance {
+            if pred.abs() < self.chi2_tolerance
+                && actual.abs() < 10.0 * self.chi2_tolerance
+                && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * self.chi2_tolerance
+            {
                 self.outcome = Some(LmOutcome::Converged);
                 self.final_lin = Some(lin);
                 return Ok((state, None));

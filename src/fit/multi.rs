@@ -1,0 +1,272 @@
+//! Multiple fit: several shots share the aerodynamic terms, each keeps its own initial state
+//! (the "multiple fit" of the range literature: Chapman & Kirk, "A method for extracting
+//! aerodynamic coefficients from free-flight data", *AIAA J.* 8(4), 1970; Yates & Chapman,
+//! NASA TM-103921, 1992).
+//!
+//! One joint weighted least-squares problem with the same solver. The Jacobian is block-sparse
+//! (each shot's residuals depend on the shared terms and its own state only): it is computed block
+//! by block, so its cost grows linearly with the number of shots, and the step QP receives the
+//! arrowhead-sparse `JᵀJ`.
+
+use super::config::{FitConfig, TermKey};
+use super::identify::{assemble, fit_shot, layout, FitError};
+use super::result::*;
+use super::solver::solve;
+use super::uncertainty::covariance;
+use crate::input::Shot;
+use crate::physics::FlightContext;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+/// The result of a multiple fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroupFitResult {
+    /// Tool name and version.
+    pub tool: String,
+    /// Group name.
+    pub name: String,
+    /// Shot ids of the group.
+    pub shots: Vec<String>,
+    /// How the fit ended.
+    pub status: FitStatus,
+    /// Status in words.
+    pub message: String,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// Reference Mach number.
+    pub mach_ref: f64,
+    /// χ² over all shots.
+    pub chi2: f64,
+    /// Residual count.
+    pub n_residuals: usize,
+    /// Free parameters (shared terms + every shot's state).
+    pub n_free: usize,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// χ²/dof.
+    pub reduced_chi2: f64,
+    /// The shared aerodynamic terms.
+    pub coefficients: Vec<CoefficientEstimate>,
+    /// Correlation of the shared terms.
+    pub correlation: Correlation,
+    /// Group-level diagnostics.
+    pub flags: Vec<Flag>,
+    /// Mach range over all stations.
+    pub mach_range: [f64; 2],
+    /// α_t range over all stations, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Reynolds range over all stations.
+    pub reynolds_range: [f64; 2],
+    /// Per shot: its state, residuals and ranges under the shared terms.
+    pub members: Vec<FitResult>,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
+/// Fit `shots` together. `singles` are their single-shot fits (same order) used as starts; any that
+/// is missing is computed. Shots need not share a facility or atmosphere.
+pub fn fit_group(
+    name: &str,
+    shots: &[&Shot],
+    config: &FitConfig,
+    singles: &[Option<FitResult>],
+) -> Result<GroupFitResult, FitError> {
+    let t0 = Instant::now();
+    let mut starts = Vec::with_capacity(shots.len());
+    for (i, shot) in shots.iter().enumerate() {
+        match singles.get(i).and_then(|s| s.clone()) {
+            Some(s) => starts.push(s),
+            None => starts.push(fit_shot(shot, config)?),
+        }
+    }
+    let ctxs: Vec<FlightContext> = shots
+        .iter()
+        .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
+        .collect();
+    let mach_ref = config.mach_ref.unwrap_or_else(|| {
+        let m: f64 = starts
+            .iter()
+            .map(|s| 0.5 * (s.mach_range[0] + s.mach_range[1]))
+            .sum::<f64>()
+            / starts.len().max(1) as f64;
+        (m * 100.0).round() / 100.0
+    });
+    // Shared start: inverse-variance mean of the single estimates (converged ones with a σ).
+    let aero_start = |k: &TermKey| -> f64 {
+        let (mut sw, mut swx, mut any) = (0.0, 0.0, None);
+        for s in &starts {
+            if let Some(c) = s.term(&k.key()) {
+                any.get_or_insert(c.value);
+                if let (Some(sig), true) = (c.sigma, s.status.is_success()) {
+                    if sig > 0.0 && sig.is_finite() {
+                        sw += 1.0 / (sig * sig);
+                        swx += c.value / (sig * sig);
+                    }
+                }
+            }
+        }
+        if sw > 0.0 {
+            swx / sw
+        } else {
+            any.unwrap_or(0.0)
+        }
+    };
+    let state_start: Vec<[f64; 12]> = starts
+        .iter()
+        .map(|s| {
+            let mut v = [0.0; 12];
+            for (i, name) in super::config::STATE_NAMES.iter().enumerate() {
+                let x = s.initial_state.get(name).unwrap_or(0.0);
+                v[i] = if name.ends_with("_deg") {
+                    x.to_radians()
+                } else {
+                    x
+                };
+            }
+            v
+        })
+        .collect();
+    let rejected: Vec<BTreeSet<_>> = vec![BTreeSet::new(); shots.len()];
+    let lay = layout(
+        shots,
+        &ctxs,
+        config,
+        mach_ref,
+        &config.free,
+        &[],
+        &aero_start,
+        &state_start,
+        &rejected,
+    );
+    let run = solve(
+        &lay.problem,
+        lay.p0.clone(),
+        config.settings.max_iterations,
+        config.settings.chi2_tolerance,
+    );
+    let start = StartInfo {
+        method: format!(
+            "multiple fit of {} shots started from their single fits (shared terms: inverse-variance mean)",
+            shots.len()
+        ),
+        candidates: vec![],
+        winner: 0,
+    };
+    let members: Vec<FitResult> = shots
+        .iter()
+        .enumerate()
+        .map(|(b, shot)| {
+            assemble(
+                shot,
+                config,
+                &lay.problem,
+                &run,
+                run.iterations,
+                run.history.clone(),
+                start.clone(),
+                &rejected[b],
+                &ctxs[b],
+                t0,
+                b,
+            )
+        })
+        .collect();
+    let first = members.first().cloned();
+    let Some(first) = first else {
+        return Err(FitError::TooFewMeasurements {
+            shot: name.into(),
+            residuals: 0,
+            params: 0,
+            terms: 0,
+            states: 0,
+        });
+    };
+    // Shared-term correlation from the group covariance.
+    let exact = super::problem::FitProblem {
+        jacobian_tolerance: None,
+        ..lay.problem.clone()
+    };
+    let mut correlation = Correlation::default();
+    let mut flags = vec![];
+    if let Ok(lin) = exact.linearise(&run.p) {
+        let n = exact.n_params();
+        let (h, _) = lin.normal_equations(n);
+        let aero_idx: Vec<usize> = (0..config.free.len()).collect();
+        let all: Vec<usize> = (0..n).collect();
+        let cov = covariance(&h, &all, first.reduced_chi2.max(f64::MIN_POSITIVE));
+        let full = cov.correlation();
+        correlation.names = aero_idx
+            .iter()
+            .map(|&i| exact.params[i].name.clone())
+            .collect();
+        correlation.matrix = aero_idx
+            .iter()
+            .map(|&i| aero_idx.iter().map(|&j| full[(i, j)]).collect())
+            .collect();
+        for a in 0..aero_idx.len() {
+            for b in (a + 1)..aero_idx.len() {
+                let r = full[(a, b)];
+                if r.abs() > config.settings.correlation_threshold {
+                    flags.push(Flag {
+                        kind: "high_correlation".into(),
+                        message: format!("{} and {} are correlated at ρ = {r:+.3} even across the group; add shots at other amplitudes or fix one", correlation.names[a], correlation.names[b]),
+                    });
+                }
+            }
+        }
+    }
+    for m in &members {
+        for f in &m.flags {
+            if f.kind == "outlier" || f.kind == "rejected" {
+                flags.push(Flag {
+                    kind: f.kind.clone(),
+                    message: format!("{}: {}", m.shot, f.message),
+                });
+            }
+        }
+    }
+    if !matches!(first.status, FitStatus::Converged) {
+        flags.push(Flag {
+            kind: "not_converged".into(),
+            message: first.message.clone(),
+        });
+    }
+    let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
+        members
+            .iter()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |a, m| {
+                let r = f(m);
+                [a[0].min(r[0]), a[1].max(r[1])]
+            })
+    };
+    Ok(GroupFitResult {
+        tool: first.tool.clone(),
+        name: name.to_string(),
+        shots: shots.iter().map(|s| s.id.clone()).collect(),
+        status: first.status,
+        message: first.message.clone(),
+        iterations: run.iterations,
+        mach_ref,
+        chi2: first.chi2,
+        n_residuals: first.n_residuals,
+        n_free: first.n_free,
+        dof: first.dof,
+        reduced_chi2: first.reduced_chi2,
+        coefficients: first.coefficients.clone(),
+        correlation,
+        flags,
+        mach_range: range(&|m| m.mach_range),
+        alpha_t_range_deg: range(&|m| m.alpha_t_range_deg),
+        reynolds_range: range(&|m| m.reynolds_range),
+        members,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl GroupFitResult {
+    /// The estimate of a shared term by config key (`Cmqs.a2`).
+    pub fn term_estimate(&self, key: &str) -> Option<&CoefficientEstimate> {
+        self.coefficients.iter().find(|c| c.key == key)
+    }
+}
