@@ -63,6 +63,16 @@ pub const JACOBIAN_TOLERANCE: f64 = 1e-6;
 /// residual is not tried in 6-DoF: its frequency does not describe the angular motion.
 pub const CANDIDATE_SCREEN: f64 = 20.0;
 
+/// Outlier threshold in units of the stated σ: `k·√max(1, χ²_ν)`, i.e. k of the *scaled* σ, so
+/// that a model that misfits everywhere (χ²_ν ≫ 1, itself flagged) does not flag every station.
+pub fn outlier_threshold(k: f64, reduced_chi2: f64) -> f64 {
+    if reduced_chi2.is_finite() {
+        k * reduced_chi2.max(1.0).sqrt()
+    } else {
+        k
+    }
+}
+
 /// Which state components are free for this shot.
 pub fn free_states(shot: &Shot, config: &FitConfig) -> [bool; 12] {
     let roll_measured = shot.count(Channel::Roll) >= 2;
@@ -484,9 +494,11 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         while rejected[0].len() < max_rej {
             let Some(lin) = run.lin.as_ref() else { break };
             let (mut worst, mut wi) = (0.0, None);
+            let dof = lin.r.len().saturating_sub(lay.problem.n_params()).max(1);
+            let thr = outlier_threshold(config.settings.outlier_sigma, lin.chi2() / dof as f64);
             for (k, c) in lay.problem.blocks[0].cells.iter().enumerate() {
                 let z = lin.r[k].abs();
-                if z > config.settings.outlier_sigma && z > worst {
+                if z > thr && z > worst {
                     worst = z;
                     wi = Some((c.time_index, c.channel));
                 }
@@ -766,15 +778,8 @@ pub(crate) fn assemble(
     report_singular(&mut r, &cov, problem);
 
     // Residuals per station and ranges.
-    fill_stations(
-        &mut r,
-        shot,
-        problem,
-        p,
-        block,
-        rejected,
-        config.settings.outlier_sigma,
-    );
+    let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
+    fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
     r.status = match run.outcome {
         LmOutcome::Converged if cov.singular => FitStatus::Singular,
         LmOutcome::Converged => FitStatus::Converged,
@@ -912,7 +917,7 @@ pub fn fill_stations(
             r.flags.push(Flag {
                 kind: "outlier".into(),
                 message: format!(
-                    "station {} (line {}): {} beyond {outlier_sigma}σ",
+                    "station {} (line {}): {} beyond {outlier_sigma:.1}σ",
                     o.station,
                     o.line,
                     st.flagged.join(", ")

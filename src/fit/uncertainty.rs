@@ -110,14 +110,20 @@ pub fn covariance(h: &DMatrix<f64>, index: &[usize], s2: f64) -> Covariance {
     }
 }
 
-/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
-/// expansion, Abramowitz & Stegun 26.7.5; error < 1e-3 for dof ≥ 3, exact limit 1.95996 as dof → ∞).
+/// Student-t 97.5 % quantiles for 1–30 degrees of freedom (Abramowitz & Stegun, Table 26.10).
+const T975: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
+];
+
+/// Two-sided 97.5 % quantile of Student's t with `dof` degrees of freedom: the table up to 30,
+/// then the Cornish–Fisher expansion (A&S 26.7.5; error < 1e-4 beyond 30, limit 1.95996).
 pub fn t_quantile_975(dof: usize) -> f64 {
     let z: f64 = 1.959_963_984_540_054;
     match dof {
         0 => f64::INFINITY,
-        1 => 12.706,
-        2 => 4.303,
+        1..=30 => T975[dof - 1],
         _ => {
             let n = dof as f64;
             let z3 = z.powi(3);
@@ -137,7 +143,14 @@ mod tests {
     #[test]
     fn t_quantiles() {
         // Tables: t(0.975; 5) = 2.571, 10 → 2.228, 30 → 2.042, 100 → 1.984.
-        for (n, t) in [(5, 2.571), (10, 2.228), (30, 2.042), (100, 1.984)] {
+        for (n, t) in [
+            (5, 2.571),
+            (10, 2.228),
+            (30, 2.042),
+            (40, 2.021),
+            (60, 2.000),
+            (120, 1.980),
+        ] {
             assert!(
                 (t_quantile_975(n) - t).abs() < 2e-3,
                 "{n}: {}",

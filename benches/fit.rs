@@ -1,0 +1,68 @@
+//! Benchmark of one full fit: the reference capsule REF-CAP-01 from its shot file with the eight free
+//! terms of `tests/data/ref-cap-01.fit.toml` (18 free parameters with the initial state), plus one
+//! linearisation (residuals + dual Jacobian, as the solver iterates) and one residual evaluation at
+//! the automatic start point. The shot and configuration are loaded once, outside the timing.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use rangefit::fit::identify::layout;
+use rangefit::fit::start::start_points;
+use rangefit::fit::{fit_shot, FitConfig};
+use rangefit::input::load_shot;
+use rangefit::physics::{Coefficient, FlightContext};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+fn bench_fit(c: &mut Criterion) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let shot = load_shot(&root.join("../shared/reference-shots/REF-CAP-01.toml")).unwrap();
+    let config = FitConfig::load(&root.join("tests/data/ref-cap-01.fit.toml")).unwrap();
+
+    // The problem at the automatic start (the first candidate), as the fit builds it.
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let sp = start_points(&shot, &ctx, &config).unwrap().remove(0);
+    let start =
+        |k: &rangefit::fit::config::TermKey| match (k.coefficient, k.alpha_power, k.mach_power) {
+            (Coefficient::CA, 0, 0) => sp.ca0,
+            (Coefficient::CN, 1, 0) => sp.cna,
+            (Coefficient::Cm, 1, 0) => sp.cma,
+            (Coefficient::Cmqs, 0, 0) => sp.cmqs0,
+            _ => 0.0,
+        };
+    let lay = layout(
+        &[&shot],
+        &[ctx],
+        &config,
+        config.mach_ref.unwrap_or(2.5),
+        &config.free,
+        &[],
+        &start,
+        &[sp.state],
+        &[BTreeSet::new()],
+    );
+    let (problem, p0) = (lay.problem, lay.p0);
+    println!(
+        "REF-CAP-01: {} free parameters, {} residuals",
+        problem.n_params(),
+        problem.n_residuals()
+    );
+
+    let mut g = c.benchmark_group("fit");
+    g.sample_size(10);
+    g.bench_function("fit_shot REF-CAP-01 (8 terms)", |b| {
+        b.iter(|| fit_shot(black_box(&shot), black_box(&config)).unwrap())
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("problem");
+    g.sample_size(20);
+    g.bench_function("linearise at start (Jacobian tolerance 1e-6)", |b| {
+        b.iter(|| problem.linearise(black_box(&p0)).unwrap())
+    });
+    g.bench_function("residuals at start", |b| {
+        b.iter(|| problem.residuals(black_box(&p0)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_fit);
+criterion_main!(benches);
