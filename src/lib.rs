@@ -25,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod campaign;
 pub mod cli;
 pub mod fit;
 pub mod input;

@@ -123,7 +123,8 @@ fn truth_fit(shot: &Shot) -> FitResult {
             fixed: *n == "roll_deg" || *n == "p_rad_s",
         })
         .collect();
-    let mut names: Vec<String> = coefficients.iter().map(|c| c.name.clone()).collect();
+    // The fit names aerodynamic terms in the correlation matrix by key (`Cm.a1`).
+    let mut names: Vec<String> = coefficients.iter().map(|c| c.key.clone()).collect();
     names.extend(
         STATE_NAMES
             .iter()
@@ -283,6 +284,10 @@ fn report_writes_every_figure_and_the_pdf() {
     let shot = reference_shot();
     let fit = truth_fit(&shot);
     let dir = tempfile::tempdir().unwrap();
+    // RANGEFIT_REPORT_KEEP=DIR keeps a copy of the report for looking at.
+    if let Some(keep) = std::env::var_os("RANGEFIT_REPORT_KEEP") {
+        write_shot_report(&fit, &shot, Path::new(&keep)).unwrap();
+    }
     let files = write_shot_report(&fit, &shot, dir.path()).unwrap();
 
     // Every figure, named <shot>-<figure>.png, a real PNG of the stated size, not blank.
@@ -318,9 +323,10 @@ fn report_writes_every_figure_and_the_pdf() {
     assert!(bytes.starts_with(b"%PDF-"));
     let pages = count_pages(&bytes);
     assert_eq!(pages, files.pdf_pages);
-    let front = 2;
+    // Title block, coefficient tables and statistics (flowing over 1–3 pages), one page per figure,
+    // the residual table (48 stations fit on one page).
     assert!(
-        pages >= front + Figure::ALL.len() + 1 && pages <= front + Figure::ALL.len() + 3,
+        (1 + Figure::ALL.len() + 1..=3 + Figure::ALL.len() + 1).contains(&pages),
         "{pages} pages"
     );
     assert!(
@@ -349,14 +355,40 @@ fn report_writes_every_figure_and_the_pdf() {
             ] {
                 assert!(text.contains(s), "'{s}' missing from the PDF text");
             }
-            for f in Figure::ALL {
-                // Titles are drawn by plotters into the figure pages.
+            // Page by page (pdftotext ends each page with a form feed).
+            let by_page: Vec<&str> = text.split('\u{c}').take(pages).collect();
+            assert_eq!(by_page.len(), pages);
+            assert!(by_page[0].contains("Shot report: REF-CAP-01"));
+            let front = by_page
+                .iter()
+                .position(|p| p.contains("Figure 1."))
+                .expect("a page with Figure 1");
+            let front_text = by_page[..front].concat();
+            for s in [
+                "Aerodynamic coefficients",
+                "Initial state",
+                "Fit statistics",
+                "Flags",
+            ] {
+                assert!(front_text.contains(s), "'{s}' not before the figures");
+            }
+            for (k, f) in Figure::ALL.iter().enumerate() {
+                // Captions are page text; titles are drawn by plotters into the figure.
+                let page = by_page[front + k];
+                assert!(
+                    page.contains(&format!("Figure {}.", k + 1)),
+                    "page {}",
+                    front + k + 1
+                );
                 let first_word = f.title().split(':').next().unwrap();
                 assert!(
-                    text.contains(first_word),
-                    "figure title '{first_word}' missing"
+                    page.contains(first_word),
+                    "page {}: '{first_word}'",
+                    front + k + 1
                 );
             }
+            assert_eq!(front + Figure::ALL.len() + 1, pages);
+            assert!(by_page[pages - 1].contains("Residuals per station"));
         }
     }
 }
@@ -387,7 +419,7 @@ fn pages_are_opaque_and_parse() {
 
 #[test]
 fn envelope_follows_the_growing_amplitude() {
-    // REF-CAP-01 grows from ~1.5 deg to ~12.6 deg (reference-shots/README.md).
+    // REF-CAP-01's amplitude grows to ~12.6 deg (reference-shots/README.md).
     let shot = reference_shot();
     let fit = truth_fit(&shot);
     let d = ReportData::new(&fit, &shot).unwrap();
@@ -395,7 +427,7 @@ fn envelope_follows_the_growing_amplitude() {
     assert!(peaks.len() >= 4, "{} peaks", peaks.len());
     let first = peaks.first().unwrap().alpha_t_rad.to_degrees();
     let last = peaks.last().unwrap().alpha_t_rad.to_degrees();
-    assert!(last > 2.0 * first, "{first} -> {last}");
+    assert!(last > 1.5 * first && last > 11.0, "{first} -> {last}");
     // Every peak is at least the fitted α_t at every station next to it in time.
     let max_station = d
         .stations
@@ -423,13 +455,13 @@ fn coefficient_band_is_the_delta_method() {
         .correlation
         .names
         .iter()
-        .position(|n| n == "Cma1")
+        .position(|n| n == "Cm.a1")
         .unwrap();
     let i3 = fit
         .correlation
         .names
         .iter()
-        .position(|n| n == "Cma3")
+        .position(|n| n == "Cm.a3")
         .unwrap();
     let rho = fit.correlation.matrix[i1][i3];
     let (s1, s3) = (t1.sigma.unwrap(), t3.sigma.unwrap());
@@ -486,4 +518,45 @@ fn report_command_finds_the_shot_beside_the_result() {
         "{err}"
     );
     assert!(err.contains("--shot"), "{err}");
+}
+
+/// A real fit of the other reference shot (the Basic Finner: stiff, many short pitch cycles,
+/// roll not measured), reported end to end; prints the report time.
+#[test]
+fn report_of_a_fitted_reference_shot() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let shot = load_shot(&reference_dir().join("REF-FIN-01.toml")).unwrap();
+    let config =
+        rangefit::fit::FitConfig::load(&root.join("tests/data/ref-fin-01.fit.toml")).unwrap();
+    let fit = rangefit::fit::fit_shot(&shot, &config).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let t = std::time::Instant::now();
+    let files = write_shot_report(&fit, &shot, dir.path()).unwrap();
+    eprintln!(
+        "REF-FIN-01: fit {:.2} s, report {:.3} s ({} pages)",
+        fit.elapsed_s,
+        t.elapsed().as_secs_f64(),
+        files.pdf_pages
+    );
+    if let Some(keep) = std::env::var_os("RANGEFIT_REPORT_KEEP") {
+        write_shot_report(&fit, &shot, Path::new(&keep)).unwrap();
+    }
+    for f in &files.figures {
+        assert!(f.stats.ink_fraction > 0.02, "{:?}: {:?}", f.figure, f.stats);
+    }
+    // The dense curve resolves every α_t cycle: consecutive extrema are ≥ 20 samples apart.
+    let d = ReportData::new(&fit, &shot).unwrap();
+    let n_ext = d.envelope.peaks.len() + d.envelope.troughs.len();
+    assert!(n_ext > 4, "{n_ext} extrema");
+    assert!(d.dense.samples.len() / (n_ext + 1) >= 20);
+    if let Some(text) = pdftotext(&files.pdf) {
+        for c in fit.coefficients.iter().filter(|c| !c.fixed) {
+            let (v, _) = format_estimate(c.value, c.sigma);
+            assert!(
+                text.contains(&c.name) && text.contains(&v),
+                "{} = {v} missing",
+                c.name
+            );
+        }
+    }
 }

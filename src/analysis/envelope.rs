@@ -103,6 +103,22 @@ pub fn envelope(samples: &[FlightSample]) -> Envelope {
             }
         }
     }
+    // An extremum at either end that barely differs from the end sample is the edge of the grid,
+    // not a cycle (e.g. a maximum a few samples after the start).
+    let value = |i: usize| samples[i].alpha_t_rad;
+    let (first, last) = (value(0), value(samples.len() - 1));
+    while kept
+        .first()
+        .is_some_and(|&(i, _)| (value(i) - first).abs() < MIN_PROMINENCE_RAD)
+    {
+        kept.remove(0);
+    }
+    while kept
+        .last()
+        .is_some_and(|&(i, _)| (value(i) - last).abs() < MIN_PROMINENCE_RAD)
+    {
+        kept.pop();
+    }
     let mut out = Envelope::default();
     for (i, is_peak) in kept {
         let e = refine(samples, i);
@@ -148,12 +164,21 @@ mod tests {
         // Peaks at k/5 s for k = 1..9 (t = 0 and 2 are edges), troughs at (k + ½)/5 s.
         assert_eq!(env.peaks.len(), 9);
         assert_eq!(env.troughs.len(), 10);
+        let f = |t: f64| 0.05 + 0.02 * (sig * t).exp() * (w * t).cos();
         for (k, p) in env.peaks.iter().enumerate() {
             let t = (k + 1) as f64 / 5.0;
-            // Tolerances: the growth shifts the maximum by σ/ω² ≈ 8e-4 s; parabola error ~1e-7 rad.
+            // The true maximum, by brute force on a 1e-7 s grid around t.
+            let best = (-20_000..=20_000)
+                .map(|i| f(t + i as f64 * 1e-7))
+                .fold(f64::MIN, f64::max);
+            // Tolerances: the growth shifts the maximum by ~σ/ω² ≈ 8e-4 s; the parabola through
+            // samples 1e-3 s apart is accurate to ~1e-7 rad here.
             assert!((p.t_s - t).abs() < 1e-3, "{} vs {t}", p.t_s);
-            let a = 0.05 + 0.02 * (sig * t).exp();
-            assert!((p.alpha_t_rad - a).abs() < 1e-5, "{} vs {a}", p.alpha_t_rad);
+            assert!(
+                (p.alpha_t_rad - best).abs() < 1e-6,
+                "{} vs {best}",
+                p.alpha_t_rad
+            );
             assert!((p.x_m - 1000.0 * p.t_s).abs() < 1e-9);
         }
     }

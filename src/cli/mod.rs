@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod campaign;
 pub mod check;
 pub mod fit;
 pub mod report;
@@ -29,6 +30,8 @@ pub enum Command {
     Fit(fit::FitArgs),
     /// Write the report (PNG figures + PDF) of a fit already made.
     Report(report::ReportArgs),
+    /// Fit every shot of a campaign in parallel, then its groups; write summaries and a report.
+    Campaign(campaign::CampaignArgs),
 }
 
 /// Run a parsed command line; the exit code says whether everything succeeded.
@@ -38,5 +41,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Simulate(a) => simulate::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Report(a) => report::run(a),
+        Command::Campaign(a) => campaign::run(a),
     }
 }

@@ -201,9 +201,9 @@ impl<'a> ReportData<'a> {
 }
 
 /// `C(α_t)` at Mach `mach` with the delta-method variance `gᵀ Σ g`, `g_j = α_t^a_j (M − M_ref)^b_j`,
-/// `Σ_jk = ρ_jk σ_j σ_k` from the fit's correlation matrix and the terms' σ's (held terms and terms
-/// on a bound have no σ and add no variance; a term missing from the correlation matrix is taken
-/// as uncorrelated).
+/// `Σ_jk = ρ_jk σ_j σ_k` from the fit's correlation matrix (whose names are the terms' names,
+/// `Cma1`, or keys, `Cm.a1`) and the terms' σ's (held terms and terms on a bound have no σ and add
+/// no variance; a term missing from the correlation matrix is taken as uncorrelated).
 pub fn coefficient_curve(
     fit: &FitResult,
     which: Coefficient,
@@ -217,7 +217,12 @@ pub fn coefficient_curve(
         .collect();
     let index: Vec<Option<usize>> = terms
         .iter()
-        .map(|t| fit.correlation.names.iter().position(|n| n == &t.name))
+        .map(|t| {
+            fit.correlation
+                .names
+                .iter()
+                .position(|n| n == &t.name || n == &t.key)
+        })
         .collect();
     let rho = |j: usize, k: usize| -> f64 {
         if j == k {

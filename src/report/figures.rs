@@ -114,7 +114,8 @@ impl Figure {
                 .into(),
             Figure::Velocity => "Fitted air speed and Mach number. Measured speeds are finite \
                 differences of consecutive measured positions (\u{394}s/\u{394}t, at the \
-                midpoint), with the 1\u{3c3} from the position \u{3c3}'s."
+                midpoint); the middle panel compares them with the fitted \u{394}s/\u{394}t \
+                over the same intervals, with the 1\u{3c3} from the position \u{3c3}'s."
                 .into(),
             Figure::Residuals => "Residuals measured \u{2212} fitted per station in downrange \
                 order; grey band \u{b1}1\u{3c3} (the \u{3c3} used in the fit). Circled: beyond \
@@ -137,7 +138,8 @@ impl Figure {
     pub fn size_px(self, d: &ReportData) -> (u32, u32) {
         match self {
             Figure::Attitude if d.measured(Channel::Roll) => (1200, 1200),
-            Figure::Attitude | Figure::AlphaT | Figure::Swerve | Figure::Velocity => (1200, 900),
+            Figure::Velocity => (1200, 1200),
+            Figure::Attitude | Figure::AlphaT | Figure::Swerve => (1200, 900),
             Figure::YawPlane => (1000, 1000),
             Figure::Residuals => (1400, 1150),
             Figure::Coefficients => (1400, 1100),
@@ -357,6 +359,7 @@ fn panel<'a, DB: DrawingBackend>(
         .label_style(font(style::TICK_PX))
         .light_line_style(style::GRID_LIGHT)
         .bold_line_style(style::GRID_BOLD)
+        .max_light_lines(4)
         .axis_style(style::INK)
         .x_labels(9)
         .y_labels(7)
@@ -729,28 +732,48 @@ where
     Ok(())
 }
 
-/// Finite-difference speeds between consecutive stations with measured X: `(x_mid, V, σ_V)`.
-fn measured_speeds(d: &ReportData) -> Vec<(f64, f64, f64)> {
+/// A speed from consecutive stations with measured X: `Δs/Δt` measured and fitted.
+#[derive(Debug, Clone, Copy)]
+struct SpeedPoint {
+    /// Midpoint X, m.
+    x_m: f64,
+    /// Measured Δs/Δt, m/s.
+    measured: f64,
+    /// Fitted Δs/Δt over the same interval, m/s.
+    fitted: f64,
+    /// 1σ of the measured value, m/s.
+    sigma: f64,
+}
+
+/// Finite-difference speeds between consecutive stations with measured X (and Y, Z when both
+/// stations have them); the σ is that of ΔX (the lateral terms enter at second order).
+fn measured_speeds(d: &ReportData) -> Vec<SpeedPoint> {
     let mut out = Vec::new();
     for w in d.stations.windows(2) {
-        let (a, b) = (w[0].obs, w[1].obs);
-        let dt = b.t_s - a.t_s;
-        let (Some(xa), Some(xb)) = (a.get(Channel::X), b.get(Channel::X)) else {
+        let (a, b) = (&w[0], &w[1]);
+        let dt = b.obs.t_s - a.obs.t_s;
+        let (Some(xa), Some(xb)) = (a.obs.get(Channel::X), b.obs.get(Channel::X)) else {
             continue;
         };
         if dt <= 0.0 {
             continue;
         }
         let mut ds2 = (xb - xa).powi(2);
-        // σ of Δs ≈ σ of ΔX (the lateral terms enter at second order).
-        let var = a.sigma[0].powi(2) + b.sigma[0].powi(2);
+        let mut dm2 = (b.model.position_m[0] - a.model.position_m[0]).powi(2);
         for c in [Channel::Y, Channel::Z] {
-            if let (Some(p), Some(q)) = (a.get(c), b.get(c)) {
+            if let (Some(p), Some(q)) = (a.obs.get(c), b.obs.get(c)) {
                 ds2 += (q - p).powi(2);
+                let i = c.index();
+                dm2 += (b.model.position_m[i] - a.model.position_m[i]).powi(2);
             }
         }
-        let ds = ds2.sqrt();
-        out.push((0.5 * (xa + xb), ds / dt, var.sqrt() / dt));
+        let var = a.obs.sigma[0].powi(2) + b.obs.sigma[0].powi(2);
+        out.push(SpeedPoint {
+            x_m: 0.5 * (xa + xb),
+            measured: ds2.sqrt() / dt,
+            fitted: dm2.sqrt() / dt,
+            sigma: var.sqrt() / dt,
+        });
     }
     out
 }
@@ -772,30 +795,21 @@ where
         ));
     }
     let body = frame(area, title, &keys)?;
-    let panels = body.split_evenly((2, 1));
+    let panels = body.split_evenly((3, 1));
     let xs = || d.dense.samples.iter().map(|s| s.position_m[0]);
-    let xr = padded(extent(xs().chain(meas.iter().map(|m| m.0))), 0.02);
-    // Speed: the fitted range decides the scale; measured points far outside it are clipped.
-    let (v_lo, v_hi) = extent(d.dense.samples.iter().map(|s| s.speed_m_s)).unwrap_or((0.0, 1.0));
-    let span = (v_hi - v_lo).max(1.0);
+    let xr = padded(extent(xs().chain(meas.iter().map(|m| m.x_m))), 0.02);
+    let xl = "downrange distance X (m)";
     let vr = padded(
         extent(
-            [v_lo, v_hi].into_iter().chain(
-                meas.iter()
-                    .flat_map(|m| [m.1 - m.2, m.1 + m.2])
-                    .filter(|v| *v > v_lo - 0.5 * span && *v < v_hi + 0.5 * span),
-            ),
+            d.dense
+                .samples
+                .iter()
+                .map(|s| s.speed_m_s)
+                .chain(meas.iter().map(|m| m.measured)),
         ),
         0.06,
     );
-    let mut chart = panel(
-        &panels[0],
-        "Air speed V",
-        xr.clone(),
-        vr,
-        "downrange distance X (m)",
-        "V (m/s)",
-    )?;
+    let mut chart = panel(&panels[0], "Air speed V", xr.clone(), vr, xl, "V (m/s)")?;
     chart.draw_series(LineSeries::new(
         d.dense
             .samples
@@ -803,22 +817,59 @@ where
             .map(|s| (s.position_m[0], s.speed_m_s)),
         stroke(style::FIT, style::CURVE_W),
     ))?;
-    chart.draw_series(meas.iter().map(|&(x, v, s)| {
-        ErrorBar::new_vertical(x, v - s, v, v + s, stroke(style::SIGMA_BAR, 1), 8)
-    }))?;
     chart.draw_series(
         meas.iter()
-            .map(|&(x, v, _)| Circle::new((x, v), style::POINT_R, fill(style::MEASURED))),
+            .map(|m| Circle::new((m.x_m, m.measured), style::POINT_R, fill(style::MEASURED))),
     )?;
+
+    // Speed residual: what the drag fit has to explain, at the scale of the position noise.
+    if meas.is_empty() {
+        note(
+            &panels[1],
+            "Speed residual",
+            "X not measured at consecutive stations",
+        )?;
+    } else {
+        let half = meas
+            .iter()
+            .map(|m| (m.measured - m.fitted).abs() + m.sigma)
+            .fold(0.0, f64::max)
+            * 1.1;
+        let half = half.max(1e-6);
+        let mut chart = panel(
+            &panels[1],
+            "Speed residual: measured \u{2212} fitted \u{394}s/\u{394}t",
+            xr.clone(),
+            -half..half,
+            xl,
+            "\u{394}V (m/s)",
+        )?;
+        chart.draw_series(LineSeries::new(
+            [(xr.start, 0.0), (xr.end, 0.0)],
+            stroke(style::FIT, style::CURVE_W),
+        ))?;
+        chart.draw_series(meas.iter().map(|m| {
+            let r = m.measured - m.fitted;
+            ErrorBar::new_vertical(
+                m.x_m,
+                r - m.sigma,
+                r,
+                r + m.sigma,
+                stroke(style::SIGMA_BAR, 1),
+                8,
+            )
+        }))?;
+        chart.draw_series(meas.iter().map(|m| {
+            Circle::new(
+                (m.x_m, m.measured - m.fitted),
+                style::POINT_R,
+                fill(style::MEASURED),
+            )
+        }))?;
+    }
+
     let mr = padded(extent(d.dense.samples.iter().map(|s| s.mach)), 0.06);
-    let mut chart = panel(
-        &panels[1],
-        "Mach number",
-        xr,
-        mr,
-        "downrange distance X (m)",
-        "M",
-    )?;
+    let mut chart = panel(&panels[2], "Mach number", xr, mr, xl, "M")?;
     chart.draw_series(LineSeries::new(
         d.dense.samples.iter().map(|s| (s.position_m[0], s.mach)),
         stroke(style::FIT, style::CURVE_W),
@@ -997,7 +1048,7 @@ where
                 .zip(&c.sigma)
                 .flat_map(|(v, s)| [v - s, v + s]),
         ),
-        0.08,
+        0.15,
     );
     let mut chart = panel(
         area,
@@ -1056,10 +1107,21 @@ where
     if !c.any_free {
         note_text.push_str(" (held)");
     }
+    // In the left corner away from the curve's start.
+    let start_high = c
+        .value
+        .first()
+        .is_some_and(|v| *v > 0.5 * (yr.start + yr.end));
+    let span = yr.end - yr.start;
+    let (y, v) = if start_high {
+        (yr.start + 0.03 * span, VPos::Bottom)
+    } else {
+        (yr.end - 0.03 * span, VPos::Top)
+    };
     chart.draw_series(std::iter::once(Text::new(
         note_text,
-        (a_max * 0.02, yr.end - (yr.end - yr.start) * 0.03),
-        text_style(style::TICK_PX, &style::MUTED, HPos::Left, VPos::Top),
+        (a_max * 0.02, y),
+        text_style(style::TICK_PX, &style::MUTED, HPos::Left, v),
     )))?;
     Ok(())
 }
@@ -1104,13 +1166,13 @@ where
                 [(x0, y0), (x0 + cell, y0 + cell)],
                 fill(style::diverging(r)),
             ))?;
-            if cell >= 30 && r.is_finite() {
+            if cell >= 26 && r.is_finite() {
                 let c = if r.abs() > 0.6 {
                     &style::PAPER
                 } else {
                     &style::INK
                 };
-                let px = (style::NOTE_PX).min(cell as f64 * 0.36);
+                let px = (style::NOTE_PX).min(cell as f64 * 0.42);
                 body.draw(&Text::new(
                     format!("{r:.2}"),
                     (x0 + cell / 2, y0 + cell / 2),

@@ -25,7 +25,9 @@ pub use figures::{DrawError, Figure};
 
 use crate::fit::FitResult;
 use crate::input::{Channel, Shot};
-use pages::{format_estimate, format_number, Align, Column, Document, MARGIN_X, PAGE_H, PAGE_W};
+use pages::{
+    format_estimate, format_number, Align, Cell, Column, Document, MARGIN_X, PAGE_H, PAGE_W,
+};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -197,7 +199,13 @@ pub fn write_png(fig: Figure, d: &ReportData, path: &Path) -> Result<PixelStats,
 pub fn figure_page(fig: Figure, number: usize, d: &ReportData) -> Result<String, ReportError> {
     let (w, h) = fig.size_px(d);
     let fw = PAGE_W - 2.0 * MARGIN_X;
-    let fh = (fw * h as f64 / w as f64).min(PAGE_H - 330.0);
+    // Stacked panels take the page height (their drawing adapts); square figures keep their shape.
+    let max_h = PAGE_H - pages::TOP - 200.0;
+    let fh = match fig {
+        Figure::YawPlane | Figure::Correlation => fw * h as f64 / w as f64,
+        _ => max_h,
+    }
+    .min(max_h);
     let mut svg = String::new();
     {
         let root =
@@ -288,9 +296,12 @@ fn range_string(r: [f64; 2], decimals: usize) -> String {
     format!("{:.decimals$} to {:.decimals$}", r[0], r[1])
 }
 
+/// A residual rms to three significant digits, or "not measured".
 fn opt_unit(v: Option<f64>, unit: &str) -> String {
     v.map_or("not measured".into(), |v| {
-        format!("{} {unit}", format_number(v))
+        let mag = if v > 0.0 { v.log10().floor() as i32 } else { 0 };
+        let decimals = (2 - mag).max(0) as usize;
+        format!("{v:.decimals$} {unit}")
     })
 }
 
@@ -300,7 +311,13 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     let shot = d.shot;
     doc.title(&format!("Shot report: {}", fit.shot));
     doc.paragraph(
-        &format!("Fit status: {:?}. {}", fit.status, fit.message),
+        &format!(
+            "Made {} by rangefit {} from the fit result of {} (fit time {:.2} s).",
+            date_string(made),
+            env!("CARGO_PKG_VERSION"),
+            fit.tool,
+            fit.elapsed_s
+        ),
         pages::BODY,
         true,
     );
@@ -458,19 +475,104 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
         ]),
         vx,
     );
-    doc.heading("Made");
-    doc.key_values(
-        &kv(&[
-            ("date", date_string(made)),
-            ("report", format!("rangefit {}", env!("CARGO_PKG_VERSION"))),
-            (
-                "fit",
-                format!("{} (fit time {:.2} s)", fit.tool, fit.elapsed_s),
-            ),
-        ]),
-        vx,
+    // The estimates, then how the fit went; headings kept with their tables.
+    doc.ensure(
+        pages::HEADING * 2.5
+            + pages::BODY * 6.0
+            + Document::table_height(fit.coefficients.len(), pages::SMALL),
     );
+    doc.heading("Aerodynamic coefficients");
+    doc.paragraph(
+        &format!(
+            "C = \u{3a3} c\u{2c7c} \u{3b1}_t^a (M \u{2212} M_ref)^b, \u{3b1}_t in rad, M_ref = {}. \
+             \u{3c3}: covariance scaled by the reduced \u{3c7}\u{b2}; \u{3c3} CRB: Cram\u{e9}r\u{2013}Rao \
+             bound at the stated measurement \u{3c3}'s; 95 % interval: Student t on {} degrees of \
+             freedom.",
+            fit.mach_ref, fit.dof
+        ),
+        pages::BODY,
+        true,
+    );
+    doc.space(6.0);
+    let x = |f: f64| MARGIN_X + f;
+    let cols = [
+        Column::new("term", x(0.0), Align::Left),
+        Column::new("key", x(95.0), Align::Left),
+        Column::new("value", x(340.0), Align::Right),
+        Column::new("\u{3c3}", x(440.0), Align::Right),
+        Column::new("\u{3c3} CRB", x(530.0), Align::Right),
+        Column::new("95 % low", x(650.0), Align::Right),
+        Column::new("95 % high", x(770.0), Align::Right),
+        Column::new("status", x(790.0), Align::Left),
+    ];
+    let rows: Vec<Vec<Cell>> = fit
+        .coefficients
+        .iter()
+        .map(|c| {
+            let (v, s) = format_estimate(c.value, c.sigma.filter(|_| !c.fixed));
+            let crb = c
+                .sigma_crb
+                .map_or(String::new(), |s| format_estimate(c.value, Some(s)).1);
+            let (lo, hi) = c.ci95.map_or((String::new(), String::new()), |[lo, hi]| {
+                (
+                    format_estimate(lo, c.sigma).0,
+                    format_estimate(hi, c.sigma).0,
+                )
+            });
+            let status = if c.fixed {
+                "held"
+            } else if c.at_bound {
+                "at bound"
+            } else {
+                "fitted"
+            };
+            [
+                c.name.clone(),
+                c.key.clone(),
+                v,
+                s,
+                crb,
+                lo,
+                hi,
+                status.into(),
+            ]
+            .into_iter()
+            .map(Cell::from)
+            .collect::<Vec<Cell>>()
+        })
+        .collect();
+    doc.table(&cols, &rows, pages::SMALL);
 
+    doc.ensure(
+        pages::HEADING * 2.5 + Document::table_height(fit.initial_state.values.len(), pages::SMALL),
+    );
+    doc.heading(&format!(
+        "Initial state at t = {:.6} s",
+        fit.initial_state.t_s
+    ));
+    let cols = [
+        Column::new("parameter", x(0.0), Align::Left),
+        Column::new("value", x(380.0), Align::Right),
+        Column::new("\u{3c3}", x(520.0), Align::Right),
+        Column::new("status", x(560.0), Align::Left),
+    ];
+    let rows: Vec<Vec<Cell>> = fit
+        .initial_state
+        .values
+        .iter()
+        .map(|s| {
+            let (v, sg) = format_estimate(s.value, s.sigma.filter(|_| !s.fixed));
+            vec![
+                s.name.clone().into(),
+                v.into(),
+                sg.into(),
+                if s.fixed { "held" } else { "fitted" }.into(),
+            ]
+        })
+        .collect();
+    doc.table(&cols, &rows, pages::SMALL);
+
+    doc.ensure(pages::HEADING * 2.5 + pages::BODY * 1.4 * 8.0);
     doc.heading("Fit statistics");
     let r = &fit.residual_rms;
     doc.key_values(
@@ -519,10 +621,11 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
                     format!(
                         "{}{}",
                         fit.start.method,
-                        w.map_or(String::new(), |c| format!(
-                            "; chosen: {} (wavelength {:.2} m)",
-                            c.label, c.wavelength_m
-                        ))
+                        w.map_or(String::new(), |c| if c.label.contains("wavelength") {
+                            format!("; chosen: {}", c.label)
+                        } else {
+                            format!("; chosen: {} (wavelength {:.2} m)", c.label, c.wavelength_m)
+                        })
                     )
                 },
             ),
@@ -544,93 +647,6 @@ fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     for f in &fit.flags {
         doc.paragraph(&format!("[{}] {}", f.kind, f.message), pages::BODY, false);
     }
-
-    // Coefficients.
-    doc.break_page();
-    doc.heading("Aerodynamic coefficients");
-    doc.paragraph(
-        &format!(
-            "C = \u{3a3} c\u{2c7c} \u{3b1}_t^a (M \u{2212} M_ref)^b, \u{3b1}_t in rad, M_ref = {}. \
-             \u{3c3}: covariance scaled by the reduced \u{3c7}\u{b2}; \u{3c3} CRB: Cram\u{e9}r\u{2013}Rao \
-             bound at the stated measurement \u{3c3}'s; 95 % interval: Student t on {} degrees of \
-             freedom.",
-            fit.mach_ref, fit.dof
-        ),
-        pages::BODY,
-        true,
-    );
-    doc.space(6.0);
-    let x = |f: f64| MARGIN_X + f;
-    let cols = [
-        Column::new("term", x(0.0), Align::Left),
-        Column::new("key", x(95.0), Align::Left),
-        Column::new("value", x(340.0), Align::Right),
-        Column::new("\u{3c3}", x(440.0), Align::Right),
-        Column::new("\u{3c3} CRB", x(530.0), Align::Right),
-        Column::new("95 % low", x(650.0), Align::Right),
-        Column::new("95 % high", x(770.0), Align::Right),
-        Column::new("status", x(790.0), Align::Left),
-    ];
-    let rows: Vec<Vec<String>> = fit
-        .coefficients
-        .iter()
-        .map(|c| {
-            let (v, s) = format_estimate(c.value, c.sigma);
-            let crb = c
-                .sigma_crb
-                .map_or(String::new(), |s| format_estimate(c.value, Some(s)).1);
-            let (lo, hi) = c.ci95.map_or((String::new(), String::new()), |[lo, hi]| {
-                (
-                    format_estimate(lo, c.sigma).0,
-                    format_estimate(hi, c.sigma).0,
-                )
-            });
-            let status = if c.fixed {
-                "held"
-            } else if c.at_bound {
-                "at bound"
-            } else {
-                "fitted"
-            };
-            vec![
-                c.name.clone(),
-                c.key.clone(),
-                v,
-                s,
-                crb,
-                lo,
-                hi,
-                status.into(),
-            ]
-        })
-        .collect();
-    doc.table(&cols, &rows, pages::SMALL);
-
-    doc.heading(&format!(
-        "Initial state at t = {:.6} s",
-        fit.initial_state.t_s
-    ));
-    let cols = [
-        Column::new("parameter", x(0.0), Align::Left),
-        Column::new("value", x(380.0), Align::Right),
-        Column::new("\u{3c3}", x(520.0), Align::Right),
-        Column::new("status", x(560.0), Align::Left),
-    ];
-    let rows: Vec<Vec<String>> = fit
-        .initial_state
-        .values
-        .iter()
-        .map(|s| {
-            let (v, sg) = format_estimate(s.value, s.sigma);
-            vec![
-                s.name.clone(),
-                v,
-                sg,
-                if s.fixed { "held" } else { "fitted" }.into(),
-            ]
-        })
-        .collect();
-    doc.table(&cols, &rows, pages::SMALL);
 }
 
 /// The per-station residual table.
@@ -638,42 +654,43 @@ fn residual_pages(doc: &mut Document, d: &ReportData) {
     doc.break_page();
     doc.heading("Residuals per station");
     doc.paragraph(
-        "Measured \u{2212} fitted; positions in mm, angles in deg. * beyond the outlier \
-         threshold; [ ] rejected (left out of the fit). max |r/\u{3c3}|: the largest normalised \
-         residual of the station.",
+        "Measured \u{2212} fitted: \u{394}X, \u{394}Y, \u{394}Z in mm, \u{394}\u{3b8}, \
+         \u{394}\u{3c8}, \u{394}\u{3c6} in deg. * beyond the outlier threshold; \u{2020} \
+         rejected (left out of the fit). X, \u{3b1}_t, M: the fitted model at the station; \
+         max |r/\u{3c3}|: the largest normalised residual of the station.",
         pages::BODY,
         true,
     );
-    doc.space(6.0);
+    doc.space(4.0);
     let x = |f: f64| MARGIN_X + f;
     let cols = [
         Column::new("station", x(0.0), Align::Left),
         Column::new("t (s)", x(150.0), Align::Right),
-        Column::new("X (m)", x(230.0), Align::Right),
-        Column::new("X", x(305.0), Align::Right),
-        Column::new("Y", x(370.0), Align::Right),
-        Column::new("Z", x(435.0), Align::Right),
-        Column::new("\u{3b8}", x(505.0), Align::Right),
-        Column::new("\u{3c8}", x(570.0), Align::Right),
-        Column::new("\u{3c6}", x(635.0), Align::Right),
-        Column::new("\u{3b1}_t", x(705.0), Align::Right),
-        Column::new("M", x(775.0), Align::Right),
+        Column::new("X (m)", x(235.0), Align::Right),
+        Column::new("\u{394}X", x(305.0), Align::Right),
+        Column::new("\u{394}Y", x(370.0), Align::Right),
+        Column::new("\u{394}Z", x(435.0), Align::Right),
+        Column::new("\u{394}\u{3b8}", x(510.0), Align::Right),
+        Column::new("\u{394}\u{3c8}", x(580.0), Align::Right),
+        Column::new("\u{394}\u{3c6}", x(645.0), Align::Right),
+        Column::new("\u{3b1}_t (deg)", x(735.0), Align::Right),
+        Column::new("M", x(785.0), Align::Right),
         Column::new("max |r/\u{3c3}|", x(880.0), Align::Right),
     ];
-    let rows: Vec<Vec<String>> = d
+    let rows: Vec<Vec<Cell>> = d
         .fit
         .stations
         .iter()
         .map(|s| {
-            let mut row = vec![
-                s.station.clone(),
-                format!("{:.6}", s.t_s),
-                format!("{:.3}", s.x_model_m),
+            let mut row: Vec<Cell> = vec![
+                s.station.clone().into(),
+                format!("{:.6}", s.t_s).into(),
+                format!("{:.3}", s.x_model_m).into(),
             ];
             for ch in Channel::ALL {
                 let i = ch.index();
                 let cell = match s.residual[i] {
-                    None => "\u{2013}".to_string(),
+                    None => Cell::from("\u{2013}"),
                     Some(v) => {
                         let t = if i < 3 {
                             format!("{v:.2}")
@@ -683,25 +700,25 @@ fn residual_pages(doc: &mut Document, d: &ReportData) {
                         if data::channel_listed(&s.rejected, None, ch)
                             || data::channel_listed(&d.fit.rejected, Some(&s.station), ch)
                         {
-                            format!("[{t}]")
+                            Cell::marked(t, "\u{2020}")
                         } else if data::channel_listed(&s.flagged, None, ch) {
-                            format!("{t}*")
+                            Cell::marked(t, "*")
                         } else {
-                            t
+                            t.into()
                         }
                     }
                 };
                 row.push(cell);
             }
-            row.push(format!("{:.2}", s.alpha_t_deg));
-            row.push(format!("{:.3}", s.mach));
+            row.push(format!("{:.2}", s.alpha_t_deg).into());
+            row.push(format!("{:.3}", s.mach).into());
             let max_n = s
                 .normalized
                 .iter()
                 .flatten()
                 .map(|v| v.abs())
                 .fold(0.0, f64::max);
-            row.push(format!("{max_n:.2}"));
+            row.push(format!("{max_n:.2}").into());
             row
         })
         .collect();

@@ -151,9 +151,45 @@ pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
     lines
 }
 
-/// Characters of DejaVu Sans at `px` that fit in `width` units (average advance ≈ 0.56 em).
+/// Characters of DejaVu Sans at `px` that fit in `width` units (average advance of English text
+/// ≈ 0.53 em).
 pub fn chars_fitting(width: f64, px: f64) -> usize {
-    (width / (0.56 * px)).floor().max(10.0) as usize
+    (width / (0.53 * px)).floor().max(10.0) as usize
+}
+
+/// A table cell: text at the column's anchor and an optional mark just right of it (so that marks
+/// such as `*` do not shift right-aligned numbers).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Cell {
+    /// The text.
+    pub text: String,
+    /// A mark after the text (may be empty).
+    pub mark: String,
+}
+
+impl Cell {
+    /// A cell with a mark.
+    pub fn marked(text: impl Into<String>, mark: impl Into<String>) -> Self {
+        Cell {
+            text: text.into(),
+            mark: mark.into(),
+        }
+    }
+}
+
+impl From<String> for Cell {
+    fn from(text: String) -> Self {
+        Cell {
+            text,
+            mark: String::new(),
+        }
+    }
+}
+
+impl From<&str> for Cell {
+    fn from(text: &str) -> Self {
+        Cell::from(text.to_string())
+    }
 }
 
 /// A table column: header, x of its anchor, alignment.
@@ -216,7 +252,8 @@ impl Document {
 
     /// Start a new page unless `h` more units fit on the current one.
     pub fn ensure(&mut self, h: f64) {
-        if self.page.is_some() && self.y + h > BOTTOM {
+        // A fresh page is never left empty, however tall the item.
+        if self.page.is_some() && self.y > TOP && self.y + h > BOTTOM {
             self.break_page();
         }
         self.current();
@@ -239,11 +276,11 @@ impl Document {
     /// A section heading with a rule under it.
     pub fn heading(&mut self, s: &str) {
         self.ensure(HEADING * 3.0);
-        let y = self.y + HEADING * 1.4;
+        let y = self.y + HEADING * 1.5;
         let p = self.current();
         p.text(MARGIN_X, y, HEADING, true, Align::Left, s);
         p.rule(MARGIN_X, PAGE_W - MARGIN_X, y + 8.0, style::GRID_BOLD, 1.5);
-        self.y = y + 8.0 + 0.9 * BODY;
+        self.y = y + 8.0 + 0.5 * BODY;
     }
 
     /// A wrapped paragraph.
@@ -286,9 +323,19 @@ impl Document {
         }
     }
 
-    /// A table; the header is repeated on each page it spans. Rows alternate a light tint.
-    pub fn table(&mut self, cols: &[Column], rows: &[Vec<String>], px: f64) {
-        let row_h = px * 1.55;
+    /// Height of a table of `rows` rows at `px` (header and closing rule included).
+    pub fn table_height(rows: usize, px: f64) -> f64 {
+        px * 1.45 * (rows + 1) as f64 + px * 1.0
+    }
+
+    /// A table; the header is repeated on each page it spans. Rows alternate a light tint. A table
+    /// that fits on a page is not split: it starts on a new page when the current one is too full.
+    pub fn table(&mut self, cols: &[Column], rows: &[Vec<Cell>], px: f64) {
+        let row_h = px * 1.45;
+        let whole = Self::table_height(rows.len(), px);
+        if whole <= BOTTOM - TOP {
+            self.ensure(whole);
+        }
         let header = |doc: &mut Document| {
             let y = doc.y + px * 1.2;
             let p = doc.current();
@@ -319,7 +366,10 @@ impl Document {
                 );
             }
             for (c, cell) in cols.iter().zip(r) {
-                p.text(c.x, y, px, false, c.align, cell);
+                p.text(c.x, y, px, false, c.align, &cell.text);
+                if !cell.mark.is_empty() {
+                    p.text(c.x + 2.0, y, px, true, Align::Left, &cell.mark);
+                }
             }
             self.y += row_h;
         }
@@ -385,8 +435,9 @@ impl Document {
 }
 
 /// Format a value with its 1σ: σ to two significant digits, the value to the same decimal place;
-/// without σ, six significant digits. Scientific notation below 1e-4 and from 1e5 in magnitude.
-/// ASCII minus, so the numbers copy into other tools.
+/// without σ, six significant digits. Scientific notation when the value is below 1e-4 or from
+/// 1e6 in magnitude, or would need more than 8 decimals. ASCII minus, so the numbers copy into
+/// other tools.
 pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
     if !value.is_finite() {
         return (
@@ -394,11 +445,12 @@ pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
             sigma.map_or(String::new(), |s| format!("{s}")),
         );
     }
-    let sci = |v: f64| v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5);
     match sigma {
         Some(s) if s.is_finite() && s > 0.0 => {
             let ms = s.log10().floor() as i32;
-            if sci(value) || sci(s) {
+            let decimals = (1 - ms).max(0) as usize;
+            let out_of_range = value != 0.0 && (value.abs() < 1e-4 || value.abs() >= 1e6);
+            if out_of_range || decimals > 8 {
                 // Mantissa digits of the value so that σ keeps two significant digits.
                 let mv = if value == 0.0 {
                     ms
@@ -408,7 +460,6 @@ pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
                 let digits = (mv - ms + 1).clamp(1, 12) as usize;
                 (format!("{value:.digits$e}"), format!("{s:.1e}"))
             } else {
-                let decimals = (1 - ms).max(0) as usize;
                 (format!("{value:.decimals$}"), format!("{s:.decimals$}"))
             }
         }
@@ -416,13 +467,13 @@ pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
     }
 }
 
-/// Six significant digits (scientific below 1e-4 and from 1e5 in magnitude), trailing zeros kept
+/// Six significant digits (scientific below 1e-4 and from 1e6 in magnitude), trailing zeros kept
 /// off.
 pub fn format_number(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
-    if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e5) {
+    if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e6) {
         return format!("{v:.5e}");
     }
     let mag = if v == 0.0 {
@@ -459,6 +510,12 @@ mod tests {
         );
         let (v, s) = format_estimate(2.1e-6, Some(3.3e-8));
         assert_eq!((v.as_str(), s.as_str()), ("2.100e-6", "3.3e-8"));
+        // A normal value with a small σ stays in fixed notation.
+        assert_eq!(
+            format_estimate(0.0104113, Some(1.04e-5)),
+            ("0.010411".to_string(), "0.000010".to_string())
+        );
+        assert_eq!(format_number(101325.0), "101325");
     }
 
     #[test]

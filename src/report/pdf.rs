@@ -111,7 +111,7 @@ fn parse(svg: &str, page: usize) -> Result<usvg::Tree, PdfError> {
 /// transparency group): `opacity`, `fill-opacity` or `stroke-opacity` attributes other than 1.
 pub fn translucent_elements(svg: &str) -> usize {
     let mut n = 0;
-    for attr in ["opacity=\"", "fill-opacity=\"", "stroke-opacity=\""] {
+    for attr in [" opacity=\"", " fill-opacity=\"", " stroke-opacity=\""] {
         let mut rest = svg;
         while let Some(i) = rest.find(attr) {
             rest = &rest[i + attr.len()..];
