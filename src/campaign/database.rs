@@ -1,0 +1,416 @@
+//! The aerodynamic database: `C_A`, `C_N`, `C_m`, `C_mqs` on an α_t × Mach grid, from the
+//! campaign's converged fits, only where the data reached.
+//!
+//! ## Construction
+//!
+//! - **Grid.** Mach points are the multiples of `database.mach_step` within the Mach range covered
+//!   by the converged fits; α_t points are the multiples of `database.alpha_t_step_deg` from 0 up to
+//!   the largest α_t covered plus half a step (the cell rule below).
+//! - **Which fit at a Mach point.** The candidates are the converged fits (single shots and groups)
+//!   whose Mach range (over their stations) contains the point. Group fits are preferred — they pool
+//!   several shots, and their nonlinear terms are the better determined — then the fit whose mean
+//!   Mach is nearest the point (where its Mach polynomial is best supported), then the name. A Mach
+//!   point no fit covers is left empty: no extrapolation in Mach.
+//! - **Cells.** At each α_t point inside the chosen fit's α_t coverage — the range of the model
+//!   α_t at its stations, widened by half an α_t step at each end since a grid point stands for the
+//!   cell around it — the fit's model is evaluated, `C = Σ c_j α_t^a_j (M − M_ref)^b_j`, with the
+//!   delta-method 1σ `√(gᵀΣg)`, `g_j = α_t^a_j (M − M_ref)^b_j`, `Σ_jk = ρ_jk σ_j σ_k` from the fit's
+//!   correlation matrix (held terms add no variance). Other cells are empty.
+//!
+//! The CSV (`database.csv`) has a row per grid point: `mach, alpha_t_deg, source, C_A, σ, …`, empty
+//! fields for empty cells.
+
+use super::file::DatabaseFile;
+use super::run::CampaignRun;
+use crate::fit::result::{CoefficientEstimate, Correlation};
+use crate::physics::Coefficient;
+use std::fmt::Write as _;
+
+/// The coefficients the database holds, in column order.
+pub const COEFFICIENTS: [Coefficient; 4] = [
+    Coefficient::CA,
+    Coefficient::CN,
+    Coefficient::Cm,
+    Coefficient::Cmqs,
+];
+
+/// Whether a fit is of one shot or a group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SourceKind {
+    /// A multiple fit.
+    Group,
+    /// A single-shot fit.
+    Single,
+}
+
+/// A converged fit seen as a source of coefficients: a single shot's or a group's.
+#[derive(Debug, Clone)]
+pub struct FitSource<'a> {
+    /// Shot id or group name.
+    pub name: String,
+    /// Single or group.
+    pub kind: SourceKind,
+    /// Mach range over the stations.
+    pub mach_range: [f64; 2],
+    /// Mean Mach over the stations.
+    pub mean_mach: f64,
+    /// Model α_t range at the stations, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Reference Mach of the terms.
+    pub mach_ref: f64,
+    /// The terms.
+    pub coefficients: &'a [CoefficientEstimate],
+    /// Their correlation.
+    pub correlation: &'a Correlation,
+}
+
+impl FitSource<'_> {
+    /// `C(α_t, M)` and its delta-method 1σ (`None` when no term of `which` has a σ).
+    pub fn evaluate(&self, which: Coefficient, alpha_t_rad: f64, mach: f64) -> (f64, Option<f64>) {
+        let terms: Vec<&CoefficientEstimate> = self
+            .coefficients
+            .iter()
+            .filter(|c| c.coefficient == which)
+            .collect();
+        let dm = mach - self.mach_ref;
+        let g: Vec<f64> = terms
+            .iter()
+            .map(|t| alpha_t_rad.powi(t.alpha_power as i32) * dm.powi(t.mach_power as i32))
+            .collect();
+        let value = terms.iter().zip(&g).map(|(t, g)| t.value * g).sum();
+        (value, self.delta_sigma(&terms, &g))
+    }
+
+    /// The α_t-power-`a` part of `which` at Mach `mach`: `Σ_b c_(a,b) (M − M_ref)^b` with its
+    /// delta-method 1σ, or `None` when the fit has no such term.
+    pub fn alpha_term_at(
+        &self,
+        which: Coefficient,
+        alpha_power: u32,
+        mach: f64,
+    ) -> Option<(f64, Option<f64>)> {
+        let terms: Vec<&CoefficientEstimate> = self
+            .coefficients
+            .iter()
+            .filter(|c| c.coefficient == which && c.alpha_power == alpha_power)
+            .collect();
+        if terms.is_empty() {
+            return None;
+        }
+        let dm = mach - self.mach_ref;
+        let g: Vec<f64> = terms.iter().map(|t| dm.powi(t.mach_power as i32)).collect();
+        let value = terms.iter().zip(&g).map(|(t, g)| t.value * g).sum();
+        Some((value, self.delta_sigma(&terms, &g)))
+    }
+
+    fn delta_sigma(&self, terms: &[&CoefficientEstimate], g: &[f64]) -> Option<f64> {
+        let index: Vec<Option<usize>> = terms
+            .iter()
+            .map(|t| self.correlation.names.iter().position(|n| n == &t.name))
+            .collect();
+        let rho = |j: usize, k: usize| -> f64 {
+            if j == k {
+                return 1.0;
+            }
+            match (index[j], index[k]) {
+                (Some(a), Some(b)) => self
+                    .correlation
+                    .matrix
+                    .get(a)
+                    .and_then(|r| r.get(b))
+                    .copied()
+                    .unwrap_or(0.0),
+                _ => 0.0,
+            }
+        };
+        let mut var = 0.0;
+        let mut any = false;
+        for (j, tj) in terms.iter().enumerate() {
+            let Some(sj) = tj.sigma.filter(|_| !tj.fixed) else {
+                continue;
+            };
+            any = true;
+            for (k, tk) in terms.iter().enumerate() {
+                let Some(sk) = tk.sigma.filter(|_| !tk.fixed) else {
+                    continue;
+                };
+                var += g[j] * g[k] * rho(j, k) * sj * sk;
+            }
+        }
+        any.then(|| var.max(0.0).sqrt())
+    }
+}
+
+/// The converged fits of a run as coefficient sources: groups first (in run order), then shots.
+pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
+    let mut v = Vec::new();
+    for g in &run.groups {
+        if let Some(r) = g.converged_fit() {
+            v.push(FitSource {
+                name: g.name.clone(),
+                kind: SourceKind::Group,
+                mach_range: r.mach_range,
+                mean_mach: super::group_mean_mach(r),
+                alpha_t_range_deg: r.alpha_t_range_deg,
+                mach_ref: r.mach_ref,
+                coefficients: &r.coefficients,
+                correlation: &r.correlation,
+            });
+        }
+    }
+    for s in &run.shots {
+        if let Some(f) = s.converged_fit() {
+            v.push(FitSource {
+                name: f.shot.clone(),
+                kind: SourceKind::Single,
+                mach_range: f.mach_range,
+                mean_mach: super::mean_mach(f),
+                alpha_t_range_deg: f.alpha_t_range_deg,
+                mach_ref: f.mach_ref,
+                coefficients: &f.coefficients,
+                correlation: &f.correlation,
+            });
+        }
+    }
+    v
+}
+
+/// One cell: value and 1σ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DatabaseCell {
+    /// The coefficient.
+    pub value: f64,
+    /// Its delta-method 1σ (`None` when all its terms are held).
+    pub sigma: Option<f64>,
+}
+
+/// The fit chosen at one Mach point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnSource {
+    /// Shot id or group name.
+    pub name: String,
+    /// Single or group.
+    pub kind: SourceKind,
+    /// Its α_t coverage (widened by half a step), deg.
+    pub alpha_t_cover_deg: [f64; 2],
+}
+
+/// The database.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AeroDatabase {
+    /// Mach grid.
+    pub mach: Vec<f64>,
+    /// α_t grid, deg.
+    pub alpha_t_deg: Vec<f64>,
+    /// The fit used at each Mach point (`None`: no fit covers it).
+    pub sources: Vec<Option<ColumnSource>>,
+    /// `cells[c][i_alpha][i_mach]` for `c` in [`COEFFICIENTS`] order.
+    pub cells: Vec<Vec<Vec<Option<DatabaseCell>>>>,
+}
+
+impl AeroDatabase {
+    /// Build the database from the converged fits of a run (see the module page).
+    pub fn build(run: &CampaignRun, grid: &DatabaseFile) -> AeroDatabase {
+        Self::from_sources(&sources(run), grid)
+    }
+
+    /// Build the database from coefficient sources.
+    pub fn from_sources(src: &[FitSource], grid: &DatabaseFile) -> AeroDatabase {
+        let empty = AeroDatabase {
+            mach: vec![],
+            alpha_t_deg: vec![],
+            sources: vec![],
+            cells: vec![vec![]; COEFFICIENTS.len()],
+        };
+        if src.is_empty() {
+            return empty;
+        }
+        let lo = src
+            .iter()
+            .map(|s| s.mach_range[0])
+            .fold(f64::INFINITY, f64::min);
+        let hi = src
+            .iter()
+            .map(|s| s.mach_range[1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let a_hi = src
+            .iter()
+            .map(|s| s.alpha_t_range_deg[1])
+            .fold(0.0, f64::max);
+        let (ms, astep) = (grid.mach_step, grid.alpha_t_step_deg);
+        let k0 = (lo / ms - 1e-9).ceil() as i64;
+        let k1 = (hi / ms + 1e-9).floor() as i64;
+        let mach: Vec<f64> = (k0..=k1).map(|k| round_grid(k as f64 * ms)).collect();
+        let a_n = (a_hi / astep + 0.5).floor() as i64;
+        let alpha_t_deg: Vec<f64> = (0..=a_n.max(0))
+            .map(|k| round_grid(k as f64 * astep))
+            .collect();
+        let mut sources = Vec::with_capacity(mach.len());
+        let mut cells = vec![vec![vec![None; mach.len()]; alpha_t_deg.len()]; COEFFICIENTS.len()];
+        for (im, &m) in mach.iter().enumerate() {
+            let chosen = src
+                .iter()
+                .filter(|s| s.mach_range[0] - 1e-9 <= m && m <= s.mach_range[1] + 1e-9)
+                .min_by(|a, b| {
+                    a.kind
+                        .cmp(&b.kind)
+                        .then((a.mean_mach - m).abs().total_cmp(&(b.mean_mach - m).abs()))
+                        .then(a.name.cmp(&b.name))
+                });
+            let Some(s) = chosen else {
+                sources.push(None);
+                continue;
+            };
+            let cover = [
+                s.alpha_t_range_deg[0] - 0.5 * astep,
+                s.alpha_t_range_deg[1] + 0.5 * astep,
+            ];
+            for (ia, &a) in alpha_t_deg.iter().enumerate() {
+                if a < cover[0] || a > cover[1] {
+                    continue;
+                }
+                for (ic, &c) in COEFFICIENTS.iter().enumerate() {
+                    let (value, sigma) = s.evaluate(c, a.to_radians(), m);
+                    cells[ic][ia][im] = Some(DatabaseCell { value, sigma });
+                }
+            }
+            sources.push(Some(ColumnSource {
+                name: s.name.clone(),
+                kind: s.kind,
+                alpha_t_cover_deg: cover,
+            }));
+        }
+        AeroDatabase {
+            mach,
+            alpha_t_deg,
+            sources,
+            cells,
+        }
+    }
+
+    /// The database as CSV: a row per grid point, Mach-major; empty fields for empty cells.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("mach,alpha_t_deg,source,source_kind");
+        for c in COEFFICIENTS {
+            let _ = write!(s, ",{c},{c}_sigma");
+        }
+        s.push('\n');
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        for (im, m) in self.mach.iter().enumerate() {
+            for (ia, a) in self.alpha_t_deg.iter().enumerate() {
+                let src = &self.sources[im];
+                let covered = self.cells[0][ia][im].is_some();
+                let (name, kind) = match src {
+                    Some(c) if covered => (
+                        csv_field(&c.name),
+                        match c.kind {
+                            SourceKind::Group => "group",
+                            SourceKind::Single => "shot",
+                        },
+                    ),
+                    _ => (String::new(), ""),
+                };
+                let _ = write!(s, "{m},{a},{name},{kind}");
+                for ic in 0..COEFFICIENTS.len() {
+                    let cell = self.cells[ic][ia][im];
+                    let _ = write!(
+                        s,
+                        ",{},{}",
+                        opt(cell.map(|c| c.value)),
+                        opt(cell.and_then(|c| c.sigma))
+                    );
+                }
+                s.push('\n');
+            }
+        }
+        s
+    }
+}
+
+/// A grid value without binary noise (0.1·3 → 0.3).
+fn round_grid(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
+}
+
+/// Quote a CSV field when it needs it.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn est(c: Coefficient, a: u32, m: u32, v: f64, s: f64) -> CoefficientEstimate {
+        CoefficientEstimate {
+            name: format!("{c}{a}{m}"),
+            key: format!("{c}.a{a}m{m}"),
+            coefficient: c,
+            alpha_power: a,
+            mach_power: m,
+            value: v,
+            sigma: Some(s),
+            sigma_crb: None,
+            ci95: None,
+            fixed: false,
+            at_bound: false,
+        }
+    }
+
+    #[test]
+    fn groups_win_and_cells_stay_within_coverage() {
+        let ca = [
+            est(Coefficient::CA, 0, 0, 1.5, 0.01),
+            est(Coefficient::CA, 0, 1, -0.1, 0.01),
+        ];
+        let corr = Correlation::default();
+        let single = FitSource {
+            name: "S".into(),
+            kind: SourceKind::Single,
+            mach_range: [2.0, 2.6],
+            mean_mach: 2.5,
+            alpha_t_range_deg: [1.0, 5.0],
+            mach_ref: 2.5,
+            coefficients: &ca,
+            correlation: &corr,
+        };
+        let group = FitSource {
+            name: "G".into(),
+            kind: SourceKind::Group,
+            mach_range: [2.2, 3.0],
+            mean_mach: 2.8,
+            alpha_t_range_deg: [0.5, 9.0],
+            ..single.clone()
+        };
+        let db = AeroDatabase::from_sources(
+            &[single, group],
+            &DatabaseFile {
+                mach_step: 0.25,
+                alpha_t_step_deg: 2.0,
+            },
+        );
+        assert_eq!(db.mach, vec![2.0, 2.25, 2.5, 2.75, 3.0]);
+        // Up to 9° + half a step.
+        assert_eq!(db.alpha_t_deg, vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
+        let names: Vec<_> = db
+            .sources
+            .iter()
+            .map(|s| s.as_ref().unwrap().name.as_str())
+            .collect();
+        assert_eq!(names, ["S", "G", "G", "G", "G"]);
+        // At M = 2.0 the single covers α_t ∈ [0, 6]: 0 and 6 are in by the half-step widening, 8 not.
+        assert!(db.cells[0][0][0].is_some() && db.cells[0][3][0].is_some());
+        assert!(db.cells[0][4][0].is_none());
+        assert!(db.cells[0][5][1].is_some());
+        // C_A(α, M = 2) = 1.5 − 0.1·(2 − 2.5); σ = √(0.01² + 0.5²·0.01²) (uncorrelated).
+        let c = db.cells[0][1][0].unwrap();
+        assert!((c.value - 1.55).abs() < 1e-12);
+        assert!((c.sigma.unwrap() - (1e-4f64 + 0.25e-4).sqrt()).abs() < 1e-12);
+        // No C_m terms: zero with no σ.
+        assert_eq!(db.cells[2][1][0].unwrap().sigma, None);
+    }
+}
