@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `summary.csv`, `summary.json` | a row per shot: status, Mach, Reynolds and α_t ranges, every term with σ, reduced χ², residual RMS, the groups it is in |
 //! | `groups.csv`, `groups.json` | a row per group (same columns; `groups.json` holds the full group results) |
-//! | `<group>.group.json` | one group's result (serde of [`crate::fit::GroupFitResult`]) |
+//! | `<group>.group.json` | one group's result, file name from [`group_slug`] (serde of [`crate::fit::GroupFitResult`]) |
 //! | `<id>.fit.json`, `<id>.residuals.csv` | one shot's fit (serde of [`crate::fit::FitResult`]) and residuals |
 //! | `database.csv` | the aerodynamic database ([`super::database`]) |
 //! | `timing.json` | wall times (the only file that depends on the machine and `--jobs`) |
@@ -355,7 +355,7 @@ pub fn write_outputs(
     put("groups.json".into(), json(&group_entries(run)))?;
     for g in group_entries(run) {
         if let Some(r) = &g.result {
-            put(format!("{}.group.json", file_stem(&g.name)), json(r))?;
+            put(format!("{}.group.json", group_slug(&g.name)), json(r))?;
         }
     }
     for s in &run.shots {
@@ -371,4 +371,26 @@ pub fn write_outputs(
     put("database.csv".into(), db.to_csv().into_bytes())?;
     put("timing.json".into(), json(&run.timing))?;
     Ok(written)
+}
+
+/// File-name stem of a group: ASCII letters, digits, `.` and `-` only (spaces, dashes and other
+/// characters of a display name such as "M1.5–2.0" become `-`), so the file is easy to use in a shell.
+pub fn group_slug(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars() {
+        let c = if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
+            c
+        } else {
+            '-'
+        };
+        if !(c == '-' && out.ends_with('-')) {
+            out.push(c);
+        }
+    }
+    let t = out.trim_matches('-').to_string();
+    if t.is_empty() {
+        "group".into()
+    } else {
+        t
+    }
 }

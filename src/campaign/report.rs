@@ -20,6 +20,7 @@
 use super::database::{sources, AeroDatabase, FitSource, SourceKind, COEFFICIENTS};
 use super::run::{CampaignRun, GroupOrigin, Outcome};
 use crate::physics::Coefficient;
+use crate::report::figures::{extent, padded, panel};
 use crate::report::figures::{Area, DrawError};
 use crate::report::pages::{
     self, format_estimate, format_number, Align, Cell, Column, Document, MARGIN_X, PAGE_H, PAGE_W,
@@ -29,7 +30,6 @@ use crate::report::{pdf, utc_now, ReportData, ReportError};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -366,89 +366,6 @@ fn group_marker<DB: DrawingBackend>(
         area.draw(&Rectangle::new(sq, fill(style::INK)))?;
     }
     Ok(())
-}
-
-/// Finite `(min, max)` of values.
-fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .into_iter()
-        .filter(|v| v.is_finite())
-        .fold(None, |acc, v| match acc {
-            None => Some((v, v)),
-            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-        })
-}
-
-/// `[lo, hi]` widened by `frac` of the span each side (opened up when degenerate).
-fn padded(e: Option<(f64, f64)>, frac: f64) -> Range<f64> {
-    let (lo, hi) = e.unwrap_or((0.0, 1.0));
-    let span = hi - lo;
-    if span <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
-        let h = (lo.abs() * 0.05).max(1e-6);
-        return (lo - h)..(hi + h);
-    }
-    (lo - frac * span)..(hi + frac * span)
-}
-
-/// Tick labels with enough decimals for the step, trailing zeros trimmed.
-fn tick_formatter(range: &Range<f64>) -> impl Fn(&f64) -> String {
-    let step = (range.end - range.start).abs() / 6.0;
-    let decimals = if step > 0.0 && step.is_finite() {
-        ((-step.log10()).ceil().max(0.0) as usize + 1).min(8)
-    } else {
-        2
-    };
-    move |v: &f64| {
-        let s = format!("{v:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        };
-        if s == "-0" {
-            "0".into()
-        } else {
-            s
-        }
-    }
-}
-
-/// A panel: caption, labelled axes, opaque grid.
-fn panel<'a, DB: DrawingBackend>(
-    area: &'a Area<DB>,
-    caption: &str,
-    x: Range<f64>,
-    y: Range<f64>,
-    x_label: &str,
-    y_label: &str,
-) -> Result<Chart<'a, DB>, DrawError> {
-    let fx = tick_formatter(&x);
-    let fy = tick_formatter(&y);
-    let mut b = ChartBuilder::on(area);
-    b.margin(12)
-        .margin_right(28)
-        .x_label_area_size(58)
-        .y_label_area_size(100);
-    if !caption.is_empty() {
-        b.caption(caption, bold(style::PANEL_TITLE_PX));
-    }
-    let mut chart = b.build_cartesian_2d(x, y)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .axis_desc_style(font(style::LABEL_PX))
-        .label_style(font(style::TICK_PX))
-        .light_line_style(style::GRID_LIGHT)
-        .bold_line_style(style::GRID_BOLD)
-        .max_light_lines(4)
-        .axis_style(style::INK)
-        .x_labels(9)
-        .y_labels(6)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .draw()?;
-    Ok(chart)
 }
 
 fn superscript(n: u32) -> String {

@@ -287,7 +287,7 @@ fn draw_key<DB: DrawingBackend>(
 }
 
 /// Finite `[min, max]` of values, if any.
-fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+pub(crate) fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
     values
         .into_iter()
         .filter(|v| v.is_finite())
@@ -298,7 +298,7 @@ fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
 }
 
 /// `[lo, hi]` widened by `frac` of the span each side (and opened up when degenerate).
-fn padded(e: Option<(f64, f64)>, frac: f64) -> Range<f64> {
+pub(crate) fn padded(e: Option<(f64, f64)>, frac: f64) -> Range<f64> {
     let (lo, hi) = e.unwrap_or((0.0, 1.0));
     let span = hi - lo;
     if span <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
@@ -309,7 +309,7 @@ fn padded(e: Option<(f64, f64)>, frac: f64) -> Range<f64> {
 }
 
 /// Tick label: enough decimals for the tick step, trailing zeros trimmed, ASCII minus.
-fn tick_formatter(range: &Range<f64>) -> impl Fn(&f64) -> String {
+pub(crate) fn tick_formatter(range: &Range<f64>) -> impl Fn(&f64) -> String {
     let step = (range.end - range.start).abs() / 8.0;
     let decimals = if step > 0.0 && step.is_finite() {
         ((-step.log10()).ceil().max(0.0) as usize + 1).min(8)
@@ -332,7 +332,7 @@ fn tick_formatter(range: &Range<f64>) -> impl Fn(&f64) -> String {
 }
 
 /// A panel: caption, labelled axes, opaque grid.
-fn panel<'a, DB: DrawingBackend>(
+pub(crate) fn panel<'a, DB: DrawingBackend>(
     area: &'a Area<DB>,
     caption: &str,
     x: Range<f64>,
