@@ -107,7 +107,7 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
     )?;
     writeln!(
         s,
-        "speed from x(t), quadratic fit (approximate): start {}, end {}, deceleration {}",
+        "speed from x(t), cubic fit: start {}, end {}, mean deceleration {}",
         fmt(v_start, 1, " m/s"),
         fmt(v_end, 1, " m/s"),
         fmt(decel, 1, " m/s²")
@@ -201,60 +201,32 @@ fn line_slope(pts: &[(f64, f64)]) -> Option<f64> {
     (stt > 0.0).then(|| stx / stt).filter(|v| v.is_finite())
 }
 
-/// Speeds at the first and last point, and the deceleration, from the least-squares parabola
-/// through `(t, x)`; `None` with fewer than three points or a singular fit.
+/// Speeds at the first and last point, and the mean deceleration between them, from the
+/// least-squares cubic through `(t, x)` (a parabola with three points; the same polynomial the fit's
+/// automatic start uses: a strongly decelerating shot is not a parabola). `None` with fewer than
+/// three points or a singular fit.
 fn quadratic_speeds(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     if pts.len() < 3 {
         return None;
     }
     let (t0, t1) = (pts.first()?.0, pts.last()?.0);
-    let n = pts.len() as f64;
-    let tm = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    // Scale τ to order one so the normal equations are well conditioned.
-    let scale = pts.iter().map(|p| (p.0 - tm).abs()).fold(0.0, f64::max);
-    if scale <= 0.0 || !scale.is_finite() {
-        return None;
-    }
-    let mut m = [[0.0; 3]; 3];
-    let mut r = [0.0; 3];
-    for &(t, x) in pts {
-        let u = (t - tm) / scale;
-        let basis = [1.0, u, u * u];
-        for i in 0..3 {
-            r[i] += basis[i] * x;
-            for j in 0..3 {
-                m[i][j] += basis[i] * basis[j];
-            }
-        }
-    }
-    let [_, b, c] = solve3(m, r)?;
-    // x = a + b u + c u², u = (t − tm)/scale ⇒ dx/dt = (b + 2 c u)/scale.
-    let speed = |t: f64| (b + 2.0 * c * (t - tm) / scale) / scale;
-    let decel = -2.0 * c / (scale * scale);
-    let out = (speed(t0), speed(t1), decel);
-    (out.0.is_finite() && out.1.is_finite() && out.2.is_finite()).then_some(out)
-}
-
-/// Solve a 3×3 linear system by Cramer's rule; `None` if singular.
-fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |a: &[[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    let t: Vec<f64> = pts.iter().map(|p| p.0 - t0).collect();
+    let x: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let c = crate::fit::start::polyfit(&t, &x, (pts.len() - 1).min(3))?;
+    let speed = |tt: f64| {
+        c.iter()
+            .enumerate()
+            .skip(1)
+            .map(|(i, v)| v * i as f64 * tt.powi(i as i32 - 1))
+            .sum::<f64>()
     };
-    let d = det(&m);
-    if d.abs() <= 1e-12 || !d.is_finite() {
-        return None;
-    }
-    let mut out = [0.0; 3];
-    for (k, o) in out.iter_mut().enumerate() {
-        let mut a = m;
-        for (row, &rv) in a.iter_mut().zip(r.iter()) {
-            row[k] = rv;
-        }
-        *o = det(&a) / d;
-    }
-    Some(out)
+    let (v0, v1) = (speed(0.0), speed(t1 - t0));
+    let decel = if t1 > t0 {
+        (v0 - v1) / (t1 - t0)
+    } else {
+        f64::NAN
+    };
+    (v0.is_finite() && v1.is_finite() && decel.is_finite()).then_some((v0, v1, decel))
 }
 
 #[cfg(test)]
