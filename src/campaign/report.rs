@@ -814,26 +814,14 @@ pub fn figure_page(
     };
     let fh = f64::from(vh) * scale;
     let mut page = pages::SvgPage::default().finish();
-    let mut extra = format!(
+    let extra = format!(
         "<g transform=\"translate({MARGIN_X:.1} {:.1}) scale({scale:.6})\">\n{inner}</g>\n",
         pages::TOP
     );
-    let mut y = pages::TOP + fh + 40.0;
-    let caption = format!("Figure {number}. {}", fig.caption(d));
-    for line in pages::wrap(&caption, pages::chars_fitting(fw, pages::BODY)) {
-        extra.push_str(&pages::text_element(
-            MARGIN_X,
-            y,
-            pages::BODY,
-            false,
-            Align::Left,
-            style::INK,
-            &line,
-        ));
-        y += pages::BODY * 1.4;
-    }
     let k = page.rfind("</svg>").unwrap_or(page.len());
     page.insert_str(k, &extra);
+    let caption = format!("Figure {number}. {}", fig.caption(d));
+    pages::append_caption(&mut page, &caption, pages::TOP + fh, fw);
     Ok(page)
 }
 

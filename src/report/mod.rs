@@ -226,23 +226,8 @@ pub fn figure_page(fig: Figure, number: usize, d: &ReportData) -> Result<String,
             message: e.to_string(),
         })?;
     }
-    let mut extra = String::new();
-    let mut y = pages::TOP + fh + 40.0;
     let caption = format!("Figure {number}. {}", fig.caption(d));
-    for line in pages::wrap(&caption, pages::chars_fitting(fw, pages::BODY)) {
-        extra.push_str(&pages::text_element(
-            MARGIN_X,
-            y,
-            pages::BODY,
-            false,
-            Align::Left,
-            style::INK,
-            &line,
-        ));
-        y += pages::BODY * 1.4;
-    }
-    let k = svg.rfind("</svg>").unwrap_or(svg.len());
-    svg.insert_str(k, &extra);
+    pages::append_caption(&mut svg, &caption, pages::TOP + fh, fw);
     Ok(svg)
 }
 

@@ -524,3 +524,24 @@ mod tests {
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 }
+
+/// Append a figure caption ("Figure N. …"), wrapped to `width`, to a page SVG below a figure whose
+/// bottom is at `y_top`, just before the closing `</svg>`.
+pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
+    let mut extra = String::new();
+    let mut y = y_top + 40.0;
+    for line in wrap(caption, chars_fitting(width, BODY)) {
+        extra.push_str(&text_element(
+            MARGIN_X,
+            y,
+            BODY,
+            false,
+            Align::Left,
+            crate::report::style::INK,
+            &line,
+        ));
+        y += BODY * 1.4;
+    }
+    let k = svg.rfind("</svg>").unwrap_or(svg.len());
+    svg.insert_str(k, &extra);
+}
