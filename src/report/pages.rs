@@ -490,6 +490,27 @@ pub fn format_number(v: f64) -> String {
     }
 }
 
+/// Append a figure caption ("Figure N. …"), wrapped to `width`, to a page SVG below a figure whose
+/// bottom is at `y_top`, just before the closing `</svg>`.
+pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
+    let mut extra = String::new();
+    let mut y = y_top + 40.0;
+    for line in wrap(caption, chars_fitting(width, BODY)) {
+        extra.push_str(&text_element(
+            MARGIN_X,
+            y,
+            BODY,
+            false,
+            Align::Left,
+            crate::report::style::INK,
+            &line,
+        ));
+        y += BODY * 1.4;
+    }
+    let k = svg.rfind("</svg>").unwrap_or(svg.len());
+    svg.insert_str(k, &extra);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,25 +544,4 @@ mod tests {
         assert_eq!(wrap("aa bb cc", 5), vec!["aa bb", "cc"]);
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
-}
-
-/// Append a figure caption ("Figure N. …"), wrapped to `width`, to a page SVG below a figure whose
-/// bottom is at `y_top`, just before the closing `</svg>`.
-pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
-    let mut extra = String::new();
-    let mut y = y_top + 40.0;
-    for line in wrap(caption, chars_fitting(width, BODY)) {
-        extra.push_str(&text_element(
-            MARGIN_X,
-            y,
-            BODY,
-            false,
-            Align::Left,
-            crate::report::style::INK,
-            &line,
-        ));
-        y += BODY * 1.4;
-    }
-    let k = svg.rfind("</svg>").unwrap_or(svg.len());
-    svg.insert_str(k, &extra);
 }
