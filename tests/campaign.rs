@@ -199,7 +199,7 @@ mach_bin_width = 0.5
     for f in [
         "campaign-coefficients.png",
         "campaign-amplitude.png",
-        "M2.0\u{2013}2.5.group.json",
+        "M2.0-2.5.group.json",
     ] {
         assert!(a.join(f).is_file(), "{f} not written");
     }
