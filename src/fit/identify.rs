@@ -3,7 +3,7 @@
 use super::config::{FitConfig, TermKey, STATE_NAMES};
 use super::problem::{outputs, Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
-use super::solver::{solve, LmOutcome, LmRun};
+use super::solver::{solve, solve_relative, LmOutcome, LmRun};
 use super::start::{start_points, StartError, StartPoint};
 use super::uncertainty::{covariance, t_quantile_975, Covariance};
 use crate::input::{Channel, Shot};
@@ -54,10 +54,16 @@ pub enum FitError {
     },
 }
 
-/// Integrator tolerance of the Jacobian while iterating: 1e-6 gives sensitivities to ~1e-4
-/// relative (trajectory errors 2e-5 m, 4e-4° on the reference capsule), ample for the step
-/// direction, at a third of the steps of the residual model.
-pub const JACOBIAN_TOLERANCE: f64 = 1e-6;
+/// Integrator tolerance of the Jacobian while iterating: 1e-5 gives sensitivities to ~1e-3
+/// relative (trajectory errors ~2e-4 m, ~4e-3° on the reference capsule, by the measured tenfold
+/// per decade), ample for the step direction at a fraction of the steps of the residual model;
+/// the minimum is set by the accurate residuals and the covariance uses the exact Jacobian
+/// (twin calibration identical to the 1e-6 setting).
+pub const JACOBIAN_TOLERANCE: f64 = 1e-5;
+
+/// Relative χ² tolerance of the staged (linear-terms) fit: it only supplies the start of the final
+/// fit, which converges to the absolute tolerance, so coming within 1e-5 of its χ² is enough.
+pub const STAGE1_RELATIVE_TOLERANCE: f64 = 1e-5;
 
 /// A start candidate whose epicyclic fit leaves more than this multiple of the best candidate's
 /// residual is not tried in 6-DoF: its frequency does not describe the angular motion.
@@ -328,14 +334,6 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let mut best: Option<(usize, f64, Vec<f64>, FitProblem)> = None;
     let mut iterations = 0;
     let mut history = vec![];
-    if std::env::var_os("RANGEFIT_TRACE").is_some() {
-        for sp in &starts {
-            eprintln!(
-                "candidate {}: epicyclic ss {:.4e}",
-                sp.label, sp.epicyclic_ss
-            );
-        }
-    }
     let best_ss = starts
         .iter()
         .map(|s| s.epicyclic_ss)
@@ -385,11 +383,12 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 lin: None,
             }
         } else {
-            solve(
+            solve_relative(
                 &lay.problem,
                 lay.p0.clone(),
                 config.settings.stage1_iterations,
                 config.settings.chi2_tolerance,
+                STAGE1_RELATIVE_TOLERANCE,
             )
         };
         iterations += run.iterations;
@@ -430,19 +429,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         ));
     };
 
-    let trace = std::env::var_os("RANGEFIT_TRACE").is_some();
-    if trace {
-        eprintln!(
-            "stage 1 candidates ranked after {:.3} s",
-            t_start.elapsed().as_secs_f64()
-        );
-    }
     // The winner continues its staged fit to convergence before the nonlinear terms are freed.
-    let run1 = solve(
+    let run1 = solve_relative(
         &prob1,
         p1,
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
+        STAGE1_RELATIVE_TOLERANCE,
     );
     iterations += run1.iterations;
     let off1 = history.len();
@@ -451,13 +444,6 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         ..h.clone()
     }));
     let p1 = run1.p;
-    if trace {
-        eprintln!(
-            "stage 1 done after {:.3} s ({} iterations)",
-            t_start.elapsed().as_secs_f64(),
-            run1.iterations
-        );
-    }
 
     // Stage 2: every free term, from the stage-1 point.
     let state1 = block_state(&prob1, 0, &p1);

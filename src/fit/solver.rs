@@ -49,6 +49,9 @@ pub enum LmOutcome {
 pub struct BoundedLm {
     /// Stop when an accepted step lowers χ² by less than this and predicts less.
     pub chi2_tolerance: f64,
+    /// Relative tolerance: the effective one is `max(chi2_tolerance, relative_tolerance·χ²)` (0 for
+    /// a final fit; a staged start needs only to come near its minimum).
+    pub relative_tolerance: f64,
     lambda: f64,
     nu: f64,
     lin: Option<Linearisation>,
@@ -65,6 +68,7 @@ impl BoundedLm {
     pub fn new(chi2_tolerance: f64) -> Self {
         BoundedLm {
             chi2_tolerance,
+            relative_tolerance: 0.0,
             lambda: LAMBDA_START,
             nu: 2.0,
             lin: None,
@@ -232,6 +236,7 @@ impl Solver<FitProblem, LmState> for BoundedLm {
         };
         let n = p.len();
         let chi2 = lin.chi2();
+        let tol = self.chi2_tolerance.max(self.relative_tolerance * chi2);
         let (h, g) = lin.normal_equations(n);
         let dmax = (0..n).map(|i| h[(i, i)]).fold(0.0, f64::max).max(1e-300);
         let scale: Vec<f64> = (0..n).map(|i| h[(i, i)].max(SCALE_FLOOR * dmax)).collect();
@@ -272,9 +277,9 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                 // A small change with heavy damping can be a crawl along a narrow valley, not the
                 // minimum: converge only when the undamped (bounded Gauss–Newton) step from here
                 // also predicts a negligible reduction.
-                if actual < self.chi2_tolerance
-                    && pred.abs() < 10.0 * self.chi2_tolerance
-                    && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * self.chi2_tolerance
+                if actual < tol
+                    && pred.abs() < 10.0 * tol
+                    && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * tol
                 {
                     self.outcome = Some(LmOutcome::Converged);
                 }
@@ -291,9 +296,9 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                 return Ok((state.param(trial).cost(new_chi2), None));
             }
             // A rejected step that the model says is negligible: we are at the minimum.
-            if pred.abs() < self.chi2_tolerance
-                && actual.abs() < 10.0 * self.chi2_tolerance
-                && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * self.chi2_tolerance
+            if pred.abs() < tol
+                && actual.abs() < 10.0 * tol
+                && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * tol
             {
                 self.outcome = Some(LmOutcome::Converged);
                 self.final_lin = Some(lin);
@@ -339,7 +344,19 @@ pub fn solve(
     max_iterations: usize,
     chi2_tolerance: f64,
 ) -> LmRun {
-    let solver = BoundedLm::new(chi2_tolerance);
+    solve_relative(problem, p0, max_iterations, chi2_tolerance, 0.0)
+}
+
+/// [`solve`] with a relative χ² tolerance as well (see [`BoundedLm::relative_tolerance`]).
+pub fn solve_relative(
+    problem: &FitProblem,
+    p0: Vec<f64>,
+    max_iterations: usize,
+    chi2_tolerance: f64,
+    relative_tolerance: f64,
+) -> LmRun {
+    let mut solver = BoundedLm::new(chi2_tolerance);
+    solver.relative_tolerance = relative_tolerance;
     let res = Executor::new(problem.clone(), solver)
         .configure(|s| s.param(p0.clone()).max_iters(max_iterations as u64))
         .timer(false)
