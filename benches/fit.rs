@@ -14,7 +14,7 @@ use std::path::Path;
 
 fn bench_fit(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let shot = load_shot(&root.join("../shared/reference-shots/REF-CAP-01.toml")).unwrap();
+    let shot = load_shot(&root.join("tests/data/reference/REF-CAP-01.toml")).unwrap();
     let config = FitConfig::load(&root.join("tests/data/ref-cap-01.fit.toml")).unwrap();
 
     // The problem at the automatic start (the first candidate), as the fit builds it.

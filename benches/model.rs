@@ -48,7 +48,7 @@ struct TruthFile {
 fn capsule() -> (FlightContext, AeroModel, StateVector<f64>, Vec<f64>) {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference-shots/REF-CAP-01.truth.json"
+        "/tests/data/reference/REF-CAP-01.truth.json"
     );
     let truth: TruthFile = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let c = truth.case;

@@ -9,7 +9,7 @@
 //! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit) → [`analysis`] (envelopes) →
 //! [`report`] (plots, PDF) → [`campaign`].
 //!
-//! ## Conventions (the contract of `shared/conventions.md`)
+//! ## Conventions (in full: `docs/conventions.md`)
 //!
 //! - **Range frame R**: X downrange, Y right looking downrange, Z down; gravity `(0, 0, +g)`.
 //! - **Body frame B**: x toward the nose along the axis of symmetry, y right, z down; origin at the CG.

@@ -240,7 +240,7 @@ fn project_facilities_load() {
 fn val_reference_shot_loads() {
     let path = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference-shots/REF-CAP-01.toml"
+        "/tests/data/reference/REF-CAP-01.toml"
     ));
     let shot = load_shot(path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(shot.observations.len(), 48);

@@ -335,11 +335,11 @@ struct Capsule {
     times: Vec<f64>,
 }
 
-/// Load REF-CAP-01 from `shared/reference-shots`.
+/// Load REF-CAP-01 from `tests/data/reference`.
 fn capsule() -> Capsule {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference-shots/REF-CAP-01.truth.json"
+        "/tests/data/reference/REF-CAP-01.truth.json"
     );
     let truth: TruthFile = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let c = truth.case;

@@ -18,7 +18,7 @@ const ANGLE_TOL_DEG: f64 = 1e-4;
 const TIME_TOL_S: f64 = 1e-8;
 
 fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference-shots")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference")
 }
 
 /// The REF-CAP-01 truth case as a spec file, its facility given by absolute path.

@@ -23,11 +23,11 @@ fn root() -> PathBuf {
 }
 
 fn check(id: &str, cfg: &str) {
-    let shot = load_shot(&root().join(format!("../shared/reference-shots/{id}.toml"))).unwrap();
+    let shot = load_shot(&root().join(format!("tests/data/reference/{id}.toml"))).unwrap();
     let config = FitConfig::load(&root().join(format!("tests/data/{cfg}"))).unwrap();
     let fit = fit_shot(&shot, &config).unwrap();
     let truth: Truth = serde_json::from_str(
-        &std::fs::read_to_string(root().join(format!("../shared/reference-shots/{id}.truth.json")))
+        &std::fs::read_to_string(root().join(format!("tests/data/reference/{id}.truth.json")))
             .unwrap(),
     )
     .unwrap();

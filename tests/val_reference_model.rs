@@ -1,4 +1,4 @@
-//! `val_*`: comparison with an independent implementation (shared/reference-shots, SciPy DOP853 at
+//! `val_*`: comparison with an independent implementation (tests/data/reference, SciPy DOP853 at
 //! rtol = atol = 1e-12). Simulating each reference `case` must reproduce its noise-free rows.
 
 use rangefit::physics::frames::{euler_from_quat, wrap_pi};
@@ -62,7 +62,7 @@ struct Truth {
 
 fn check(id: &str) {
     let path = format!(
-        "{}/../shared/reference-shots/{id}.truth.json",
+        "{}/tests/data/reference/{id}.truth.json",
         env!("CARGO_MANIFEST_DIR")
     );
     let truth: Truth = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();

@@ -2,7 +2,7 @@
 //! headers, and number formatting.
 //!
 //! Every table cell is placed at its own x (`text-anchor` start or end): SVG collapses runs of
-//! spaces, so padding with spaces cannot align columns (shared/stack.md, "Plots and PDF").
+//! spaces, so padding with spaces cannot align columns (measured on this stack: see docs/performance.md, "PDF").
 //! Page canvases are [`PAGE_W`] × [`PAGE_H`] user units, the A4 aspect; [`super::pdf`] maps each
 //! onto an A4 page (1 unit ≈ 0.595 pt).
 

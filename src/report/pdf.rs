@@ -2,7 +2,7 @@
 //! and tables), converted by svg2pdf into a form XObject with real, selectable text in embedded
 //! DejaVu subsets, and placed on its own page by pdf-writer.
 //!
-//! Two traps of this route (shared/stack.md, "Plots and PDF") are closed here: text is resolved in
+//! Two traps of this route (measured on this stack: see docs/performance.md, "PDF") are closed here: text is resolved in
 //! a font database holding only the embedded DejaVu faces, with every generic family mapped to
 //! DejaVu Sans, so no text can vanish for want of a font; pages are checked to be opaque
 //! ([`translucent_elements`]) by the tests, since each translucent element becomes a transparency

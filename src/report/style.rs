@@ -4,7 +4,7 @@
 //! common colour-vision deficiencies, each with one role throughout: **blue = model/fit**,
 //! **black/grey = measurement**, orange = amplitude envelope, vermillion = flagged outlier,
 //! reddish purple = rejected outlier. Everything is opaque: a translucent stroke becomes one PDF
-//! transparency group per element and bloats the PDF (shared/stack.md, "Plots and PDF").
+//! transparency group per element and bloats the PDF (measured on this stack: see docs/performance.md, "PDF").
 //!
 //! Text is DejaVu Sans, whose files are embedded ([`FONT_REGULAR`], [`FONT_BOLD`],
 //! `assets/fonts/LICENSE`): the PDF takes its glyphs from the embedded data, so no text can vanish

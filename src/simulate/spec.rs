@@ -1,6 +1,6 @@
 //! The simulation spec (`rangefit simulate SPEC.toml`) and the truth file it writes.
 //!
-//! A spec has the shape of the reference shots' `case` object (`shared/reference-shots/*.truth.json`),
+//! A spec has the shape of the reference shots' `case` object (`tests/data/reference/*.truth.json`),
 //! so the truth file of a simulated shot is its spec plus the noise-free rows.
 
 use crate::physics::frames::quat_from_euler;

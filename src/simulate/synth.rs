@@ -3,7 +3,7 @@
 //! (`<id>.truth.json`).
 //!
 //! A [`SimulationSpec`] (TOML, `rangefit simulate SPEC.toml`) has the shape of the reference shots'
-//! `case` object (`shared/reference-shots/*.truth.json`); the truth file of a simulated shot is the
+//! `case` object (`tests/data/reference/*.truth.json`); the truth file of a simulated shot is the
 //! spec as JSON plus the noise-free rows, so its `case` can be read back as a spec.
 //!
 //! The measurement model is conventions.md §5: station `i` measures the state at its crossing time
@@ -286,7 +286,7 @@ impl TruthRow {
     }
 }
 
-/// A truth file, `<id>.truth.json` (the shape of `shared/reference-shots/*.truth.json`).
+/// A truth file, `<id>.truth.json` (the shape of `tests/data/reference/*.truth.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TruthFile {
     /// The spec that made the shot, with the seed used, the σ used and the facility as referenced
