@@ -7,9 +7,10 @@
 //! transparency group per element and bloats the PDF (measured on this stack: see docs/performance.md, "PDF").
 //!
 //! Text is DejaVu Sans, whose files are embedded ([`FONT_REGULAR`], [`FONT_BOLD`],
-//! `assets/fonts/LICENSE`): the PDF takes its glyphs from the embedded data, so no text can vanish
-//! for want of a system font. The PNGs are drawn by plotters' `ttf` feature, which finds the family
-//! by name through fontconfig (DejaVu is on the project's machine image).
+//! `assets/fonts/LICENSE`): the PDF takes its glyphs from the embedded data, and the PNGs are
+//! rasterised by plotters' `ab_glyph` feature from the same bytes, registered once under the family
+//! name and the generic families ([`register_fonts`]). No figure depends on fontconfig or on any
+//! font installed on the machine.
 
 use plotters::style::{Color as _, FontDesc, FontFamily, FontStyle, RGBColor, ShapeStyle};
 
@@ -65,13 +66,39 @@ pub const CURVE_W: u32 = 2;
 /// Radius of measured points, px.
 pub const POINT_R: u32 = 4;
 
+/// Register the embedded DejaVu faces with plotters, once per process: under [`FONT_FAMILY`] and
+/// under the generic families plotters falls back to (`sans-serif`, `serif`, `monospace`), each in
+/// the normal, bold, italic and oblique styles (italic and oblique drawn upright: only two faces are
+/// embedded). Called by [`font`] and [`bold`], so every figure drawn through them has its fonts.
+pub fn register_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        for family in [FONT_FAMILY, "sans-serif", "serif", "monospace"] {
+            for (style, bytes) in [
+                (FontStyle::Normal, FONT_REGULAR),
+                (FontStyle::Italic, FONT_REGULAR),
+                (FontStyle::Oblique, FONT_REGULAR),
+                (FontStyle::Bold, FONT_BOLD),
+            ] {
+                // The bytes are the embedded DejaVu files, valid TrueType by construction: a
+                // failure here is a broken build, which the report tests catch.
+                if plotters::style::register_font(family, style, bytes).is_err() {
+                    debug_assert!(false, "embedded font {family} did not parse");
+                }
+            }
+        }
+    });
+}
+
 /// The figure font at `px`.
 pub fn font(px: f64) -> FontDesc<'static> {
+    register_fonts();
     FontDesc::new(FontFamily::Name(FONT_FAMILY), px, FontStyle::Normal)
 }
 
 /// The bold figure font at `px`.
 pub fn bold(px: f64) -> FontDesc<'static> {
+    register_fonts();
     FontDesc::new(FontFamily::Name(FONT_FAMILY), px, FontStyle::Bold)
 }
 
