@@ -18,8 +18,9 @@ use rangefit::fit::{FitResult, FitStatus};
 use rangefit::input::{load_shot, Channel, Shot};
 use rangefit::physics::eom::flow_angles;
 use rangefit::physics::frames::{euler_from_quat, wrap_pi};
-use rangefit::report::pages::format_estimate;
-use rangefit::report::{pdf, write_shot_report, Figure, ReportData};
+use rangefit::report::kit::format::format_estimate;
+use rangefit::report::kit::Figure as _;
+use rangefit::report::{pdf, write_shot_report, ReportData, ShotFigure};
 use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use rangefit::simulate::{propagate, IntegratorSettings};
 use serde::Deserialize;
@@ -291,7 +292,7 @@ fn report_writes_every_figure_and_the_pdf() {
     let files = write_shot_report(&fit, &shot, dir.path()).unwrap();
 
     // Every figure, named <shot>-<figure>.png, a real PNG of the stated size, not blank.
-    assert_eq!(files.figures.len(), Figure::ALL.len());
+    assert_eq!(files.figures.len(), ShotFigure::ALL.len());
     for f in &files.figures {
         let name = f.path.file_name().unwrap().to_string_lossy().into_owned();
         assert_eq!(name, format!("REF-CAP-01-{}.png", f.figure.slug()));
@@ -301,7 +302,7 @@ fn report_writes_every_figure_and_the_pdf() {
         assert!(f.stats.ink_fraction > 0.02, "{name}: {:?}", f.stats);
         assert!(f.stats.distinct_colours > 8, "{name}: {:?}", f.stats);
         // The figures with a fitted curve show it (plotters lines are not anti-aliased).
-        let has_curve = !matches!(f.figure, Figure::Residuals | Figure::Correlation);
+        let has_curve = !matches!(f.figure, ShotFigure::Residuals | ShotFigure::Correlation);
         if has_curve {
             assert!(f.stats.fit_pixels > 1000, "{name}: {:?}", f.stats);
         }
@@ -326,7 +327,7 @@ fn report_writes_every_figure_and_the_pdf() {
     // Title block, coefficient tables and statistics (flowing over 1–3 pages), one page per figure,
     // the residual table (48 stations fit on one page).
     assert!(
-        (1 + Figure::ALL.len() + 1..=3 + Figure::ALL.len() + 1).contains(&pages),
+        (1 + ShotFigure::ALL.len() + 1..=3 + ShotFigure::ALL.len() + 1).contains(&pages),
         "{pages} pages"
     );
     assert!(
@@ -372,7 +373,7 @@ fn report_writes_every_figure_and_the_pdf() {
             ] {
                 assert!(front_text.contains(s), "'{s}' not before the figures");
             }
-            for (k, f) in Figure::ALL.iter().enumerate() {
+            for (k, f) in ShotFigure::ALL.iter().enumerate() {
                 // Captions are page text; titles are drawn by plotters into the figure.
                 let page = by_page[front + k];
                 assert!(
@@ -387,7 +388,7 @@ fn report_writes_every_figure_and_the_pdf() {
                     front + k + 1
                 );
             }
-            assert_eq!(front + Figure::ALL.len() + 1, pages);
+            assert_eq!(front + ShotFigure::ALL.len() + 1, pages);
             assert!(by_page[pages - 1].contains("Residuals per station"));
         }
     }
@@ -499,7 +500,7 @@ fn report_command_finds_the_shot_beside_the_result() {
     .unwrap();
     assert_eq!(code, std::process::ExitCode::SUCCESS);
     assert!(out.join("REF-CAP-01-report.pdf").is_file());
-    for f in Figure::ALL {
+    for f in ShotFigure::ALL {
         assert!(out.join(format!("REF-CAP-01-{}.png", f.slug())).is_file());
     }
 

@@ -1,5 +1,5 @@
-//! Text pages as SVG: a small page builder, a flowing document that breaks pages and repeats table
-//! headers, and number formatting.
+//! Text pages as SVG: a small page builder and a flowing document that breaks pages (tables are
+//! laid out by [`super::table`], which repeats their headers on each page).
 //!
 //! Every table cell is placed at its own x (`text-anchor` start or end): SVG collapses runs of
 //! spaces, so padding with spaces cannot align columns (measured on this stack: see docs/performance.md, "PDF").
@@ -157,70 +157,13 @@ pub fn chars_fitting(width: f64, px: f64) -> usize {
     (width / (0.53 * px)).floor().max(10.0) as usize
 }
 
-/// A table cell: text at the column's anchor and an optional mark just right of it (so that marks
-/// such as `*` do not shift right-aligned numbers).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Cell {
-    /// The text.
-    pub text: String,
-    /// A mark after the text (may be empty).
-    pub mark: String,
-}
-
-impl Cell {
-    /// A cell with a mark.
-    pub fn marked(text: impl Into<String>, mark: impl Into<String>) -> Self {
-        Cell {
-            text: text.into(),
-            mark: mark.into(),
-        }
-    }
-}
-
-impl From<String> for Cell {
-    fn from(text: String) -> Self {
-        Cell {
-            text,
-            mark: String::new(),
-        }
-    }
-}
-
-impl From<&str> for Cell {
-    fn from(text: &str) -> Self {
-        Cell::from(text.to_string())
-    }
-}
-
-/// A table column: header, x of its anchor, alignment.
-#[derive(Debug, Clone)]
-pub struct Column {
-    /// Header text.
-    pub header: String,
-    /// x of the anchor, units.
-    pub x: f64,
-    /// Alignment of header and cells.
-    pub align: Align,
-}
-
-impl Column {
-    /// A column.
-    pub fn new(header: &str, x: f64, align: Align) -> Self {
-        Column {
-            header: header.to_string(),
-            x,
-            align,
-        }
-    }
-}
-
 /// A document of flowing text pages, plus pages made elsewhere (figures).
 #[derive(Debug, Clone)]
 pub struct Document {
     header: String,
     pages: Vec<String>,
     page: Option<SvgPage>,
-    y: f64,
+    pub(super) y: f64,
 }
 
 impl Document {
@@ -234,7 +177,7 @@ impl Document {
         }
     }
 
-    fn current(&mut self) -> &mut SvgPage {
+    pub(super) fn current(&mut self) -> &mut SvgPage {
         if self.page.is_none() {
             self.page = Some(SvgPage::default());
             self.y = TOP;
@@ -300,7 +243,7 @@ impl Document {
     }
 
     /// Key–value lines: key at the margin, value (wrapped) at `value_x`.
-    pub fn key_values(&mut self, rows: &[(String, String)], value_x: f64) {
+    pub fn key_values<K: AsRef<str>>(&mut self, rows: &[(K, String)], value_x: f64) {
         let max = chars_fitting(PAGE_W - MARGIN_X - value_x, BODY);
         for (k, v) in rows {
             let lines = wrap(v, max);
@@ -308,7 +251,7 @@ impl Document {
             self.ensure(BODY * 1.5 * n as f64);
             let y0 = self.y + BODY * 1.2;
             let p = self.current();
-            p.muted(MARGIN_X, y0, BODY, Align::Left, k);
+            p.muted(MARGIN_X, y0, BODY, Align::Left, k.as_ref());
             for (i, l) in lines.iter().enumerate() {
                 p.text(
                     value_x,
@@ -321,62 +264,6 @@ impl Document {
             }
             self.y += BODY * 1.5 + (n - 1) as f64 * BODY * 1.35;
         }
-    }
-
-    /// Height of a table of `rows` rows at `px` (header and closing rule included).
-    pub fn table_height(rows: usize, px: f64) -> f64 {
-        px * 1.45 * (rows + 1) as f64 + px * 1.0
-    }
-
-    /// A table; the header is repeated on each page it spans. Rows alternate a light tint. A table
-    /// that fits on a page is not split: it starts on a new page when the current one is too full.
-    pub fn table(&mut self, cols: &[Column], rows: &[Vec<Cell>], px: f64) {
-        let row_h = px * 1.45;
-        let whole = Self::table_height(rows.len(), px);
-        if whole <= BOTTOM - TOP {
-            self.ensure(whole);
-        }
-        let header = |doc: &mut Document| {
-            let y = doc.y + px * 1.2;
-            let p = doc.current();
-            for c in cols {
-                p.text(c.x, y, px, true, c.align, &c.header);
-            }
-            p.rule(MARGIN_X, PAGE_W - MARGIN_X, y + px * 0.45, style::INK, 1.0);
-            doc.y += row_h + px * 0.2;
-        };
-        self.ensure(row_h * 3.0);
-        header(self);
-        for (i, r) in rows.iter().enumerate() {
-            if self.y + row_h > BOTTOM {
-                self.break_page();
-                self.current();
-                header(self);
-            }
-            let y = self.y + px * 1.15;
-            let top = self.y;
-            let p = self.current();
-            if i % 2 == 1 {
-                p.rect(
-                    MARGIN_X,
-                    top + 0.5,
-                    PAGE_W - 2.0 * MARGIN_X,
-                    row_h - 1.0,
-                    RGBColor(245, 245, 245),
-                );
-            }
-            for (c, cell) in cols.iter().zip(r) {
-                p.text(c.x, y, px, false, c.align, &cell.text);
-                if !cell.mark.is_empty() {
-                    p.text(c.x + 2.0, y, px, true, Align::Left, &cell.mark);
-                }
-            }
-            self.y += row_h;
-        }
-        let y = self.y + 2.0;
-        self.current()
-            .rule(MARGIN_X, PAGE_W - MARGIN_X, y, style::INK, 1.0);
-        self.y += px * 0.8;
     }
 
     /// Append a finished page (e.g. a figure page), after ending the current text page.
@@ -434,62 +321,6 @@ impl Document {
     }
 }
 
-/// Format a value with its 1σ: σ to two significant digits, the value to the same decimal place;
-/// without σ, six significant digits. Scientific notation when the value is below 1e-4 or from
-/// 1e6 in magnitude, or would need more than 8 decimals. ASCII minus, so the numbers copy into
-/// other tools.
-pub fn format_estimate(value: f64, sigma: Option<f64>) -> (String, String) {
-    if !value.is_finite() {
-        return (
-            format!("{value}"),
-            sigma.map_or(String::new(), |s| format!("{s}")),
-        );
-    }
-    match sigma {
-        Some(s) if s.is_finite() && s > 0.0 => {
-            let ms = s.log10().floor() as i32;
-            let decimals = (1 - ms).max(0) as usize;
-            let out_of_range = value != 0.0 && (value.abs() < 1e-4 || value.abs() >= 1e6);
-            if out_of_range || decimals > 8 {
-                // Mantissa digits of the value so that σ keeps two significant digits.
-                let mv = if value == 0.0 {
-                    ms
-                } else {
-                    value.abs().log10().floor() as i32
-                };
-                let digits = (mv - ms + 1).clamp(1, 12) as usize;
-                (format!("{value:.digits$e}"), format!("{s:.1e}"))
-            } else {
-                (format!("{value:.decimals$}"), format!("{s:.decimals$}"))
-            }
-        }
-        _ => (format_number(value), String::new()),
-    }
-}
-
-/// Six significant digits (scientific below 1e-4 and from 1e6 in magnitude), trailing zeros kept
-/// off.
-pub fn format_number(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e6) {
-        return format!("{v:.5e}");
-    }
-    let mag = if v == 0.0 {
-        0
-    } else {
-        v.abs().log10().floor() as i32
-    };
-    let decimals = (5 - mag).max(0) as usize;
-    let s = format!("{v:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
-}
-
 /// Append a figure caption ("Figure N. …"), wrapped to `width`, to a page SVG below a figure whose
 /// bottom is at `y_top`, just before the closing `</svg>`.
 pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
@@ -502,7 +333,7 @@ pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
             BODY,
             false,
             Align::Left,
-            crate::report::style::INK,
+            style::INK,
             &line,
         ));
         y += BODY * 1.4;
@@ -514,30 +345,6 @@ pub fn append_caption(svg: &mut String, caption: &str, y_top: f64, width: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn estimates_round_to_sigma() {
-        assert_eq!(
-            format_estimate(-0.120134, Some(0.00123)),
-            ("-0.1201".to_string(), "0.0012".to_string())
-        );
-        assert_eq!(
-            format_estimate(-8.03, Some(0.31)),
-            ("-8.03".to_string(), "0.31".to_string())
-        );
-        assert_eq!(
-            format_estimate(1.5, None),
-            ("1.5".to_string(), String::new())
-        );
-        let (v, s) = format_estimate(2.1e-6, Some(3.3e-8));
-        assert_eq!((v.as_str(), s.as_str()), ("2.100e-6", "3.3e-8"));
-        // A normal value with a small σ stays in fixed notation.
-        assert_eq!(
-            format_estimate(0.0104113, Some(1.04e-5)),
-            ("0.010411".to_string(), "0.000010".to_string())
-        );
-        assert_eq!(format_number(101325.0), "101325");
-    }
 
     #[test]
     fn wrapping_keeps_words() {

@@ -1,0 +1,123 @@
+//! The figures of the campaign report, one per file, each a [`Figure`] over [`CampaignData`].
+
+mod amplitude;
+mod coefficients;
+
+use super::data::CampaignData;
+use crate::report::kit::frame::Marker;
+use crate::report::kit::style;
+use crate::report::kit::{Area, Backend, Drawn, Figure, Placement};
+use plotters::prelude::*;
+
+/// Width at which a figure is drawn for its PDF page, px; the drawing is then scaled to the text
+/// width (880 units), so the page shows the PNG's layout with text at ≈ 0.77 of the PNG's size
+/// (tick labels ≈ 7.8 pt) instead of cramming the panels into fewer units at full text size.
+pub const PAGE_FIGURE_W: u32 = 1150;
+
+/// A figure of the campaign report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CampaignFigure {
+    /// Aerodynamic terms against Mach number.
+    Coefficients,
+    /// α_t and its envelope against Mach number, all shots.
+    Amplitude,
+}
+
+impl CampaignFigure {
+    /// Both figures, in report order.
+    pub const ALL: [CampaignFigure; 2] = [CampaignFigure::Coefficients, CampaignFigure::Amplitude];
+}
+
+impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
+    /// File-name part.
+    fn slug(&self) -> &'static str {
+        match *self {
+            CampaignFigure::Coefficients => "coefficients",
+            CampaignFigure::Amplitude => "amplitude",
+        }
+    }
+
+    /// Title.
+    fn title(&self) -> &'static str {
+        match *self {
+            CampaignFigure::Coefficients => "Aerodynamic terms against Mach number",
+            CampaignFigure::Amplitude => "Amplitude growth: \u{3b1}_t against Mach number",
+        }
+    }
+
+    /// PNG size, px.
+    fn size_px(&self, d: &CampaignData) -> (u32, u32) {
+        match *self {
+            CampaignFigure::Coefficients => {
+                let rows = d.terms.len().div_ceil(2).max(1) as u32;
+                (1400, 200 + 330 * rows)
+            }
+            CampaignFigure::Amplitude => (1400, 1450),
+        }
+    }
+
+    /// Caption.
+    fn caption(&self, d: &CampaignData) -> String {
+        match *self {
+            CampaignFigure::Coefficients => format!(
+                "Each panel is one coefficient's α_t-power part, Σ_b c_(a,b)·(M − M_ref)^b, \
+                 evaluated at the fit's mean Mach number (M_ref = {}), with the delta-method \
+                 1σ from the term σ's and correlations (single fits: covariance scaled by their \
+                 reduced χ²). Blue circles: single-shot fits ({} converged). Black squares: group \
+                 (multiple) fits at the group's mean Mach, the horizontal bar spanning the group's \
+                 Mach range ({} converged; hollow: explicit groups, filled: Mach-bin groups). \
+                 Bars clipped at the panel edge end in a small arrowhead.",
+                d.mach_ref_text(),
+                d.singles(),
+                d.groups()
+            ),
+            CampaignFigure::Amplitude => format!(
+                "Top: the total angle of attack α_t of every converged shot against Mach number — \
+                 points: the measured attitude with the fitted velocity; curves: the fitted flight. \
+                 Bottom: the amplitude envelope, the per-cycle peaks of the fitted α_t. Each shot \
+                 flies from right (high Mach) to left. {} shots.",
+                d.shots.len()
+            ),
+        }
+    }
+
+    fn placement(&self) -> Placement {
+        Placement::Scaled {
+            canvas_w: PAGE_FIGURE_W,
+        }
+    }
+
+    fn draw_content<DB: Backend>(&self, d: &CampaignData, area: &Area<DB>) -> Drawn {
+        match *self {
+            CampaignFigure::Coefficients => coefficients::coefficients(d, area, self.title()),
+            CampaignFigure::Amplitude => amplitude::amplitude(d, area, self.title()),
+        }
+    }
+}
+
+/// Colours of the shots on the amplitude figure: the Okabe–Ito palette (yellow darkened to read on
+/// white), then black; repeated with another marker shape beyond eight shots.
+const SHOT_COLOURS: [RGBColor; 8] = [
+    style::FIT,
+    style::ENVELOPE,
+    style::SECONDARY,
+    style::FLAGGED,
+    style::REJECTED,
+    RGBColor(86, 180, 233),
+    RGBColor(180, 160, 0),
+    style::MEASURED,
+];
+const SHOT_MARKERS: [Marker; 4] = [
+    Marker::Circle,
+    Marker::Triangle,
+    Marker::Square,
+    Marker::Cross,
+];
+
+/// Colour and marker of the `i`-th shot.
+fn shot_style(i: usize) -> (RGBColor, Marker) {
+    (
+        SHOT_COLOURS[i % SHOT_COLOURS.len()],
+        SHOT_MARKERS[(i / SHOT_COLOURS.len()) % SHOT_MARKERS.len()],
+    )
+}

@@ -1,0 +1,117 @@
+//! The aerodynamic coefficients vs α_t at the mean Mach number, with 1σ bands.
+
+use crate::report::data::{CoefficientCurve, ReportData};
+use crate::report::kit::axes::{extent, padded, panel, Area, Backend, Drawn};
+use crate::report::kit::format::{coefficient_name, Symbol};
+use crate::report::kit::frame::{frame, note, text_style, Key};
+use crate::report::kit::style::{self, fill, stroke};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, VPos};
+
+pub(super) fn coefficients<DB: Backend>(d: &ReportData, area: &Area<DB>, title: &str) -> Drawn {
+    let keys = vec![
+        (
+            Key::Line(style::FIT),
+            "fitted, \u{3b1}_t range of the shot".to_string(),
+        ),
+        (Key::Dashed(style::FIT), "extrapolated".to_string()),
+        (Key::Band(style::FIT_BAND), "\u{b1}1\u{3c3}".to_string()),
+    ];
+    let body = frame(area, title, &keys)?;
+    let panels = body.split_evenly((2, 2));
+    for (c, a) in d.curves.iter().zip(&panels) {
+        coefficient_panel(d, c, a)?;
+    }
+    Ok(())
+}
+
+fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &Area<DB>) -> Drawn {
+    let caption = &coefficient_name(c.coefficient, Symbol::Plain);
+    if c.terms.is_empty() {
+        return note(area, caption, "not in the model");
+    }
+    let a_max = c.alpha_t_deg.last().copied().unwrap_or(1.0);
+    let yr = padded(
+        extent(
+            c.value
+                .iter()
+                .zip(&c.sigma)
+                .flat_map(|(v, s)| [v - s, v + s]),
+        ),
+        0.15,
+    );
+    let mut chart = panel(
+        area,
+        caption,
+        0.0..a_max,
+        yr.clone(),
+        "total angle of attack \u{3b1}_t (deg)",
+        c.coefficient.key(),
+    )?;
+    if c.any_free {
+        let mut band: Vec<(f64, f64)> = c
+            .alpha_t_deg
+            .iter()
+            .zip(c.value.iter().zip(&c.sigma))
+            .map(|(&a, (v, s))| (a, v + s))
+            .collect();
+        band.extend(
+            c.alpha_t_deg
+                .iter()
+                .zip(c.value.iter().zip(&c.sigma))
+                .rev()
+                .map(|(&a, (v, s))| (a, v - s)),
+        );
+        chart.draw_series(std::iter::once(Polygon::new(band, fill(style::FIT_BAND))))?;
+    }
+    let [lo, hi] = d.alpha_t_covered_deg;
+    let pts: Vec<(f64, f64)> = c
+        .alpha_t_deg
+        .iter()
+        .copied()
+        .zip(c.value.iter().copied())
+        .collect();
+    let inside: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.0 >= lo && p.0 <= hi)
+        .collect();
+    let below: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 <= lo).collect();
+    let above: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 >= hi).collect();
+    for seg in [below, above] {
+        if seg.len() >= 2 {
+            chart.draw_series(DashedLineSeries::new(
+                seg,
+                10,
+                7,
+                stroke(style::FIT, style::CURVE_W),
+            ))?;
+        }
+    }
+    chart.draw_series(LineSeries::new(
+        inside,
+        stroke(style::FIT, style::CURVE_W + 1),
+    ))?;
+    // The terms, in the upper-left corner of the plotting area.
+    let mut note_text = format!("terms: {}", c.terms.join(", "));
+    if !c.any_free {
+        note_text.push_str(" (held)");
+    }
+    // In the left corner away from the curve's start.
+    let start_high = c
+        .value
+        .first()
+        .is_some_and(|v| *v > 0.5 * (yr.start + yr.end));
+    let span = yr.end - yr.start;
+    let (y, v) = if start_high {
+        (yr.start + 0.03 * span, VPos::Bottom)
+    } else {
+        (yr.end - 0.03 * span, VPos::Top)
+    };
+    chart.draw_series(std::iter::once(Text::new(
+        note_text,
+        (a_max * 0.02, y),
+        text_style(style::TICK_PX, &style::MUTED, HPos::Left, v),
+    )))?;
+    Ok(())
+}

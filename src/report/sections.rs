@@ -1,0 +1,476 @@
+//! The text sections of a shot report, one function per section, in report order.
+
+use super::data::{self, ReportData};
+use super::kit::document::{Document, BODY, HEADING, MARGIN_X, SMALL};
+use super::kit::format::{date_string, format_estimate, format_number, optional_unit, range_to};
+use super::kit::table::{Cell, Column};
+use super::kit::Align;
+use crate::input::Channel;
+
+/// x of the values of key–value lines, page units.
+const VALUE_X: f64 = MARGIN_X + 250.0;
+
+/// The text pages before the figures: title block, shot, body, atmosphere, flight, coefficient
+/// and initial-state tables, fit statistics, flags.
+pub fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
+    title_block(doc, d, made);
+    shot_section(doc, d);
+    body_section(doc, d);
+    atmosphere_section(doc, d);
+    flight_section(doc, d);
+    coefficient_section(doc, d);
+    initial_state_section(doc, d);
+    statistics_section(doc, d);
+    flags_section(doc, d);
+}
+
+/// The pages after the figures: the per-station residual table.
+pub fn back_pages(doc: &mut Document, d: &ReportData) {
+    residual_section(doc, d);
+}
+
+/// Title and the line saying what made the report.
+fn title_block(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
+    let fit = d.fit;
+    doc.title(&format!("Shot report: {}", fit.shot));
+    doc.paragraph(
+        &format!(
+            "Made {} by rangefit {} from the fit result of {} (fit time {:.2} s).",
+            date_string(made),
+            env!("CARGO_PKG_VERSION"),
+            fit.tool,
+            fit.elapsed_s
+        ),
+        BODY,
+        true,
+    );
+}
+
+/// The shot: files, facility, stations.
+fn shot_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    let shot = d.shot;
+    let n_meas = |c: Channel| shot.count(c);
+    doc.heading("Shot");
+    doc.key_values(
+        &[
+            ("shot", fit.shot.clone()),
+            ("shot file", fit.shot_file.clone()),
+            ("measurements", shot.table_path.display().to_string()),
+            (
+                "facility",
+                if shot.facility.description.is_empty() {
+                    fit.facility.clone()
+                } else {
+                    format!("{}: {}", fit.facility, shot.facility.description)
+                },
+            ),
+            (
+                "stations",
+                format!(
+                    "{} (X {}, Y {}, Z {}, pitch {}, yaw {}, roll {} measured), t = {:.6} to {:.6} s",
+                    shot.observations.len(),
+                    n_meas(Channel::X),
+                    n_meas(Channel::Y),
+                    n_meas(Channel::Z),
+                    n_meas(Channel::Pitch),
+                    n_meas(Channel::Yaw),
+                    n_meas(Channel::Roll),
+                    d.stations.first().map_or(0.0, |s| s.obs.t_s),
+                    d.stations.last().map_or(0.0, |s| s.obs.t_s),
+                ),
+            ),
+        ],
+        VALUE_X,
+    );
+}
+
+/// The body: mass, diameter, inertia, CG.
+fn body_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    let b = &fit.body;
+    doc.heading("Body");
+    doc.key_values(
+        &[
+            ("mass", format!("{} kg", format_number(b.mass_kg))),
+            (
+                "reference diameter",
+                format!(
+                    "{} m (area {} m\u{b2})",
+                    format_number(b.diameter_m),
+                    format_number(b.reference_area_m2())
+                ),
+            ),
+            (
+                "inertia Ixx, Iyy, Izz",
+                format!(
+                    "{}, {}, {} kg m\u{b2}",
+                    format_number(b.ixx_kg_m2),
+                    format_number(b.iyy_kg_m2),
+                    format_number(b.izz_kg_m2)
+                ),
+            ),
+            (
+                "CG",
+                b.xcg_m
+                    .map_or("not stated (coefficients about the CG)".into(), |x| {
+                        format!(
+                            "{} m aft of the nose (coefficients about the CG)",
+                            format_number(x)
+                        )
+                    }),
+            ),
+        ],
+        VALUE_X,
+    );
+}
+
+/// The atmosphere and gravity of the fit.
+fn atmosphere_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    let a = &fit.atmosphere;
+    let air = a.properties();
+    doc.heading("Atmosphere");
+    doc.key_values(
+        &[
+            (
+                "pressure, temperature",
+                format!(
+                    "{} Pa, {} K{}",
+                    format_number(a.pressure_pa),
+                    format_number(a.temperature_k),
+                    a.relative_humidity.map_or(String::new(), |h| format!(
+                        ", relative humidity {:.0} %",
+                        100.0 * h
+                    ))
+                ),
+            ),
+            (
+                "density, speed of sound",
+                format!(
+                    "{} kg/m\u{b3}, {} m/s",
+                    format_number(air.density_kg_m3),
+                    format_number(air.speed_of_sound_m_s)
+                ),
+            ),
+            (
+                "viscosity",
+                format!("{} Pa s", format_number(air.viscosity_pa_s)),
+            ),
+            (
+                "gas",
+                format!(
+                    "R = {} J/(kg K), \u{3b3} = {}",
+                    format_number(a.gas.r_gas_j_kg_k),
+                    format_number(a.gas.gamma)
+                ),
+            ),
+            (
+                "gravity",
+                format!("{} m/s\u{b2}", format_number(fit.gravity_m_s2)),
+            ),
+        ],
+        VALUE_X,
+    );
+}
+
+/// The flight: Mach, Reynolds and α_t ranges, amplitude envelope.
+fn flight_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    doc.heading("Flight");
+    doc.key_values(
+        &[
+            ("Mach range", range_to(fit.mach_range, 3)),
+            (
+                "Reynolds range (diameter)",
+                format!(
+                    "{:.4e} to {:.4e}",
+                    fit.reynolds_range[0], fit.reynolds_range[1]
+                ),
+            ),
+            (
+                "\u{3b1}_t range at the stations",
+                format!("{} deg", range_to(fit.alpha_t_range_deg, 2)),
+            ),
+            (
+                "amplitude envelope",
+                format!(
+                    "{} peaks of the fitted \u{3b1}_t, {}",
+                    d.envelope.peaks.len(),
+                    match (d.envelope.peaks.first(), d.envelope.peaks.last()) {
+                        (Some(p), Some(q)) => format!(
+                            "{:.2} deg at X = {:.1} m to {:.2} deg at X = {:.1} m",
+                            p.alpha_t_rad.to_degrees(),
+                            p.x_m,
+                            q.alpha_t_rad.to_degrees(),
+                            q.x_m
+                        ),
+                        _ => "none within the stations".into(),
+                    }
+                ),
+            ),
+        ],
+        VALUE_X,
+    );
+}
+
+/// The aerodynamic coefficients (heading kept with its table).
+fn coefficient_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    // The estimates, then how the fit went; headings kept with their tables.
+    doc.ensure(HEADING * 2.5 + BODY * 6.0 + Document::table_height(fit.coefficients.len(), SMALL));
+    doc.heading("Aerodynamic coefficients");
+    doc.paragraph(
+        &format!(
+            "C = \u{3a3} c\u{2c7c} \u{3b1}_t^a (M \u{2212} M_ref)^b, \u{3b1}_t in rad, M_ref = {}. \
+             \u{3c3}: covariance scaled by the reduced \u{3c7}\u{b2}; \u{3c3} CRB: Cram\u{e9}r\u{2013}Rao \
+             bound at the stated measurement \u{3c3}'s; 95 % interval: Student t on {} degrees of \
+             freedom.",
+            fit.mach_ref, fit.dof
+        ),
+        BODY,
+        true,
+    );
+    doc.space(6.0);
+    let x = |f: f64| MARGIN_X + f;
+    let cols = [
+        Column::new("term", x(0.0), Align::Left),
+        Column::new("key", x(95.0), Align::Left),
+        Column::new("value", x(340.0), Align::Right),
+        Column::new("\u{3c3}", x(440.0), Align::Right),
+        Column::new("\u{3c3} CRB", x(530.0), Align::Right),
+        Column::new("95 % low", x(650.0), Align::Right),
+        Column::new("95 % high", x(770.0), Align::Right),
+        Column::new("status", x(790.0), Align::Left),
+    ];
+    let rows: Vec<Vec<Cell>> = fit
+        .coefficients
+        .iter()
+        .map(|c| {
+            let (v, s) = format_estimate(c.value, c.sigma.filter(|_| !c.fixed));
+            let crb = c
+                .sigma_crb
+                .map_or(String::new(), |s| format_estimate(c.value, Some(s)).1);
+            let (lo, hi) = c.ci95.map_or((String::new(), String::new()), |[lo, hi]| {
+                (
+                    format_estimate(lo, c.sigma).0,
+                    format_estimate(hi, c.sigma).0,
+                )
+            });
+            let status = if c.fixed {
+                "held"
+            } else if c.at_bound {
+                "at bound"
+            } else {
+                "fitted"
+            };
+            [
+                c.name.clone(),
+                c.key.clone(),
+                v,
+                s,
+                crb,
+                lo,
+                hi,
+                status.into(),
+            ]
+            .into_iter()
+            .map(Cell::from)
+            .collect::<Vec<Cell>>()
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+}
+
+/// The fitted initial state.
+fn initial_state_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    let x = |f: f64| MARGIN_X + f;
+    doc.ensure(HEADING * 2.5 + Document::table_height(fit.initial_state.values.len(), SMALL));
+    doc.heading(&format!(
+        "Initial state at t = {:.6} s",
+        fit.initial_state.t_s
+    ));
+    let cols = [
+        Column::new("parameter", x(0.0), Align::Left),
+        Column::new("value", x(380.0), Align::Right),
+        Column::new("\u{3c3}", x(520.0), Align::Right),
+        Column::new("status", x(560.0), Align::Left),
+    ];
+    let rows: Vec<Vec<Cell>> = fit
+        .initial_state
+        .values
+        .iter()
+        .map(|s| {
+            let (v, sg) = format_estimate(s.value, s.sigma.filter(|_| !s.fixed));
+            vec![
+                s.name.clone().into(),
+                v.into(),
+                sg.into(),
+                if s.fixed { "held" } else { "fitted" }.into(),
+            ]
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+}
+
+/// How the fit went: status, χ², residual rms, start, rejected outliers.
+fn statistics_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    doc.ensure(HEADING * 2.5 + BODY * 1.4 * 8.0);
+    doc.heading("Fit statistics");
+    let r = &fit.residual_rms;
+    doc.key_values(
+        &[
+            ("status", format!("{:?}: {}", fit.status, fit.message)),
+            ("iterations", fit.iterations.to_string()),
+            (
+                "residuals, free parameters",
+                format!(
+                    "N = {}, n = {}, degrees of freedom {}",
+                    fit.n_residuals, fit.n_free, fit.dof
+                ),
+            ),
+            (
+                "\u{3c7}\u{b2}, reduced \u{3c7}\u{b2}",
+                format!(
+                    "{}, {}",
+                    format_number(fit.chi2),
+                    format_number(fit.reduced_chi2)
+                ),
+            ),
+            (
+                "residual rms, position",
+                format!(
+                    "X {}, Y {}, Z {}",
+                    optional_unit(r.x_mm, "mm"),
+                    optional_unit(r.y_mm, "mm"),
+                    optional_unit(r.z_mm, "mm")
+                ),
+            ),
+            (
+                "residual rms, angles",
+                format!(
+                    "pitch {}, yaw {}, roll {}",
+                    optional_unit(r.pitch_deg, "deg"),
+                    optional_unit(r.yaw_deg, "deg"),
+                    optional_unit(r.roll_deg, "deg")
+                ),
+            ),
+            (
+                "start",
+                if fit.start.method.is_empty() {
+                    "not recorded".into()
+                } else {
+                    let w = fit.start.candidates.get(fit.start.winner);
+                    format!(
+                        "{}{}",
+                        fit.start.method,
+                        w.map_or(String::new(), |c| if c.label.contains("wavelength") {
+                            format!("; chosen: {}", c.label)
+                        } else {
+                            format!("; chosen: {} (wavelength {:.2} m)", c.label, c.wavelength_m)
+                        })
+                    )
+                },
+            ),
+            (
+                "rejected outliers",
+                if fit.rejected.is_empty() {
+                    "none".into()
+                } else {
+                    fit.rejected.join(", ")
+                },
+            ),
+        ],
+        VALUE_X,
+    );
+}
+
+/// The flags of the fit.
+fn flags_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    doc.heading("Flags");
+    if fit.flags.is_empty() {
+        doc.paragraph("No flags.", BODY, false);
+    }
+    for f in &fit.flags {
+        doc.paragraph(&format!("[{}] {}", f.kind, f.message), BODY, false);
+    }
+}
+
+/// The per-station residual table.
+fn residual_section(doc: &mut Document, d: &ReportData) {
+    doc.break_page();
+    doc.heading("Residuals per station");
+    doc.paragraph(
+        "Measured \u{2212} fitted: \u{394}X, \u{394}Y, \u{394}Z in mm, \u{394}\u{3b8}, \
+         \u{394}\u{3c8}, \u{394}\u{3c6} in deg. * beyond the outlier threshold; \u{2020} \
+         rejected (left out of the fit). X, \u{3b1}_t, M: the fitted model at the station; \
+         max |r/\u{3c3}|: the largest normalised residual of the station.",
+        BODY,
+        true,
+    );
+    doc.space(4.0);
+    let x = |f: f64| MARGIN_X + f;
+    let cols = [
+        Column::new("station", x(0.0), Align::Left),
+        Column::new("t (s)", x(150.0), Align::Right),
+        Column::new("X (m)", x(235.0), Align::Right),
+        Column::new("\u{394}X", x(305.0), Align::Right),
+        Column::new("\u{394}Y", x(370.0), Align::Right),
+        Column::new("\u{394}Z", x(435.0), Align::Right),
+        Column::new("\u{394}\u{3b8}", x(510.0), Align::Right),
+        Column::new("\u{394}\u{3c8}", x(580.0), Align::Right),
+        Column::new("\u{394}\u{3c6}", x(645.0), Align::Right),
+        Column::new("\u{3b1}_t (deg)", x(735.0), Align::Right),
+        Column::new("M", x(785.0), Align::Right),
+        Column::new("max |r/\u{3c3}|", x(880.0), Align::Right),
+    ];
+    let rows: Vec<Vec<Cell>> = d
+        .fit
+        .stations
+        .iter()
+        .map(|s| {
+            let mut row: Vec<Cell> = vec![
+                s.station.clone().into(),
+                format!("{:.6}", s.t_s).into(),
+                format!("{:.3}", s.x_model_m).into(),
+            ];
+            for ch in Channel::ALL {
+                let i = ch.index();
+                let cell = match s.residual[i] {
+                    None => Cell::from("\u{2013}"),
+                    Some(v) => {
+                        let t = if i < 3 {
+                            format!("{v:.2}")
+                        } else {
+                            format!("{v:.3}")
+                        };
+                        if data::channel_listed(&s.rejected, None, ch)
+                            || data::channel_listed(&d.fit.rejected, Some(&s.station), ch)
+                        {
+                            Cell::marked(t, "\u{2020}")
+                        } else if data::channel_listed(&s.flagged, None, ch) {
+                            Cell::marked(t, "*")
+                        } else {
+                            t.into()
+                        }
+                    }
+                };
+                row.push(cell);
+            }
+            row.push(format!("{:.2}", s.alpha_t_deg).into());
+            row.push(format!("{:.3}", s.mach).into());
+            let max_n = s
+                .normalized
+                .iter()
+                .flatten()
+                .map(|v| v.abs())
+                .fold(0.0, f64::max);
+            row.push(format!("{max_n:.2}").into());
+            row
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+}
