@@ -335,6 +335,11 @@ fn report_writes_every_figure_and_the_pdf() {
         "no embedded font"
     );
 
+    // No text of any page (tables, key-value lines, figures' labels) is drawn over other text.
+    if let Some(words) = pdf_words(&files.pdf) {
+        let overlaps = overlapping_words(&words);
+        assert!(overlaps.is_empty(), "overlapping words: {overlaps:?}");
+    }
     match pdftotext(&files.pdf) {
         None => eprintln!(
             "note: pdftotext not found, PDF text not checked (apt-get install poppler-utils)"
@@ -560,4 +565,172 @@ fn report_of_a_fitted_reference_shot() {
             );
         }
     }
+}
+
+/// A word of `pdftotext -bbox` output: its box (pt) and text.
+#[derive(Debug, Clone)]
+struct Word {
+    page: usize,
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+    text: String,
+}
+
+/// The words of a PDF with their boxes, from `pdftotext -bbox` (poppler's own text layout, apart
+/// from the kit's measurement); `None` without pdftotext.
+fn pdf_words(path: &Path) -> Option<Vec<Word>> {
+    let out = std::process::Command::new("pdftotext")
+        .arg("-bbox")
+        .arg(path)
+        .arg("-")
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let html = String::from_utf8_lossy(&out.stdout).into_owned();
+    let attr = |s: &str, name: &str| -> f64 {
+        let k = s.find(&format!("{name}=\"")).expect("attribute") + name.len() + 2;
+        s[k..].split('"').next().unwrap().parse().unwrap()
+    };
+    let mut words = Vec::new();
+    for (p, page) in html.split("<page ").skip(1).enumerate() {
+        for w in page.split("<word ").skip(1) {
+            let (head, rest) = w.split_once('>').unwrap();
+            let text = rest.split("</word>").next().unwrap();
+            words.push(Word {
+                page: p + 1,
+                x0: attr(head, "xMin"),
+                y0: attr(head, "yMin"),
+                x1: attr(head, "xMax"),
+                y1: attr(head, "yMax"),
+                text: text
+                    .replace("&amp;", "&")
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .replace("&quot;", "\""),
+            });
+        }
+    }
+    Some(words)
+}
+
+/// Pairs of words of one page whose boxes overlap by more than `OVERLAP_PT` both ways.
+fn overlapping_words(words: &[Word]) -> Vec<(String, String, usize)> {
+    // Glyph boxes of neighbouring lines touch (ascender over descender) by a fraction of a
+    // point; text drawn over other text overlaps by whole glyphs (several pt).
+    const OVERLAP_PT: f64 = 0.5;
+    let mut out = Vec::new();
+    for (i, a) in words.iter().enumerate() {
+        for b in &words[i + 1..] {
+            let ox = a.x1.min(b.x1) - a.x0.max(b.x0);
+            let oy = a.y1.min(b.y1) - a.y0.max(b.y0);
+            if a.page == b.page && ox > OVERLAP_PT && oy > OVERLAP_PT {
+                out.push((a.text.clone(), b.text.clone(), a.page));
+            }
+        }
+    }
+    out
+}
+
+/// The kit's table measures its cells and wraps what does not fit: a groups table whose shot
+/// lists, names and statuses are far wider than their columns (and a title wider than the page)
+/// renders with no two words over each other, and with every word of every cell on the page.
+#[test]
+fn table_cells_wrap_and_never_overlap() {
+    use rangefit::report::kit::document::{Document, MARGIN_X, SMALL};
+    use rangefit::report::kit::{Align, Cell, Column};
+    let x = |f: f64| MARGIN_X + f;
+    let mut doc = Document::new("table layout test");
+    doc.title("A title much longer than the width of the page, which must wrap onto a second line");
+    let cols = [
+        Column::new("group", x(0.0), Align::Left),
+        Column::new("formed by", x(190.0), Align::Left),
+        Column::new("shots", x(330.0), Align::Left),
+        Column::new("status", x(580.0), Align::Left),
+        Column::new("Mach", x(780.0), Align::Right),
+        Column::new("\u{3c7}\u{b2}_\u{3bd}", x(870.0), Align::Right),
+    ];
+    // Odd-numbered shots: no run to abbreviate, so the list must wrap.
+    let long_list = (1..=23)
+        .step_by(2)
+        .map(|k| format!("SHOT-{k:03}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let rows: Vec<Vec<Cell>> = (0..6)
+        .map(|i| {
+            vec![
+                format!("a long group name number {i} of the campaign").into(),
+                "Mach-bin rule 1 of the campaign file".into(),
+                long_list.clone().into(),
+                "not converged (maximum iterations)".into(),
+                "1.47\u{2013}3.50".into(),
+                "1.011".into(),
+            ]
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+    // A word wider than its column is broken inside, not drawn over its neighbour.
+    let cols = [
+        Column::new("id", x(0.0), Align::Left),
+        Column::new("value", x(200.0), Align::Right),
+    ];
+    let rows = vec![vec![
+        "ABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJ".into(),
+        "-0.120021".into(),
+    ]];
+    doc.table(&cols, &rows, SMALL);
+    let pages = doc.finish("2024-01-02 03:04:05 UTC");
+    let bytes = pdf::assemble(
+        &pages.into_iter().map(pdf::Page::a4).collect::<Vec<_>>(),
+        &pdf::DocumentInfo {
+            title: "t".into(),
+            ..pdf::DocumentInfo::default()
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tables.pdf");
+    std::fs::write(&path, &bytes).unwrap();
+    let Some(words) = pdf_words(&path) else {
+        eprintln!(
+            "note: pdftotext not found, table layout not checked (apt-get install poppler-utils)"
+        );
+        return;
+    };
+    let overlaps = overlapping_words(&words);
+    assert!(overlaps.is_empty(), "overlapping words: {overlaps:?}");
+    // Nothing was lost to the wrapping: every word of the shot list is there, six times.
+    for k in (1..=23).step_by(2) {
+        let id = format!("SHOT-{k:03}");
+        let n = words
+            .iter()
+            .filter(|w| w.text.trim_end_matches(',') == id)
+            .count();
+        assert_eq!(n, 6, "{id}");
+    }
+    // The long shot lists did wrap: a shot list line holds fewer than the 12 ids.
+    let first_row_y = words
+        .iter()
+        .find(|w| w.text.starts_with("SHOT-001"))
+        .map(|w| w.y0)
+        .unwrap();
+    let on_first_line = words
+        .iter()
+        .filter(|w| w.text.starts_with("SHOT-") && (w.y0 - first_row_y).abs() < 1.0)
+        .count();
+    assert!(on_first_line < 12, "{on_first_line} ids on one line");
+    // The title's last word and the unbreakable word's pieces are present.
+    assert!(words.iter().any(|w| w.text == "line"));
+    let letters: String = words
+        .iter()
+        .filter(|w| w.text.chars().all(|c| c.is_ascii_uppercase()) && w.text.len() > 3)
+        .map(|w| w.text.as_str())
+        .collect();
+    assert!(
+        letters.contains("ABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJ"),
+        "{letters}"
+    );
 }

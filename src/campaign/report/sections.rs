@@ -5,8 +5,8 @@ use crate::campaign::database::{AeroDatabase, SourceKind, COEFFICIENTS};
 use crate::campaign::run::{GroupOrigin, Outcome};
 use crate::report::kit::document::{Document, BODY, HEADING, MARGIN_X, PAGE_W, SMALL};
 use crate::report::kit::format::{
-    coefficient_name, date_string, format_estimate, format_number, range_dash, value_to_sigma,
-    Symbol,
+    coefficient_name, date_string, format_estimate, format_number, id_list, range_dash,
+    value_to_sigma, Symbol,
 };
 use crate::report::kit::table::{Cell, Column};
 use crate::report::kit::Align;
@@ -189,7 +189,7 @@ fn groups_section(doc: &mut Document, d: &CampaignData) {
                     GroupOrigin::MachBin { rule, .. } => format!("Mach-bin rule {}", rule + 1),
                 }
                 .into(),
-                g.shots.join(", ").into(),
+                id_list(&g.shots).into(),
                 outcome_text(g.outcome).into(),
                 range_dash(r.map(|r| r.mach_range), 2).into(),
                 r.map_or("\u{2013}".into(), |r| format!("{:.3}", r.reduced_chi2))

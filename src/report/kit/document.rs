@@ -29,6 +29,8 @@ pub const SMALL: f64 = 15.0;
 pub const HEADING: f64 = 25.0;
 /// Document title size.
 pub const TITLE: f64 = 34.0;
+/// Distance between the baselines of a wrapped title, in em of [`TITLE`].
+const TITLE_LINE_EM: f64 = 1.15;
 
 /// Horizontal alignment of a text item.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -208,11 +210,18 @@ impl Document {
     }
 
     /// The document title.
+    /// A title wider than the text block is wrapped (measured) onto further lines.
     pub fn title(&mut self, s: &str) {
-        self.ensure(TITLE * 2.0);
-        let y = self.y + TITLE;
-        self.current()
-            .text(MARGIN_X, y, TITLE, true, Align::Left, s);
+        let lines = super::text::wrap_to_width(s, PAGE_W - 2.0 * MARGIN_X, TITLE, true);
+        self.ensure(TITLE * (2.0 + TITLE_LINE_EM * (lines.len() - 1) as f64));
+        let mut y = self.y + TITLE;
+        for (k, line) in lines.iter().enumerate() {
+            if k > 0 {
+                y += TITLE_LINE_EM * TITLE;
+            }
+            self.current()
+                .text(MARGIN_X, y, TITLE, true, Align::Left, line);
+        }
         self.y = y + 0.6 * TITLE;
     }
 

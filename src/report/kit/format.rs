@@ -102,6 +102,51 @@ pub fn value_to_sigma(v: f64, s: Option<f64>) -> String {
     }
 }
 
+/// Ids as a short list: runs of three or more consecutive numbered ids with one prefix and digit
+/// count (`C-01`, `C-02`, `C-03`) become `C-01…C-03`; other ids are listed; `, ` between items.
+pub fn id_list(ids: &[String]) -> String {
+    // (prefix, digits) of an id ending in digits.
+    let split = |id: &str| -> Option<(String, String)> {
+        let digits: String = id
+            .chars()
+            .rev()
+            .take_while(char::is_ascii_digit)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        if digits.is_empty() || digits.len() > 18 {
+            return None;
+        }
+        Some((id[..id.len() - digits.len()].to_string(), digits))
+    };
+    let next_of = |a: &str, b: &str| -> bool {
+        match (split(a), split(b)) {
+            (Some((pa, da)), Some((pb, db))) => {
+                pa == pb
+                    && da.len() == db.len()
+                    && da.parse::<u64>().ok().map(|n| n + 1) == db.parse::<u64>().ok()
+            }
+            _ => false,
+        }
+    };
+    let mut items = Vec::new();
+    let mut i = 0;
+    while i < ids.len() {
+        let mut j = i;
+        while j + 1 < ids.len() && next_of(&ids[j], &ids[j + 1]) {
+            j += 1;
+        }
+        if j - i >= 2 {
+            items.push(format!("{}\u{2026}{}", ids[i], ids[j]));
+        } else {
+            items.extend(ids[i..=j].iter().cloned());
+        }
+        i = j + 1;
+    }
+    items.join(", ")
+}
+
 /// Superscript digits of `n` (`12` → `¹²`).
 pub fn superscript(n: u32) -> String {
     const D: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
@@ -233,6 +278,20 @@ mod tests {
             "C_mqs: pitch-damping sum"
         );
         assert_eq!(superscript(12), "\u{b9}\u{b2}");
+    }
+
+    #[test]
+    fn id_lists_abbreviate_runs() {
+        let ids = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let all: Vec<String> = (1..=12).map(|k| format!("C-{k:02}")).collect();
+        assert_eq!(id_list(&all), "C-01\u{2026}C-12");
+        assert_eq!(id_list(&ids(&["C-10", "C-12"])), "C-10, C-12");
+        assert_eq!(
+            id_list(&ids(&["C-01", "C-02", "C-04", "C-05", "C-06", "X"])),
+            "C-01, C-02, C-04\u{2026}C-06, X"
+        );
+        // Digit counts must agree: C-9, C-10 are not a run of one format.
+        assert_eq!(id_list(&ids(&["C-8", "C-9", "C-10"])), "C-8, C-9, C-10");
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! - [`frame`]: title and legend strips, legend keys, markers, notes;
 //! - [`figure`]: the [`Figure`] trait, PNG rendering and writing, figure pages;
 //! - [`document`]: text pages as SVG (page canvas, running header, paragraphs, key–value lines);
-//! - [`table`]: the one table layout;
+//! - [`table`]: the one table layout, which measures its cells ([`text`]) and wraps them;
 //! - [`pdf`]: SVG pages → one PDF with embedded fonts.
 //!
 //! A report is then a content module: its data, its figures (one per file) and its page sections
@@ -21,6 +21,7 @@ pub mod frame;
 pub mod pdf;
 pub mod style;
 pub mod table;
+pub mod text;
 
 pub use axes::{Area, Backend, Chart, DrawError, Drawn};
 pub use document::{Align, Document};
