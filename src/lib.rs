@@ -29,6 +29,7 @@ pub mod campaign;
 pub mod cli;
 pub mod fit;
 pub mod input;
+pub mod numeric;
 pub mod output;
 pub mod physics;
 pub mod report;

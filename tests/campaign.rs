@@ -4,8 +4,10 @@
 //! The shots are simulated here from the bundled campaign's specs (`ranges/campaign/specs/`) into a
 //! temporary folder, so the tests do not depend on the committed shot files.
 
+mod common;
+use common::{root, simulate_spec_file};
+
 use rangefit::campaign::{run_campaign, Campaign, Outcome, RunOptions, Silent};
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -14,18 +16,14 @@ const Z_MAX: f64 = 3.0;
 /// `Cmqs.a2` of the bundled capsule's truth (specs C-01 … C-12).
 const TRUE_CMQS_A2: f64 = -8.0;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// Simulate the bundled specs `ids` into `dir/shots` and copy the campaign's fit configuration to
 /// `dir/fit.toml`.
 fn make_shots(dir: &Path, ids: &[&str]) {
     for id in ids {
-        let spec = load_spec(&root().join(format!("ranges/campaign/specs/{id}.toml"))).unwrap();
-        let facility = resolve_facility(&spec).unwrap();
-        let shot = simulate_shot(&spec, &facility).unwrap();
-        write_shot(&shot, &spec, &facility, &dir.join("shots")).unwrap();
+        simulate_spec_file(
+            &root().join(format!("ranges/campaign/specs/{id}.toml")),
+            &dir.join("shots"),
+        );
     }
     std::fs::copy(
         root().join("ranges/campaign/fit.toml"),

@@ -1,13 +1,12 @@
 //! The command line, run as a user would: the `rangefit` binary in a temporary folder. One test per
 //! command and per malformed input, asserting the exit code, the files written and the message.
 
+mod common;
+use common::root as manifest;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Run `rangefit ARGS…` with `dir` as the working directory.
 fn rangefit(dir: &Path, args: &[&str]) -> Output {

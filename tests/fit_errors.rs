@@ -6,6 +6,9 @@
 //! default fit model (`CA.a0, CN.a1, Cm.a1, Cmqs.a0`), so the default configuration is the true
 //! model and departures from truth come from noise, outliers, bounds or constraints alone.
 
+mod common;
+use common::root as manifest;
+
 use rangefit::fit::{fit_shot, FitConfig, FitError, FitResult, FitStatus};
 use rangefit::input::{load_shot, Channel, Shot};
 use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
@@ -26,10 +29,6 @@ const ON_BOUND_REL: f64 = 1e-6;
 /// Slack allowed on an active linear constraint: the QP step satisfies it to solver precision
 /// (~1e-9 on O(1) coefficients); 1e-7 leaves room without admitting a real violation.
 const CONSTRAINT_SLACK: f64 = 1e-7;
-
-fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The linear capsule in the project's 207 m range, plus `extra` TOML (arrays of tables, or
 /// top-level keys placed before the first table).

@@ -12,6 +12,9 @@
 //! Points: a reference fit of REF-CAP-01 (eight free terms + ten initial-state parameters), each
 //! parameter perturbed by a random fraction of a per-kind scale.
 
+mod common;
+use common::root as manifest;
+
 use proptest::prelude::*;
 use rangefit::fit::identify::layout;
 use rangefit::fit::problem::{outputs, state_from_params, FitProblem, ParamKind};
@@ -21,7 +24,6 @@ use rangefit::physics::frames::wrap_pi;
 use rangefit::physics::FlightContext;
 use rangefit::simulate::{replay, StepRecord};
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 use std::sync::OnceLock;
 
 /// Cases: each is one 6-DoF simulation, three 8-wide dual replays and 72 f64 replays.
@@ -50,10 +52,6 @@ struct Reference {
     p_ref: Vec<f64>,
     /// Perturbation scale of each parameter (SI).
     scale: Vec<f64>,
-}
-
-fn manifest() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The problem of REF-CAP-01 with its reference fit as the base point (built once).

@@ -1,17 +1,15 @@
 //! Multiple fit: shots sharing aero terms pin down a nonlinear damping term better than any one.
 
+mod common;
+use common::root;
+
 use rangefit::fit::{fit_group, fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
 use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
-use std::path::PathBuf;
 
 /// Truth must lie within this many reported σ (the campaign issue's acceptance).
 const Z_MAX: f64 = 3.0;
 const TRUE_CMQS_A2: f64 = -8.0;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn group_fit_pins_nonlinear_damping() {

@@ -10,6 +10,9 @@
 //! The PDF text check needs `pdftotext` (poppler-utils); without it that assertion is skipped with
 //! a note.
 
+mod common;
+use common::reference_dir;
+
 use rangefit::fit::result::{
     CoefficientEstimate, Correlation, Flag, InitialStateEstimate, ResidualRms, StartInfo,
     StateEstimate, StationResidual,
@@ -24,11 +27,7 @@ use rangefit::report::{pdf, write_shot_report, ReportData, ShotFigure};
 use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use rangefit::simulate::{propagate, IntegratorSettings};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
-
-fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference")
-}
+use std::path::Path;
 
 #[derive(Deserialize)]
 struct Case {

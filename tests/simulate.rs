@@ -2,6 +2,9 @@
 //! determinism and noise statistics, missing cells and outliers, the written files read back by the
 //! shot loader, and bad specs.
 
+mod common;
+use common::{reference_dir, simulate_spec_file};
+
 use rangefit::input::{load_shot, Channel, Facility, Sigma, Station};
 use rangefit::physics::frames::wrap_pi;
 use rangefit::physics::Gas;
@@ -16,10 +19,6 @@ const POSITION_TOL_M: f64 = 1e-5;
 const ANGLE_TOL_DEG: f64 = 1e-4;
 /// Crossing-time agreement: 1e-5 m at ~900 m/s is ~1e-8 s.
 const TIME_TOL_S: f64 = 1e-8;
-
-fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference")
-}
 
 /// The REF-CAP-01 truth case as a spec file, its facility given by absolute path.
 fn ref_cap_spec_text() -> String {
@@ -82,20 +81,12 @@ fn read_truth(path: &Path) -> TruthFile {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-/// Simulate a spec file into `out`; returns the truth file path.
-fn run_spec(spec_path: &Path, out: &Path) -> rangefit::simulate::synth::Written {
-    let spec = load_spec(spec_path).unwrap();
-    let facility = resolve_facility(&spec).unwrap();
-    let shot = simulate_shot(&spec, &facility).unwrap();
-    write_shot(&shot, &spec, &facility, out).unwrap()
-}
-
 #[test]
 fn val_truth_rows_match_reference_capsule() {
     let dir = tempfile::tempdir().unwrap();
     let spec_path = write_spec(dir.path(), "SIM-CAP.spec.toml", &ref_cap_spec_text());
     let out = dir.path().join("out");
-    let written = run_spec(&spec_path, &out);
+    let written = simulate_spec_file(&spec_path, &out);
 
     let ours = read_truth(&written.truth);
     let reference: serde_json::Value = serde_json::from_str(
@@ -138,7 +129,7 @@ fn val_truth_rows_match_reference_capsule() {
     case.path = out.join("case.toml");
     assert_eq!(resolve_facility(&case).unwrap().stations.len(), 48);
     // Writing again into the same folder finds the identical copy and keeps it.
-    run_spec(&spec_path, &out);
+    simulate_spec_file(&spec_path, &out);
 }
 
 #[test]
@@ -146,8 +137,8 @@ fn regress_same_seed_same_bytes_other_seed_other_noise() {
     let dir = tempfile::tempdir().unwrap();
     let spec_path = write_spec(dir.path(), "s.toml", &ref_cap_spec_text());
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let wa = run_spec(&spec_path, &a);
-    let wb = run_spec(&spec_path, &b);
+    let wa = simulate_spec_file(&spec_path, &a);
+    let wb = simulate_spec_file(&spec_path, &b);
     for (x, y) in [
         (&wa.shot, &wb.shot),
         (&wa.table, &wb.table),

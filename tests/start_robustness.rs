@@ -16,6 +16,9 @@
 //! Runs in ~15 s in release on 2 cores (80 fits); in the dev profile (opt-level 1) a few times
 //! longer. `--nocapture` prints the per-shot table.
 
+mod common;
+use common::{root, terms_config_text};
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rangefit::fit::config::FitConfigFile;
@@ -30,7 +33,7 @@ use rangefit::simulate::synth::{
 use rangefit::simulate::{propagate, IntegratorSettings};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Number of shots.
 const N_SHOTS: u64 = 40;
@@ -63,20 +66,9 @@ const CASES: [Case; 3] = [
     },
 ];
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// A fit configuration freeing exactly the spec's terms, with optional `[initial]` values.
 fn config_for(spec: &SimulationSpec, initial: Option<&InitialStateFile>) -> FitConfig {
-    let mut text = format!("mach_ref = {}\n[terms]\n", spec.mach_ref);
-    for (coef, list) in &spec.aero {
-        let keys: Vec<String> = list
-            .iter()
-            .map(|[_, a, m]| format!("\"{}\"", exponent_key(*a as u32, *m as u32)))
-            .collect();
-        text.push_str(&format!("{coef} = [{}]\n", keys.join(", ")));
-    }
+    let mut text = terms_config_text(spec);
     if let Some(s) = initial {
         text.push_str("[initial]\n");
         for (name, v) in [

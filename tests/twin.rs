@@ -19,6 +19,9 @@
 //! `cargo test --release --test twin -- --ignored --nocapture` (seeds: `RANGEFIT_TWIN_SEEDS`,
 //! default 100). Seeds run in parallel (rayon); each seed's result depends only on its seed.
 
+mod common;
+use common::{root, terms_config_text};
+
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
@@ -28,7 +31,7 @@ use rangefit::simulate::synth::{
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default number of seeds per body (the criteria need ≥ 30; 100 keep the sampling scatter of
 /// the std/σ ratio near ±7 %, well inside its ±35 % band).
@@ -59,10 +62,6 @@ struct SeedOutcome {
     estimates: Vec<Option<(f64, f64)>>,
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn n_seeds() -> u64 {
     std::env::var("RANGEFIT_TWIN_SEEDS")
         .ok()
@@ -85,14 +84,7 @@ fn true_terms(spec: &SimulationSpec) -> Vec<TrueTerm> {
 
 /// A fit configuration freeing exactly the spec's terms (their keys only, never their values).
 fn config_for(spec: &SimulationSpec, extra: &str) -> FitConfig {
-    let mut text = format!("mach_ref = {}\n[terms]\n", spec.mach_ref);
-    for (coef, list) in &spec.aero {
-        let keys: Vec<String> = list
-            .iter()
-            .map(|[_, a, m]| format!("\"{}\"", exponent_key(*a as u32, *m as u32)))
-            .collect();
-        text.push_str(&format!("{coef} = [{}]\n", keys.join(", ")));
-    }
+    let mut text = terms_config_text(spec);
     text.push_str(extra);
     let file: FitConfigFile = toml::from_str(&text).unwrap();
     FitConfig::from_file(file, Path::new("<twin config>")).unwrap()

@@ -1,10 +1,12 @@
 //! `val_*`: fit the independent reference shots from their shot files alone and compare with truth.
 
+mod common;
+use common::root;
+
 use rangefit::fit::{fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 /// Every true term must lie within this many of its reported σ (the fit issue's acceptance).
 const Z_MAX: f64 = 3.0;
@@ -16,10 +18,6 @@ struct Case {
 #[derive(Deserialize)]
 struct Truth {
     case: Case,
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn check(id: &str, cfg: &str) {

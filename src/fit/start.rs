@@ -62,21 +62,8 @@ pub enum StartError {
     NoSpan,
 }
 
-/// Least-squares polynomial of degree `deg` in `t`; coefficients low to high.
-pub fn polyfit(t: &[f64], y: &[f64], deg: usize) -> Option<Vec<f64>> {
-    let n = t.len();
-    let k = deg + 1;
-    if n < k {
-        return None;
-    }
-    // Scale t for conditioning.
-    let ts = t.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300);
-    let a = DMatrix::from_fn(n, k, |i, j| (t[i] / ts).powi(j as i32));
-    let b = DVector::from_column_slice(y);
-    let svd = a.svd(true, true);
-    let x = svd.solve(&b, 1e-12).ok()?;
-    Some((0..k).map(|j| x[j] / ts.powi(j as i32)).collect())
-}
+/// Least-squares polynomial fitting lives in [`crate::numeric`]; re-exported for callers here.
+pub use crate::numeric::polyfit;
 
 fn polyval(c: &[f64], t: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, &v| acc * t + v)

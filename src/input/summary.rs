@@ -212,7 +212,7 @@ fn quadratic_speeds(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
     let (t0, t1) = (pts.first()?.0, pts.last()?.0);
     let t: Vec<f64> = pts.iter().map(|p| p.0 - t0).collect();
     let x: Vec<f64> = pts.iter().map(|p| p.1).collect();
-    let c = crate::fit::start::polyfit(&t, &x, (pts.len() - 1).min(3))?;
+    let c = crate::numeric::polyfit(&t, &x, (pts.len() - 1).min(3))?;
     let speed = |tt: f64| {
         c.iter()
             .enumerate()

@@ -1,8 +1,16 @@
 //! Simulation: the integrator, station crossings and synthetic shots.
+//!
+//! - [`integrator`]: Dormand–Prince propagation, replay with dual numbers, station crossings;
+//! - synthetic shots (`rangefit simulate`): [`spec`] (the spec file format), [`validate`] (its
+//!   checks and facility lookup), [`synth`] (simulation with seeded noise; re-exports the rest),
+//!   [`write`] (the shot, table and truth files), [`error`].
 
+pub mod error;
 pub mod integrator;
 pub mod spec;
 pub mod synth;
+pub mod validate;
+pub mod write;
 
 pub use integrator::{
     crossings, propagate, replay, IntegratorSettings, Propagation, SimError, StepRecord,

@@ -1,12 +1,182 @@
-//! The simulation spec (`rangefit simulate SPEC.toml`) and the truth file it writes.
+//! The simulation spec (`rangefit simulate SPEC.toml`): its file format ([`SimulationSpec`] and
+//! its parts, the initial state and aerodynamic terms in file units) and [`load_spec`]. The checks
+//! of a spec are in [`super::validate`].
 //!
 //! A spec has the shape of the reference shots' `case` object (`tests/data/reference/*.truth.json`),
 //! so the truth file of a simulated shot is its spec plus the noise-free rows.
 
+use super::error::SynthError;
+use crate::input::error::read_text;
+use crate::input::InputError;
 use crate::physics::frames::quat_from_euler;
 use crate::physics::{AeroModel, Coefficient, StateVector, Term};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Default of `t_max_s`, s.
+pub const DEFAULT_T_MAX_S: f64 = 5.0;
+
+/// Placeholder shown in messages for a spec built in code (no file).
+const IN_MEMORY_SPEC: &str = "<simulation spec>";
+
+fn default_t_max_s() -> f64 {
+    DEFAULT_T_MAX_S
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(s: &u64) -> bool {
+    *s == 0
+}
+
+/// A simulation spec file (`rangefit simulate SPEC.toml`); also the `case` of a truth file.
+///
+/// Paths inside it (a `facility` ending in `.toml`) are relative to the spec file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Shot identifier; the files written are `<id>.toml`, `<id>.csv`, `<id>.truth.json`.
+    pub id: String,
+    /// Facility name, or a path ending in `.toml` relative to the spec file (found as a shot
+    /// file's facility is, conventions.md §6).
+    pub facility: String,
+    /// Noise seed (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub seed: u64,
+    /// Mass properties of the model.
+    pub model: ModelSpec,
+    /// Still air of the test (the gas is the facility's).
+    pub atmosphere: AtmosphereSpec,
+    /// Reference Mach number `M_ref` of the aerodynamic terms.
+    pub mach_ref: f64,
+    /// True aerodynamic coefficients, `{"Cm": [[value, alpha_power, mach_power], …], …}`.
+    pub aero: AeroTermsFile,
+    /// Measurement precision of the noise; each field defaults to the facility's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<SigmaSpec>,
+    /// Initial state, upstream of the first station.
+    pub initial: InitialStateFile,
+    /// Time limit of the simulation, s (default 5); every station must be reached before it.
+    #[serde(default = "default_t_max_s")]
+    pub t_max_s: f64,
+    /// Whether stations measure roll φ (default false: the roll column is not written).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub measure_roll: bool,
+    /// Ids of the facility's stations to use (default all), taken in downrange order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stations: Option<Vec<String>>,
+    /// Cells to leave empty ("not measured").
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing: Vec<CellSpec>,
+    /// Probability 0..1 with which each other measured cell is dropped (seeded; default none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub missing_fraction: Option<f64>,
+    /// Gross errors added to single cells after the noise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outlier: Vec<OutlierSpec>,
+    /// The file the spec was read from (empty for a spec built in code); not part of the file.
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// The `[model]` table of a spec (as a shot file's, conventions.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Reference diameter D, m.
+    pub diameter_m: f64,
+    /// Axial moment of inertia, kg m².
+    pub ixx_kg_m2: f64,
+    /// Transverse moment of inertia about y, kg m².
+    pub iyy_kg_m2: f64,
+    /// Transverse moment of inertia about z, kg m² (default `iyy_kg_m2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub izz_kg_m2: Option<f64>,
+    /// CG position aft of the nose, m (optional; for reports).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub xcg_m: Option<f64>,
+}
+
+/// The `[atmosphere]` table of a spec.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtmosphereSpec {
+    /// Static pressure, Pa.
+    pub pressure_pa: f64,
+    /// Static temperature, K.
+    pub temperature_k: f64,
+    /// Relative humidity 0..1 (air only; default dry).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_humidity: Option<f64>,
+}
+
+/// The `[sigma]` table of a spec: 1-σ of the noise added, file units.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SigmaSpec {
+    /// Position σ, m (default the facility's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<f64>,
+    /// Angle σ, deg (default the facility's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<f64>,
+}
+
+/// One cell of the table: a station and a channel column.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellSpec {
+    /// Station id (one of the stations used).
+    pub station: String,
+    /// Channel column: `x_m`, `y_m`, `z_m`, `pitch_deg`, `yaw_deg` or `roll_deg`.
+    pub channel: String,
+}
+
+/// A gross error: `offset` (in the channel's unit, m or deg) added to one noisy cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutlierSpec {
+    /// Station id (one of the stations used).
+    pub station: String,
+    /// Channel column, as in [`CellSpec::channel`].
+    pub channel: String,
+    /// Offset added to the noisy value, m or deg.
+    pub offset: f64,
+}
+
+impl SimulationSpec {
+    /// The path shown in messages: the spec file, or a placeholder for a spec built in code.
+    pub fn display_path(&self) -> PathBuf {
+        if self.path.as_os_str().is_empty() {
+            PathBuf::from(IN_MEMORY_SPEC)
+        } else {
+            self.path.clone()
+        }
+    }
+
+    /// The folder paths in the spec are relative to (the spec's folder; `.` when built in code).
+    pub fn dir(&self) -> PathBuf {
+        match self.path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        }
+    }
+}
+
+/// Read a spec file and check it ([`SimulationSpec::validate`]); errors name the file and field.
+pub fn load_spec(path: &Path) -> Result<SimulationSpec, SynthError> {
+    let text = read_text(path)?;
+    let mut spec: SimulationSpec =
+        toml::from_str(&text).map_err(|e| InputError::toml(path, &text, &e))?;
+    spec.path = path.to_path_buf();
+    spec.validate()?;
+    Ok(spec)
+}
 
 /// Initial state of a flight in file units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
