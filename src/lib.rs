@@ -7,7 +7,9 @@
 //! The pipeline is the module list: [`input`] (files → domain types) → [`physics`] (atmosphere,
 //! aerodynamic model, equations of motion) → [`simulate`] (integrator, station crossings, synthetic
 //! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit) → [`analysis`] (envelopes) →
-//! [`report`] (plots, PDF) → [`campaign`].
+//! [`report`] (the presentation kit [`report::kit`] and the shot report on it) → [`campaign`] (batch
+//! runs, the aerodynamic database, the campaign report on the same kit). [`numeric`] and
+//! [`output`] (the one atomic file writer) serve every stage.
 //!
 //! ## Conventions (in full: `docs/conventions.md`)
 //!
