@@ -9,7 +9,7 @@
 mod common;
 use common::root as manifest;
 
-use rangefit::fit::{fit_shot, FitConfig, FitError, FitResult, FitStatus};
+use rangefit::fit::{fit_shot, FitConfig, FitError, FitResult, FitStatus, FlagKind};
 use rangefit::input::{load_shot, Channel, Shot};
 use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
 use std::path::{Path, PathBuf};
@@ -225,7 +225,7 @@ fn iteration_limit_is_a_status_not_a_panic() {
     assert_eq!(fit.status, FitStatus::MaxIterations, "{}", fit.message);
     assert!(!fit.status.is_success());
     assert!(
-        fit.flags.iter().any(|f| f.kind == "not_converged"),
+        fit.flags.iter().any(|f| f.kind == FlagKind::NotConverged),
         "flags: {:?}",
         fit.flags
     );
@@ -255,7 +255,7 @@ fn planted_outlier_is_flagged_then_rejected() {
     let s20 = plain.stations.iter().find(|s| s.station == "S20").unwrap();
     assert!(s20.flagged.contains(&"pitch_deg".to_string()), "{s20:?}");
     assert!(
-        plain.flags.iter().any(|f| f.kind == "outlier"
+        plain.flags.iter().any(|f| f.kind == FlagKind::Outlier
             && f.message.contains("S20")
             && f.message.contains("pitch_deg")),
         "flags: {:?}",
@@ -268,7 +268,7 @@ fn planted_outlier_is_flagged_then_rejected() {
     let clean = fit_shot(&shot, &config).unwrap();
     assert_eq!(clean.status, FitStatus::Converged, "{}", clean.message);
     assert_eq!(clean.rejected, vec!["S20:pitch_deg".to_string()]);
-    assert!(clean.flags.iter().any(|f| f.kind == "rejected"));
+    assert!(clean.flags.iter().any(|f| f.kind == FlagKind::Rejected));
     assert!(clean.n_residuals < plain.n_residuals);
     // Without the 13σ cell the estimates are closer to the truth (both measured in the σ's of the
     // clean fit) and the fit describes the data (χ²_ν near 1).
@@ -378,7 +378,7 @@ fn bound_excluding_the_truth_is_active() {
     assert!(cm.at_bound, "{cm:?}");
     assert_eq!(cm.sigma, None, "a term at its bound has no σ");
     assert_eq!(cm.ci95, None);
-    assert!(fit.flags.iter().any(|f| f.kind == "at_bound"));
+    assert!(fit.flags.iter().any(|f| f.kind == FlagKind::AtBound));
     assert!(
         !fit.correlation.names.iter().any(|n| n == "Cm.a1"),
         "left out of the covariance: {:?}",

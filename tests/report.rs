@@ -14,7 +14,7 @@ mod common;
 use common::reference_dir;
 
 use rangefit::fit::result::{
-    CoefficientEstimate, Correlation, Flag, InitialStateEstimate, ResidualRms, StartInfo,
+    CoefficientEstimate, Correlation, Flag, FlagKind, InitialStateEstimate, ResidualRms, StartInfo,
     StateEstimate, StationResidual,
 };
 use rangefit::fit::{FitResult, FitStatus};
@@ -229,7 +229,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
         },
         correlation: Correlation { names, matrix },
         flags: vec![Flag {
-            kind: "high_correlation".into(),
+            kind: FlagKind::HighCorrelation,
             message:
                 "CAa0 and CAm1 are correlated at 0.85: a test flag long enough to wrap onto a \
                       second line of the title page so that wrapping is exercised as well."
@@ -732,4 +732,29 @@ fn table_cells_wrap_and_never_overlap() {
         letters.contains("ABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJ"),
         "{letters}"
     );
+}
+
+/// The typed flag kinds and state parameters keep the result file's strings: flag kinds in snake
+/// case (an unknown one reads as `other` instead of failing), state names with their units.
+#[test]
+fn typed_kinds_keep_the_file_names() {
+    use rangefit::fit::StateParam;
+    let f = Flag {
+        kind: FlagKind::HighCorrelation,
+        message: "m".into(),
+    };
+    assert_eq!(
+        serde_json::to_string(&f).unwrap(),
+        r#"{"kind":"high_correlation","message":"m"}"#
+    );
+    let read: Flag = serde_json::from_str(r#"{"kind":"few_stations","message":"m"}"#).unwrap();
+    assert_eq!(read.kind, FlagKind::Other);
+    assert_eq!(FlagKind::NotConverged.to_string(), "not_converged");
+    let names: Vec<&str> = StateParam::ALL.iter().map(|p| p.name()).collect();
+    assert_eq!(names, STATE_NAMES);
+    for p in StateParam::ALL {
+        assert_eq!(StateParam::from_name(p.name()), Some(p));
+        assert_eq!(p.in_degrees(), p.name().ends_with("_deg"));
+        assert!((p.from_si(p.to_si(12.5)) - 12.5).abs() < 1e-12);
+    }
 }

@@ -24,21 +24,116 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Names of the initial-state parameters, in parameter order, with their units.
-pub const STATE_NAMES: [&str; 12] = [
-    "x_m",
-    "y_m",
-    "z_m",
-    "vx_m_s",
-    "vy_m_s",
-    "vz_m_s",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "p_rad_s",
-    "q_rad_s",
-    "r_rad_s",
-];
+/// An initial-state parameter, in parameter order. Files and results name it with its unit
+/// (`pitch_deg`); inside the fit angles are radians (conventions: SI and radians inside).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StateParam {
+    /// CG X, m.
+    X,
+    /// CG Y, m.
+    Y,
+    /// CG Z, m.
+    Z,
+    /// Velocity X, m/s.
+    Vx,
+    /// Velocity Y, m/s.
+    Vy,
+    /// Velocity Z, m/s.
+    Vz,
+    /// Roll φ (file: deg).
+    Roll,
+    /// Pitch θ (file: deg).
+    Pitch,
+    /// Yaw ψ (file: deg).
+    Yaw,
+    /// Body rate p, rad/s.
+    P,
+    /// Body rate q, rad/s.
+    Q,
+    /// Body rate r, rad/s.
+    R,
+}
+
+impl StateParam {
+    /// All parameters, in parameter order.
+    pub const ALL: [StateParam; 12] = [
+        StateParam::X,
+        StateParam::Y,
+        StateParam::Z,
+        StateParam::Vx,
+        StateParam::Vy,
+        StateParam::Vz,
+        StateParam::Roll,
+        StateParam::Pitch,
+        StateParam::Yaw,
+        StateParam::P,
+        StateParam::Q,
+        StateParam::R,
+    ];
+
+    /// The name with its file unit, as in fit configurations and results.
+    pub const fn name(self) -> &'static str {
+        match self {
+            StateParam::X => "x_m",
+            StateParam::Y => "y_m",
+            StateParam::Z => "z_m",
+            StateParam::Vx => "vx_m_s",
+            StateParam::Vy => "vy_m_s",
+            StateParam::Vz => "vz_m_s",
+            StateParam::Roll => "roll_deg",
+            StateParam::Pitch => "pitch_deg",
+            StateParam::Yaw => "yaw_deg",
+            StateParam::P => "p_rad_s",
+            StateParam::Q => "q_rad_s",
+            StateParam::R => "r_rad_s",
+        }
+    }
+
+    /// The parameter of index `i` in parameter order.
+    pub fn from_index(i: usize) -> Option<StateParam> {
+        StateParam::ALL.get(i).copied()
+    }
+
+    /// The parameter named `name` (with its unit), if any.
+    pub fn from_name(name: &str) -> Option<StateParam> {
+        StateParam::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Whether the file value is in degrees (the Euler angles).
+    pub fn in_degrees(self) -> bool {
+        matches!(self, StateParam::Roll | StateParam::Pitch | StateParam::Yaw)
+    }
+
+    /// A file value (m, m/s, deg, rad/s) in SI and radians.
+    pub fn to_si(self, file_value: f64) -> f64 {
+        if self.in_degrees() {
+            file_value.to_radians()
+        } else {
+            file_value
+        }
+    }
+
+    /// An SI value in the file unit.
+    pub fn from_si(self, si_value: f64) -> f64 {
+        if self.in_degrees() {
+            si_value.to_degrees()
+        } else {
+            si_value
+        }
+    }
+}
+
+/// Names of the initial-state parameters, in parameter order, with their units
+/// ([`StateParam::name`]).
+pub const STATE_NAMES: [&str; 12] = {
+    let mut names = [""; 12];
+    let mut i = 0;
+    while i < 12 {
+        names[i] = StateParam::ALL[i].name();
+        i += 1;
+    }
+    names
+};
 
 /// A linear inequality on terms: `Σ weight · term ≤ le`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
 //! Fitting one shot: build the problem, start automatically, solve in stages, assess.
 
-use super::config::{FitConfig, TermKey, STATE_NAMES};
+use super::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
 use super::problem::{outputs, Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
 use super::solver::{solve, solve_relative, LmOutcome, LmRun};
@@ -190,11 +190,7 @@ pub fn layout(
             if !free[i] {
                 // Held: the configured value (deg for angles) or the start's.
                 if let Some(v) = config.initial.get(STATE_NAMES[i]) {
-                    base[i] = if STATE_NAMES[i].ends_with("_deg") {
-                        v.to_radians()
-                    } else {
-                        *v
-                    };
+                    base[i] = StateParam::ALL[i].to_si(*v);
                 }
                 continue;
             }
@@ -355,11 +351,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         for (i, name) in STATE_NAMES.iter().enumerate() {
             if free[i] {
                 if let Some(v) = config.initial.get(*name) {
-                    state[i] = if name.ends_with("_deg") {
-                        v.to_radians()
-                    } else {
-                        *v
-                    };
+                    state[i] = StateParam::ALL[i].to_si(*v);
                 }
             }
         }
@@ -579,7 +571,7 @@ fn failed_result(
     let mut r = base_result(shot, mach_ref, ctx, start);
     r.message = why.to_string();
     r.flags.push(Flag {
-        kind: "not_converged".into(),
+        kind: FlagKind::NotConverged,
         message: why.to_string(),
     });
     r.elapsed_s = t0.elapsed().as_secs_f64();
@@ -588,11 +580,7 @@ fn failed_result(
 
 /// Unit conversion of a state parameter for the result (rad → deg for angles).
 pub fn state_to_result_unit(i: usize, v: f64) -> f64 {
-    if STATE_NAMES[i].ends_with("_deg") {
-        v.to_degrees()
-    } else {
-        v
-    }
+    StateParam::ALL[i].from_si(v)
 }
 
 /// Relative closeness to a bound that counts as "at the bound".
@@ -696,7 +684,7 @@ pub(crate) fn assemble(
         });
         if atb {
             r.flags.push(Flag {
-                kind: "at_bound".into(),
+                kind: FlagKind::AtBound,
                 message: format!(
                     "{} = {value:.6} is at a bound; left out of the covariance",
                     k.key()
@@ -720,7 +708,7 @@ pub(crate) fn assemble(
     }
     if blk.state_param[6].is_none() && blk.state_param[9].is_none() {
         r.flags.push(Flag {
-            kind: "held_state".into(),
+            kind: FlagKind::HeldState,
             message: format!(
                 "roll not measured: roll angle held at {:.3} deg and spin at {:.3} rad/s (set [initial] roll_deg/p_rad_s, or settings.fit_roll = true)",
                 s_all[6].to_degrees(),
@@ -752,7 +740,7 @@ pub(crate) fn assemble(
             if corr[(a, b)].abs() > thr {
                 let (na, nb) = (&r.correlation.names[a], &r.correlation.names[b]);
                 r.flags.push(Flag {
-                    kind: "high_correlation".into(),
+                    kind: FlagKind::HighCorrelation,
                     message: format!(
                         "{na} and {nb} are correlated at ρ = {:+.3}: the data barely separate them; fix one (e.g. [fixed] from another shot) or fit several shots together (campaign group)",
                         corr[(a, b)]
@@ -782,7 +770,7 @@ pub(crate) fn assemble(
     };
     if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
         r.flags.push(Flag {
-            kind: "not_converged".into(),
+            kind: FlagKind::NotConverged,
             message: r.message.clone(),
         });
     }
@@ -792,7 +780,7 @@ pub(crate) fn assemble(
         let band = 4.0 * (2.0 / r.dof as f64).sqrt();
         if (r.reduced_chi2 - 1.0).abs() > band {
             r.flags.push(Flag {
-                kind: "chi2".into(),
+                kind: FlagKind::Chi2,
                 message: format!(
                     "reduced χ² = {:.3} is outside 1 ± {band:.2}: the stated σ's or the model do not match the data; the scaled σ's account for it",
                     r.reduced_chi2
@@ -816,7 +804,7 @@ pub fn report_singular(r: &mut FitResult, cov: &Covariance, problem: &FitProblem
             .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
             .collect();
         r.flags.push(Flag {
-            kind: "near_singular".into(),
+            kind: FlagKind::NearSingular,
             message: format!(
                 "information matrix condition {:.2e}: the weakest direction is {}; fix one of these terms or fit several shots together",
                 cov.condition,
@@ -901,7 +889,7 @@ pub fn fill_stations(
         }
         if !st.flagged.is_empty() {
             r.flags.push(Flag {
-                kind: "outlier".into(),
+                kind: FlagKind::Outlier,
                 message: format!(
                     "station {} (line {}): {} beyond {outlier_sigma:.1}σ",
                     o.station,
@@ -919,7 +907,7 @@ pub fn fill_stations(
     }
     if !r.rejected.is_empty() {
         r.flags.push(Flag {
-            kind: "rejected".into(),
+            kind: FlagKind::Rejected,
             message: format!("left out as outliers: {}", r.rejected.join(", ")),
         });
     }

@@ -10,7 +10,7 @@ pub mod start;
 pub mod summary;
 pub mod uncertainty;
 
-pub use config::{FitConfig, FitSettings};
+pub use config::{FitConfig, FitSettings, StateParam};
 pub use identify::{fit_shot, FitError};
 pub use multi::{fit_group, GroupFitResult};
-pub use result::{FitResult, FitStatus};
+pub use result::{FitResult, FitStatus, Flag, FlagKind};

@@ -8,7 +8,7 @@
 //! by block, so its cost grows linearly with the number of shots, and the step QP receives the
 //! arrowhead-sparse `JᵀJ`.
 
-use super::config::{FitConfig, TermKey};
+use super::config::{FitConfig, StateParam, TermKey};
 use super::identify::{assemble, fit_shot, layout, FitError};
 use super::result::*;
 use super::solver::solve;
@@ -64,8 +64,16 @@ pub struct GroupFitResult {
     pub elapsed_s: f64,
 }
 
+/// Whether a fit result holds a value of every initial-state parameter.
+fn has_every_state(fit: &FitResult) -> bool {
+    StateParam::ALL
+        .iter()
+        .all(|p| fit.initial_state.get(p.name()).is_some())
+}
+
 /// Fit `shots` together. `singles` are their single-shot fits (same order) used as starts; any that
-/// is missing is computed. Shots need not share a facility or atmosphere.
+/// is missing (or lacks an initial-state value) is computed. Shots need not share a facility or
+/// atmosphere.
 pub fn fit_group(
     name: &str,
     shots: &[&Shot],
@@ -75,9 +83,11 @@ pub fn fit_group(
     let t0 = Instant::now();
     let mut starts = Vec::with_capacity(shots.len());
     for (i, shot) in shots.iter().enumerate() {
+        // A single fit is a start only with every initial-state value: one that lacks any (a
+        // result from elsewhere) is not zero-filled; the shot is fitted alone first instead.
         match singles.get(i).and_then(|s| s.clone()) {
-            Some(s) => starts.push(s),
-            None => starts.push(fit_shot(shot, config)?),
+            Some(s) if has_every_state(&s) => starts.push(s),
+            _ => starts.push(fit_shot(shot, config)?),
         }
     }
     let ctxs: Vec<FlightContext> = shots
@@ -116,13 +126,11 @@ pub fn fit_group(
         .iter()
         .map(|s| {
             let mut v = [0.0; 12];
-            for (i, name) in super::config::STATE_NAMES.iter().enumerate() {
-                let x = s.initial_state.get(name).unwrap_or(0.0);
-                v[i] = if name.ends_with("_deg") {
-                    x.to_radians()
-                } else {
-                    x
-                };
+            for (i, p) in StateParam::ALL.into_iter().enumerate() {
+                // Present by the check above (and fit_shot writes every value).
+                if let Some(x) = s.initial_state.get(p.name()) {
+                    v[i] = p.to_si(x);
+                }
             }
             v
         })
@@ -209,7 +217,7 @@ pub fn fit_group(
                 let r = full[(a, b)];
                 if r.abs() > config.settings.correlation_threshold {
                     flags.push(Flag {
-                        kind: "high_correlation".into(),
+                        kind: FlagKind::HighCorrelation,
                         message: format!("{} and {} are correlated at ρ = {r:+.3} even across the group; add shots at other amplitudes or fix one", correlation.names[a], correlation.names[b]),
                     });
                 }
@@ -218,9 +226,9 @@ pub fn fit_group(
     }
     for m in &members {
         for f in &m.flags {
-            if f.kind == "outlier" || f.kind == "rejected" {
+            if matches!(f.kind, FlagKind::Outlier | FlagKind::Rejected) {
                 flags.push(Flag {
-                    kind: f.kind.clone(),
+                    kind: f.kind,
                     message: format!("{}: {}", m.shot, f.message),
                 });
             }
@@ -228,7 +236,7 @@ pub fn fit_group(
     }
     if !matches!(first.status, FitStatus::Converged) {
         flags.push(Flag {
-            kind: "not_converged".into(),
+            kind: FlagKind::NotConverged,
             message: first.message.clone(),
         });
     }

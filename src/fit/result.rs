@@ -155,12 +155,59 @@ pub struct Correlation {
     pub matrix: Vec<Vec<f64>>,
 }
 
+/// What a [`Flag`] is about; written in result files in snake case (`high_correlation`, …).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FlagKind {
+    /// Two free parameters correlated beyond the threshold.
+    HighCorrelation,
+    /// The normal matrix is near singular.
+    NearSingular,
+    /// A parameter ended at a bound.
+    AtBound,
+    /// A residual beyond the outlier threshold (kept in the fit).
+    Outlier,
+    /// A measurement left out of the fit as an outlier.
+    Rejected,
+    /// The fit did not converge.
+    NotConverged,
+    /// An initial-state parameter was held.
+    HeldState,
+    /// The reduced χ² is far from 1.
+    Chi2,
+    /// A kind this version does not know (read from a newer file).
+    #[serde(other)]
+    Other,
+}
+
+impl FlagKind {
+    /// The kind as written in result files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FlagKind::HighCorrelation => "high_correlation",
+            FlagKind::NearSingular => "near_singular",
+            FlagKind::AtBound => "at_bound",
+            FlagKind::Outlier => "outlier",
+            FlagKind::Rejected => "rejected",
+            FlagKind::NotConverged => "not_converged",
+            FlagKind::HeldState => "held_state",
+            FlagKind::Chi2 => "chi2",
+            FlagKind::Other => "other",
+        }
+    }
+}
+
+impl std::fmt::Display for FlagKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A diagnostic finding about the fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Flag {
-    /// Kind: `high_correlation`, `near_singular`, `at_bound`, `outlier`, `rejected`,
-    /// `not_converged`, `held_state`, `chi2`, `few_stations`…
-    pub kind: String,
+    /// What the flag is about.
+    pub kind: FlagKind,
     /// What was found and what to do.
     pub message: String,
 }
