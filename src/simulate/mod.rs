@@ -3,7 +3,7 @@
 //! - [`integrator`]: Dormand–Prince propagation, replay with dual numbers, station crossings;
 //! - synthetic shots (`rangefit simulate`): [`spec`] (the spec file format), [`validate`] (its
 //!   checks and facility lookup), [`synth`] (simulation with seeded noise; re-exports the rest),
-//!   [`write`] (the shot, table and truth files), [`error`].
+//!   [`write`](mod@write) (the shot, table and truth files), [`error`].
 
 pub mod error;
 pub mod integrator;

@@ -1,7 +1,7 @@
 //! The presentation kit: everything the shot report and the campaign report share, written once.
 //!
 //! - [`style`]: one palette, font set and size scale;
-//! - [`format`]: numbers rounded to their σ, ranges, UTC dates, coefficient names;
+//! - [`format`](mod@format): numbers rounded to their σ, ranges, UTC dates, coefficient names;
 //! - [`axes`]: value ranges, tick labels, the panel style;
 //! - [`frame`]: title and legend strips, legend keys, markers, notes;
 //! - [`figure`]: the [`Figure`] trait, PNG rendering and writing, figure pages;

@@ -1,6 +1,6 @@
-//! PDF assembly: each page is an SVG (plotters' `SVGBackend` for figures, [`super::pages`] for text
-//! and tables), converted by svg2pdf into a form XObject with real, selectable text in embedded
-//! DejaVu subsets, and placed on its own page by pdf-writer.
+//! PDF assembly: each page is an SVG (plotters' `SVGBackend` for figures, [`super::document`] and
+//! [`super::table`] for text and tables), converted by svg2pdf into a form XObject with real,
+//! selectable text in embedded DejaVu subsets, and placed on its own page by pdf-writer.
 //!
 //! Two traps of this route (measured on this stack: see docs/performance.md, "PDF") are closed here: text is resolved in
 //! a font database holding only the embedded DejaVu faces, with every generic family mapped to
