@@ -10,24 +10,24 @@
 //! The PDF text check needs `pdftotext` (poppler-utils); without it that assertion is skipped with
 //! a note.
 
+mod common;
+use common::reference_dir;
+
 use rangefit::fit::result::{
-    CoefficientEstimate, Correlation, Flag, InitialStateEstimate, ResidualRms, StartInfo,
+    CoefficientEstimate, Correlation, Flag, FlagKind, InitialStateEstimate, ResidualRms, StartInfo,
     StateEstimate, StationResidual,
 };
 use rangefit::fit::{FitResult, FitStatus};
 use rangefit::input::{load_shot, Channel, Shot};
 use rangefit::physics::eom::flow_angles;
 use rangefit::physics::frames::{euler_from_quat, wrap_pi};
-use rangefit::report::pages::format_estimate;
-use rangefit::report::{pdf, write_shot_report, Figure, ReportData};
+use rangefit::report::kit::format::format_estimate;
+use rangefit::report::kit::Figure as _;
+use rangefit::report::{pdf, write_shot_report, ReportData, ShotFigure};
 use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use rangefit::simulate::{propagate, IntegratorSettings};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
-
-fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference")
-}
+use std::path::Path;
 
 #[derive(Deserialize)]
 struct Case {
@@ -229,7 +229,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
         },
         correlation: Correlation { names, matrix },
         flags: vec![Flag {
-            kind: "high_correlation".into(),
+            kind: FlagKind::HighCorrelation,
             message:
                 "CAa0 and CAm1 are correlated at 0.85: a test flag long enough to wrap onto a \
                       second line of the title page so that wrapping is exercised as well."
@@ -291,7 +291,7 @@ fn report_writes_every_figure_and_the_pdf() {
     let files = write_shot_report(&fit, &shot, dir.path()).unwrap();
 
     // Every figure, named <shot>-<figure>.png, a real PNG of the stated size, not blank.
-    assert_eq!(files.figures.len(), Figure::ALL.len());
+    assert_eq!(files.figures.len(), ShotFigure::ALL.len());
     for f in &files.figures {
         let name = f.path.file_name().unwrap().to_string_lossy().into_owned();
         assert_eq!(name, format!("REF-CAP-01-{}.png", f.figure.slug()));
@@ -301,7 +301,7 @@ fn report_writes_every_figure_and_the_pdf() {
         assert!(f.stats.ink_fraction > 0.02, "{name}: {:?}", f.stats);
         assert!(f.stats.distinct_colours > 8, "{name}: {:?}", f.stats);
         // The figures with a fitted curve show it (plotters lines are not anti-aliased).
-        let has_curve = !matches!(f.figure, Figure::Residuals | Figure::Correlation);
+        let has_curve = !matches!(f.figure, ShotFigure::Residuals | ShotFigure::Correlation);
         if has_curve {
             assert!(f.stats.fit_pixels > 1000, "{name}: {:?}", f.stats);
         }
@@ -326,7 +326,7 @@ fn report_writes_every_figure_and_the_pdf() {
     // Title block, coefficient tables and statistics (flowing over 1–3 pages), one page per figure,
     // the residual table (48 stations fit on one page).
     assert!(
-        (1 + Figure::ALL.len() + 1..=3 + Figure::ALL.len() + 1).contains(&pages),
+        (1 + ShotFigure::ALL.len() + 1..=3 + ShotFigure::ALL.len() + 1).contains(&pages),
         "{pages} pages"
     );
     assert!(
@@ -334,6 +334,11 @@ fn report_writes_every_figure_and_the_pdf() {
         "no embedded font"
     );
 
+    // No text of any page (tables, key-value lines, figures' labels) is drawn over other text.
+    if let Some(words) = pdf_words(&files.pdf) {
+        let overlaps = overlapping_words(&words);
+        assert!(overlaps.is_empty(), "overlapping words: {overlaps:?}");
+    }
     match pdftotext(&files.pdf) {
         None => eprintln!(
             "note: pdftotext not found, PDF text not checked (apt-get install poppler-utils)"
@@ -372,7 +377,7 @@ fn report_writes_every_figure_and_the_pdf() {
             ] {
                 assert!(front_text.contains(s), "'{s}' not before the figures");
             }
-            for (k, f) in Figure::ALL.iter().enumerate() {
+            for (k, f) in ShotFigure::ALL.iter().enumerate() {
                 // Captions are page text; titles are drawn by plotters into the figure.
                 let page = by_page[front + k];
                 assert!(
@@ -387,7 +392,7 @@ fn report_writes_every_figure_and_the_pdf() {
                     front + k + 1
                 );
             }
-            assert_eq!(front + Figure::ALL.len() + 1, pages);
+            assert_eq!(front + ShotFigure::ALL.len() + 1, pages);
             assert!(by_page[pages - 1].contains("Residuals per station"));
         }
     }
@@ -499,7 +504,7 @@ fn report_command_finds_the_shot_beside_the_result() {
     .unwrap();
     assert_eq!(code, std::process::ExitCode::SUCCESS);
     assert!(out.join("REF-CAP-01-report.pdf").is_file());
-    for f in Figure::ALL {
+    for f in ShotFigure::ALL {
         assert!(out.join(format!("REF-CAP-01-{}.png", f.slug())).is_file());
     }
 
@@ -558,5 +563,198 @@ fn report_of_a_fitted_reference_shot() {
                 c.name
             );
         }
+    }
+}
+
+/// A word of `pdftotext -bbox` output: its box (pt) and text.
+#[derive(Debug, Clone)]
+struct Word {
+    page: usize,
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+    text: String,
+}
+
+/// The words of a PDF with their boxes, from `pdftotext -bbox` (poppler's own text layout, apart
+/// from the kit's measurement); `None` without pdftotext.
+fn pdf_words(path: &Path) -> Option<Vec<Word>> {
+    let out = std::process::Command::new("pdftotext")
+        .arg("-bbox")
+        .arg(path)
+        .arg("-")
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    let html = String::from_utf8_lossy(&out.stdout).into_owned();
+    let attr = |s: &str, name: &str| -> f64 {
+        let k = s.find(&format!("{name}=\"")).expect("attribute") + name.len() + 2;
+        s[k..].split('"').next().unwrap().parse().unwrap()
+    };
+    let mut words = Vec::new();
+    for (p, page) in html.split("<page ").skip(1).enumerate() {
+        for w in page.split("<word ").skip(1) {
+            let (head, rest) = w.split_once('>').unwrap();
+            let text = rest.split("</word>").next().unwrap();
+            words.push(Word {
+                page: p + 1,
+                x0: attr(head, "xMin"),
+                y0: attr(head, "yMin"),
+                x1: attr(head, "xMax"),
+                y1: attr(head, "yMax"),
+                text: text
+                    .replace("&amp;", "&")
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .replace("&quot;", "\""),
+            });
+        }
+    }
+    Some(words)
+}
+
+/// Pairs of words of one page whose boxes overlap by more than `OVERLAP_PT` both ways.
+fn overlapping_words(words: &[Word]) -> Vec<(String, String, usize)> {
+    // Glyph boxes of neighbouring lines touch (ascender over descender) by a fraction of a
+    // point; text drawn over other text overlaps by whole glyphs (several pt).
+    const OVERLAP_PT: f64 = 0.5;
+    let mut out = Vec::new();
+    for (i, a) in words.iter().enumerate() {
+        for b in &words[i + 1..] {
+            let ox = a.x1.min(b.x1) - a.x0.max(b.x0);
+            let oy = a.y1.min(b.y1) - a.y0.max(b.y0);
+            if a.page == b.page && ox > OVERLAP_PT && oy > OVERLAP_PT {
+                out.push((a.text.clone(), b.text.clone(), a.page));
+            }
+        }
+    }
+    out
+}
+
+/// The kit's table measures its cells and wraps what does not fit: a groups table whose shot
+/// lists, names and statuses are far wider than their columns (and a title wider than the page)
+/// renders with no two words over each other, and with every word of every cell on the page.
+#[test]
+fn table_cells_wrap_and_never_overlap() {
+    use rangefit::report::kit::document::{Document, MARGIN_X, SMALL};
+    use rangefit::report::kit::{Align, Cell, Column};
+    let x = |f: f64| MARGIN_X + f;
+    let mut doc = Document::new("table layout test");
+    doc.title("A title much longer than the width of the page, which must wrap onto a second line");
+    let cols = [
+        Column::new("group", x(0.0), Align::Left),
+        Column::new("formed by", x(190.0), Align::Left),
+        Column::new("shots", x(330.0), Align::Left),
+        Column::new("status", x(580.0), Align::Left),
+        Column::new("Mach", x(780.0), Align::Right),
+        Column::new("\u{3c7}\u{b2}_\u{3bd}", x(870.0), Align::Right),
+    ];
+    // Odd-numbered shots: no run to abbreviate, so the list must wrap.
+    let long_list = (1..=23)
+        .step_by(2)
+        .map(|k| format!("SHOT-{k:03}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let rows: Vec<Vec<Cell>> = (0..6)
+        .map(|i| {
+            vec![
+                format!("a long group name number {i} of the campaign").into(),
+                "Mach-bin rule 1 of the campaign file".into(),
+                long_list.clone().into(),
+                "not converged (maximum iterations)".into(),
+                "1.47\u{2013}3.50".into(),
+                "1.011".into(),
+            ]
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+    // A word wider than its column is broken inside, not drawn over its neighbour.
+    let cols = [
+        Column::new("id", x(0.0), Align::Left),
+        Column::new("value", x(200.0), Align::Right),
+    ];
+    let rows = vec![vec![
+        "ABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJ".into(),
+        "-0.120021".into(),
+    ]];
+    doc.table(&cols, &rows, SMALL);
+    let pages = doc.finish("2024-01-02 03:04:05 UTC");
+    let bytes = pdf::assemble(
+        &pages.into_iter().map(pdf::Page::a4).collect::<Vec<_>>(),
+        &pdf::DocumentInfo {
+            title: "t".into(),
+            ..pdf::DocumentInfo::default()
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tables.pdf");
+    std::fs::write(&path, &bytes).unwrap();
+    let Some(words) = pdf_words(&path) else {
+        eprintln!(
+            "note: pdftotext not found, table layout not checked (apt-get install poppler-utils)"
+        );
+        return;
+    };
+    let overlaps = overlapping_words(&words);
+    assert!(overlaps.is_empty(), "overlapping words: {overlaps:?}");
+    // Nothing was lost to the wrapping: every word of the shot list is there, six times.
+    for k in (1..=23).step_by(2) {
+        let id = format!("SHOT-{k:03}");
+        let n = words
+            .iter()
+            .filter(|w| w.text.trim_end_matches(',') == id)
+            .count();
+        assert_eq!(n, 6, "{id}");
+    }
+    // The long shot lists did wrap: a shot list line holds fewer than the 12 ids.
+    let first_row_y = words
+        .iter()
+        .find(|w| w.text.starts_with("SHOT-001"))
+        .map(|w| w.y0)
+        .unwrap();
+    let on_first_line = words
+        .iter()
+        .filter(|w| w.text.starts_with("SHOT-") && (w.y0 - first_row_y).abs() < 1.0)
+        .count();
+    assert!(on_first_line < 12, "{on_first_line} ids on one line");
+    // The title's last word and the unbreakable word's pieces are present.
+    assert!(words.iter().any(|w| w.text == "line"));
+    let letters: String = words
+        .iter()
+        .filter(|w| w.text.chars().all(|c| c.is_ascii_uppercase()) && w.text.len() > 3)
+        .map(|w| w.text.as_str())
+        .collect();
+    assert!(
+        letters.contains("ABCDEFGHIJKLMNOPQRSTUVWXYZABCDEFGHIJ"),
+        "{letters}"
+    );
+}
+
+/// The typed flag kinds and state parameters keep the result file's strings: flag kinds in snake
+/// case (an unknown one reads as `other` instead of failing), state names with their units.
+#[test]
+fn typed_kinds_keep_the_file_names() {
+    use rangefit::fit::StateParam;
+    let f = Flag {
+        kind: FlagKind::HighCorrelation,
+        message: "m".into(),
+    };
+    assert_eq!(
+        serde_json::to_string(&f).unwrap(),
+        r#"{"kind":"high_correlation","message":"m"}"#
+    );
+    let read: Flag = serde_json::from_str(r#"{"kind":"few_stations","message":"m"}"#).unwrap();
+    assert_eq!(read.kind, FlagKind::Other);
+    assert_eq!(FlagKind::NotConverged.to_string(), "not_converged");
+    let names: Vec<&str> = StateParam::ALL.iter().map(|p| p.name()).collect();
+    assert_eq!(names, STATE_NAMES);
+    for p in StateParam::ALL {
+        assert_eq!(StateParam::from_name(p.name()), Some(p));
+        assert_eq!(p.in_degrees(), p.name().ends_with("_deg"));
+        assert!((p.from_si(p.to_si(12.5)) - 12.5).abs() < 1e-12);
     }
 }
