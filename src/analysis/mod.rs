@@ -1,5 +1,6 @@
 //! Analysis of a fitted flight: the dense fitted trajectory with its flow angles, the flow angles of
-//! the measured attitudes, and the amplitude envelope of the angle of attack ([`envelope`]).
+//! the measured attitudes, the amplitude envelope of the angle of attack ([`envelope`]), the one
+//! evaluator of fitted coefficients with their σ ([`coefficients`]).
 //!
 //! Flow angles follow conventions.md §2: body air-relative velocity `(u, v, w)`,
 //! `α_t = atan2(√(v² + w²), u)`, `α = atan2(w, u)`, `β = asin(v/V)` (still air).
@@ -10,6 +11,7 @@
 //! path is known, the quantity plotted against the fitted α_t in the range literature (e.g. Murphy,
 //! *Free Flight Motion of Symmetric Missiles*, BRL Report 1216, 1963, §2).
 
+pub mod coefficients;
 pub mod envelope;
 
 use crate::input::{Channel, Observation};

@@ -15,13 +15,15 @@
 //!   α_t at its stations, widened by half an α_t step at each end since a grid point stands for the
 //!   cell around it — the fit's model is evaluated, `C = Σ c_j α_t^a_j (M − M_ref)^b_j`, with the
 //!   delta-method 1σ `√(gᵀΣg)`, `g_j = α_t^a_j (M − M_ref)^b_j`, `Σ_jk = ρ_jk σ_j σ_k` from the fit's
-//!   correlation matrix (held terms add no variance). Other cells are empty.
+//!   correlation matrix looked up by term key (held terms add no variance), by the one evaluator
+//!   [`crate::analysis::coefficients`]. Other cells are empty.
 //!
 //! The CSV (`database.csv`) has a row per grid point: `mach, alpha_t_deg, source, C_A, σ, …`, empty
 //! fields for empty cells.
 
 use super::file::DatabaseFile;
 use super::run::CampaignRun;
+use crate::analysis::coefficients::FittedCoefficients;
 use crate::fit::result::{CoefficientEstimate, Correlation};
 use crate::physics::Coefficient;
 use std::fmt::Write as _;
@@ -65,20 +67,15 @@ pub struct FitSource<'a> {
 }
 
 impl FitSource<'_> {
+    /// The evaluator of this source's terms ([`FittedCoefficients`]).
+    pub fn fitted(&self) -> FittedCoefficients {
+        FittedCoefficients::new(self.mach_ref, self.coefficients, self.correlation)
+    }
+
     /// `C(α_t, M)` and its delta-method 1σ (`None` when no term of `which` has a σ).
     pub fn evaluate(&self, which: Coefficient, alpha_t_rad: f64, mach: f64) -> (f64, Option<f64>) {
-        let terms: Vec<&CoefficientEstimate> = self
-            .coefficients
-            .iter()
-            .filter(|c| c.coefficient == which)
-            .collect();
-        let dm = mach - self.mach_ref;
-        let g: Vec<f64> = terms
-            .iter()
-            .map(|t| alpha_t_rad.powi(t.alpha_power as i32) * dm.powi(t.mach_power as i32))
-            .collect();
-        let value = terms.iter().zip(&g).map(|(t, g)| t.value * g).sum();
-        (value, self.delta_sigma(&terms, &g))
+        let e = self.fitted().evaluate(which, alpha_t_rad, mach);
+        (e.value, e.sigma)
     }
 
     /// The α_t-power-`a` part of `which` at Mach `mach`: `Σ_b c_(a,b) (M − M_ref)^b` with its
@@ -89,55 +86,9 @@ impl FitSource<'_> {
         alpha_power: u32,
         mach: f64,
     ) -> Option<(f64, Option<f64>)> {
-        let terms: Vec<&CoefficientEstimate> = self
-            .coefficients
-            .iter()
-            .filter(|c| c.coefficient == which && c.alpha_power == alpha_power)
-            .collect();
-        if terms.is_empty() {
-            return None;
-        }
-        let dm = mach - self.mach_ref;
-        let g: Vec<f64> = terms.iter().map(|t| dm.powi(t.mach_power as i32)).collect();
-        let value = terms.iter().zip(&g).map(|(t, g)| t.value * g).sum();
-        Some((value, self.delta_sigma(&terms, &g)))
-    }
-
-    fn delta_sigma(&self, terms: &[&CoefficientEstimate], g: &[f64]) -> Option<f64> {
-        let index: Vec<Option<usize>> = terms
-            .iter()
-            .map(|t| self.correlation.names.iter().position(|n| n == &t.name))
-            .collect();
-        let rho = |j: usize, k: usize| -> f64 {
-            if j == k {
-                return 1.0;
-            }
-            match (index[j], index[k]) {
-                (Some(a), Some(b)) => self
-                    .correlation
-                    .matrix
-                    .get(a)
-                    .and_then(|r| r.get(b))
-                    .copied()
-                    .unwrap_or(0.0),
-                _ => 0.0,
-            }
-        };
-        let mut var = 0.0;
-        let mut any = false;
-        for (j, tj) in terms.iter().enumerate() {
-            let Some(sj) = tj.sigma.filter(|_| !tj.fixed) else {
-                continue;
-            };
-            any = true;
-            for (k, tk) in terms.iter().enumerate() {
-                let Some(sk) = tk.sigma.filter(|_| !tk.fixed) else {
-                    continue;
-                };
-                var += g[j] * g[k] * rho(j, k) * sj * sk;
-            }
-        }
-        any.then(|| var.max(0.0).sqrt())
+        self.fitted()
+            .alpha_part(which, alpha_power, mach)
+            .map(|e| (e.value, e.sigma))
     }
 }
 
@@ -265,13 +216,17 @@ impl AeroDatabase {
                 s.alpha_t_range_deg[0] - 0.5 * astep,
                 s.alpha_t_range_deg[1] + 0.5 * astep,
             ];
+            let fitted = s.fitted();
             for (ia, &a) in alpha_t_deg.iter().enumerate() {
                 if a < cover[0] || a > cover[1] {
                     continue;
                 }
                 for (ic, &c) in COEFFICIENTS.iter().enumerate() {
-                    let (value, sigma) = s.evaluate(c, a.to_radians(), m);
-                    cells[ic][ia][im] = Some(DatabaseCell { value, sigma });
+                    let e = fitted.evaluate(c, a.to_radians(), m);
+                    cells[ic][ia][im] = Some(DatabaseCell {
+                        value: e.value,
+                        sigma: e.sigma,
+                    });
                 }
             }
             sources.push(Some(ColumnSource {

@@ -3,6 +3,7 @@
 //! curves with their 1σ bands.
 
 use super::ReportError;
+use crate::analysis::coefficients::FittedCoefficients;
 use crate::analysis::envelope::{envelope, Envelope};
 use crate::analysis::{
     measured_flow_angles, sample_flight, time_grid, FlightSample, SampledFlight,
@@ -200,68 +201,30 @@ impl<'a> ReportData<'a> {
     }
 }
 
-/// `C(α_t)` at Mach `mach` with the delta-method variance `gᵀ Σ g`, `g_j = α_t^a_j (M − M_ref)^b_j`,
-/// `Σ_jk = ρ_jk σ_j σ_k` from the fit's correlation matrix (whose names are the terms' names,
-/// `Cma1`, or keys, `Cm.a1`) and the terms' σ's (held terms and terms on a bound have no σ and add
-/// no variance; a term missing from the correlation matrix is taken as uncorrelated).
+/// `C(α_t)` at Mach `mach` with its delta-method 1σ `√(gᵀΣg)`, `g_j = α_t^a_j (M − M_ref)^b_j`,
+/// from the one evaluator [`crate::analysis::coefficients`] (correlations by term key; held terms
+/// and terms on a bound add no variance; σ = 0 where every term is held).
 pub fn coefficient_curve(
     fit: &FitResult,
     which: Coefficient,
     mach: f64,
     alpha_max_deg: f64,
 ) -> CoefficientCurve {
+    let fitted = FittedCoefficients::of_fit(fit);
     let terms: Vec<_> = fit
         .coefficients
         .iter()
         .filter(|c| c.coefficient == which)
         .collect();
-    let index: Vec<Option<usize>> = terms
-        .iter()
-        .map(|t| {
-            fit.correlation
-                .names
-                .iter()
-                .position(|n| n == &t.name || n == &t.key)
-        })
-        .collect();
-    let rho = |j: usize, k: usize| -> f64 {
-        if j == k {
-            return 1.0;
-        }
-        match (index[j], index[k]) {
-            (Some(a), Some(b)) => fit
-                .correlation
-                .matrix
-                .get(a)
-                .and_then(|row| row.get(b))
-                .copied()
-                .unwrap_or(0.0),
-            _ => 0.0,
-        }
-    };
-    let dm = mach - fit.mach_ref;
     let mut alpha_t_deg = Vec::with_capacity(CURVE_POINTS);
     let mut value = Vec::with_capacity(CURVE_POINTS);
     let mut sigma = Vec::with_capacity(CURVE_POINTS);
     for i in 0..CURVE_POINTS {
         let a_deg = alpha_max_deg * i as f64 / (CURVE_POINTS - 1) as f64;
-        let a = a_deg.to_radians();
-        let g: Vec<f64> = terms
-            .iter()
-            .map(|t| a.powi(t.alpha_power as i32) * dm.powi(t.mach_power as i32))
-            .collect();
-        let c: f64 = terms.iter().zip(&g).map(|(t, g)| t.value * g).sum();
-        let mut var = 0.0;
-        for (j, tj) in terms.iter().enumerate() {
-            let Some(sj) = tj.sigma else { continue };
-            for (k, tk) in terms.iter().enumerate() {
-                let Some(sk) = tk.sigma else { continue };
-                var += g[j] * g[k] * rho(j, k) * sj * sk;
-            }
-        }
+        let e = fitted.evaluate(which, a_deg.to_radians(), mach);
         alpha_t_deg.push(a_deg);
-        value.push(c);
-        sigma.push(var.max(0.0).sqrt());
+        value.push(e.value);
+        sigma.push(e.sigma.unwrap_or(0.0));
     }
     CoefficientCurve {
         coefficient: which,
