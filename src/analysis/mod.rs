@@ -1,6 +1,7 @@
 //! Analysis of a fitted flight: the dense fitted trajectory with its flow angles, the flow angles of
 //! the measured attitudes, the amplitude envelope of the angle of attack ([`envelope`]), the one
-//! evaluator of fitted coefficients with their σ ([`coefficients`]).
+//! evaluator of fitted coefficients with their σ ([`coefficients`]) and the dynamic stability of
+//! the fitted model ([`stability`]).
 //!
 //! Flow angles follow conventions.md §2: body air-relative velocity `(u, v, w)`,
 //! `α_t = atan2(√(v² + w²), u)`, `α = atan2(w, u)`, `β = asin(v/V)` (still air).
@@ -13,6 +14,7 @@
 
 pub mod coefficients;
 pub mod envelope;
+pub mod stability;
 
 use crate::input::{Channel, Observation};
 use crate::physics::eom::{flow_angles, FlowAngles};

@@ -1,0 +1,324 @@
+//! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in the
+//! README, "Dynamic stability").
+
+use super::compare::ComparisonRow;
+use super::{LimitCycle, StabilityBody, StabilityModel};
+use crate::analysis::coefficients::FittedCoefficients;
+use crate::fit::multi::GroupFitResult;
+use crate::fit::FitResult;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// Relative spread of `m D²/I_y` or ρ among a group's members above which the analysis notes that
+/// it uses the first member's (1 %: the group's shots are then not of one body in one air).
+pub const GROUP_SPREAD_NOTE: f64 = 0.01;
+/// Mach points of the default grid over the fit's Mach span.
+pub const DEFAULT_MACH_POINTS: usize = 5;
+/// Default amplitudes of the table, deg.
+pub const DEFAULT_AMPLITUDES_DEG: [f64; 4] = [2.0, 5.0, 10.0, 15.0];
+
+/// A fit seen by the stability analysis: its model and the ranges its data covered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilitySource {
+    /// Shot id or group name.
+    pub name: String,
+    /// `shot` or `group`.
+    pub kind: String,
+    /// The model.
+    pub model: StabilityModel,
+    /// Mach range over the stations.
+    pub mach_range: [f64; 2],
+    /// Model α_t range at the stations, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Remarks (e.g. which member's body a group uses).
+    pub notes: Vec<String>,
+}
+
+impl StabilitySource {
+    /// The source of a single-shot fit.
+    pub fn of_fit(fit: &FitResult) -> Self {
+        StabilitySource {
+            name: fit.shot.clone(),
+            kind: "shot".into(),
+            model: StabilityModel {
+                coefficients: FittedCoefficients::of_fit(fit),
+                body: body_of(fit),
+                density_kg_m3: fit.flight_context().density_kg_m3,
+            },
+            mach_range: fit.mach_range,
+            alpha_t_range_deg: fit.alpha_t_range_deg,
+            notes: vec![],
+        }
+    }
+
+    /// The source of a group fit: its shared terms, with the body and air of its first member.
+    pub fn of_group(g: &GroupFitResult) -> Option<Self> {
+        let first = g.members.first()?;
+        let body = body_of(first);
+        let rho = first.flight_context().density_kg_m3;
+        let mut notes = vec![];
+        let spread = g.members.iter().any(|m| {
+            let b = body_of(m);
+            let r = m.flight_context().density_kg_m3;
+            (b.inertia_factor() / body.inertia_factor() - 1.0).abs() > GROUP_SPREAD_NOTE
+                || (b.area_m2() / b.mass_kg / (body.area_m2() / body.mass_kg) - 1.0).abs()
+                    > GROUP_SPREAD_NOTE
+                || (r / rho - 1.0).abs() > GROUP_SPREAD_NOTE
+        });
+        if spread {
+            notes.push(format!(
+                "the group's shots differ in body or air density by more than {:.0} %: m, D, I_y and ρ are those of its first shot, {}",
+                100.0 * GROUP_SPREAD_NOTE,
+                first.shot
+            ));
+        }
+        Some(StabilitySource {
+            name: g.name.clone(),
+            kind: "group".into(),
+            model: StabilityModel {
+                coefficients: FittedCoefficients::of_group(g),
+                body,
+                density_kg_m3: rho,
+            },
+            mach_range: g.mach_range,
+            alpha_t_range_deg: g.alpha_t_range_deg,
+            notes,
+        })
+    }
+
+    /// Whether `(A, M)` lies outside what the data covered: an amplitude above the largest
+    /// measured α_t (a planar cycle of amplitude A passes through every α_t ≤ A) or a Mach number
+    /// outside the stations' range.
+    pub fn extrapolated(&self, amplitude_deg: f64, mach: f64) -> bool {
+        // Tolerance: grid values written with a few digits.
+        const EPS: f64 = 1e-9;
+        amplitude_deg > self.alpha_t_range_deg[1] + EPS
+            || mach < self.mach_range[0] - EPS
+            || mach > self.mach_range[1] + EPS
+    }
+}
+
+fn body_of(fit: &FitResult) -> StabilityBody {
+    StabilityBody {
+        mass_kg: fit.body.mass_kg,
+        diameter_m: fit.body.diameter_m,
+        iyy_kg_m2: fit.body.iyy_kg_m2,
+    }
+}
+
+/// What to tabulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisSettings {
+    /// Mach numbers (empty: [`DEFAULT_MACH_POINTS`] evenly over the fit's Mach span).
+    pub machs: Vec<f64>,
+    /// Amplitudes, deg (empty: [`DEFAULT_AMPLITUDES_DEG`]).
+    pub amplitudes_deg: Vec<f64>,
+}
+
+/// The default Mach grid: `n` points evenly from the low to the high end of `range`, rounded to
+/// 1e-3.
+pub fn default_machs(range: [f64; 2], n: usize) -> Vec<f64> {
+    let r = |v: f64| (v * 1000.0).round() / 1000.0;
+    if n < 2 || (range[1] - range[0]).abs() < 1e-6 {
+        return vec![r(0.5 * (range[0] + range[1]))];
+    }
+    (0..n)
+        .map(|i| r(range[0] + (range[1] - range[0]) * i as f64 / (n - 1) as f64))
+        .collect()
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StabilityRow {
+    /// Mach number.
+    pub mach: f64,
+    /// Amplitude, deg.
+    pub amplitude_deg: f64,
+    /// Planar effective damping `C_mqs,eff(A, M)`.
+    pub cmqs_eff: f64,
+    /// Its 1σ.
+    pub cmqs_eff_sigma: Option<f64>,
+    /// Circular-motion damping `C_mqs(A, M)`.
+    pub cmqs_circular: f64,
+    /// Its 1σ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cmqs_circular_sigma: Option<f64>,
+    /// `C_D = C_A0(M)` used in ξ.
+    pub cd: f64,
+    /// `C_Lα = C_Nα − C_A0` used in ξ, 1/rad.
+    pub cl_alpha: f64,
+    /// Dynamic-stability indicator ξ (> 0: the amplitude grows).
+    pub xi: f64,
+    /// Its 1σ.
+    pub xi_sigma: Option<f64>,
+    /// Amplitude growth per metre λ, 1/m.
+    pub growth_per_m: f64,
+    /// Its 1σ, 1/m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_per_m_sigma: Option<f64>,
+    /// Logarithmic growth per pitch cycle `λ L` (`None`: statically unstable, no cycle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_per_cycle: Option<f64>,
+    /// Beyond the data (amplitude above the measured α_t, or Mach outside the stations').
+    pub extrapolated: bool,
+}
+
+/// One limit cycle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LimitCycleRow {
+    /// Mach number.
+    pub mach: f64,
+    /// Amplitude `A*`, deg.
+    pub amplitude_deg: f64,
+    /// Implicit-function 1σ, deg.
+    pub sigma_deg: Option<f64>,
+    /// Stable (`∂ξ/∂A < 0`).
+    pub stable: bool,
+    /// `A*` above the measured α_t or Mach outside the stations'.
+    pub extrapolated: bool,
+}
+
+/// The stability analysis of one fit (`<id>.stability.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StabilityResult {
+    /// Tool name and version.
+    pub tool: String,
+    /// Shot id or group name.
+    pub source: String,
+    /// `shot` or `group`.
+    pub source_kind: String,
+    /// Reference Mach of the fit.
+    pub mach_ref: f64,
+    /// Mach range of the fit's stations.
+    pub mach_range: [f64; 2],
+    /// Model α_t range at the stations, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// m, D, I_y.
+    pub body: StabilityBody,
+    /// Air density, kg/m³.
+    pub density_kg_m3: f64,
+    /// `m D²/(2 I_y)`.
+    pub inertia_factor: f64,
+    /// `ρ S/(4m)`, 1/m.
+    pub growth_factor_per_m: f64,
+    /// Mach numbers analysed (a Mach with no entry in `limit_cycles` has none in (0, 90°)).
+    pub machs: Vec<f64>,
+    /// Table amplitudes, deg.
+    pub amplitudes_deg: Vec<f64>,
+    /// The table, Mach-major.
+    pub table: Vec<StabilityRow>,
+    /// The limit cycles, by Mach then amplitude.
+    pub limit_cycles: Vec<LimitCycleRow>,
+    /// An external effective-damping table compared with the fit (`--compare`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comparison: Vec<ComparisonRow>,
+    /// Remarks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// Tabulate a source.
+pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityResult {
+    let m = &src.model;
+    let machs = if settings.machs.is_empty() {
+        default_machs(src.mach_range, DEFAULT_MACH_POINTS)
+    } else {
+        settings.machs.clone()
+    };
+    let amplitudes_deg = if settings.amplitudes_deg.is_empty() {
+        DEFAULT_AMPLITUDES_DEG.to_vec()
+    } else {
+        settings.amplitudes_deg.clone()
+    };
+    let mut table = vec![];
+    let mut limit_cycles = vec![];
+    for &mach in &machs {
+        for &a_deg in &amplitudes_deg {
+            let a = a_deg.to_radians();
+            let eff = m.cmqs_planar(a, mach);
+            let circ = m.cmqs_circular(a, mach);
+            let xi = m.xi(a, mach);
+            let lam = m.growth_per_m(a, mach);
+            table.push(StabilityRow {
+                mach,
+                amplitude_deg: a_deg,
+                cmqs_eff: eff.value,
+                cmqs_eff_sigma: eff.sigma,
+                cmqs_circular: circ.value,
+                cmqs_circular_sigma: circ.sigma,
+                cd: m.drag(mach).value,
+                cl_alpha: m.lift_slope(mach).value,
+                xi: xi.value,
+                xi_sigma: xi.sigma,
+                growth_per_m: lam.value,
+                growth_per_m_sigma: lam.sigma,
+                growth_per_cycle: m.growth_per_cycle(a, mach),
+                extrapolated: src.extrapolated(a_deg, mach),
+            });
+        }
+        for lc in m.limit_cycles(mach) {
+            limit_cycles.push(limit_cycle_row(src, &lc));
+        }
+    }
+    StabilityResult {
+        tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
+        source: src.name.clone(),
+        source_kind: src.kind.clone(),
+        mach_ref: m.coefficients.mach_ref,
+        mach_range: src.mach_range,
+        alpha_t_range_deg: src.alpha_t_range_deg,
+        body: m.body,
+        density_kg_m3: m.density_kg_m3,
+        inertia_factor: m.body.inertia_factor(),
+        growth_factor_per_m: m.growth_factor_per_m(),
+        machs,
+        amplitudes_deg,
+        table,
+        limit_cycles,
+        comparison: vec![],
+        notes: src.notes.clone(),
+    }
+}
+
+/// A limit cycle as a row of the result.
+pub fn limit_cycle_row(src: &StabilitySource, lc: &LimitCycle) -> LimitCycleRow {
+    let a_deg = lc.amplitude_rad.to_degrees();
+    LimitCycleRow {
+        mach: lc.mach,
+        amplitude_deg: a_deg,
+        sigma_deg: lc.sigma_rad.map(f64::to_degrees),
+        stable: lc.stable,
+        extrapolated: src.extrapolated(a_deg, lc.mach),
+    }
+}
+
+impl StabilityResult {
+    /// The table as CSV: a header and one row per `(mach, amplitude)`; empty fields for `None`.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "mach,amplitude_deg,cmqs_eff,cmqs_eff_sigma,cmqs_circular,cmqs_circular_sigma,cd,cl_alpha,xi,xi_sigma,growth_per_m,growth_per_m_sigma,growth_per_cycle,extrapolated\n",
+        );
+        let o = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+        for r in &self.table {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.mach,
+                r.amplitude_deg,
+                r.cmqs_eff,
+                o(r.cmqs_eff_sigma),
+                r.cmqs_circular,
+                o(r.cmqs_circular_sigma),
+                r.cd,
+                r.cl_alpha,
+                r.xi,
+                o(r.xi_sigma),
+                r.growth_per_m,
+                o(r.growth_per_m_sigma),
+                o(r.growth_per_cycle),
+                r.extrapolated
+            );
+        }
+        s
+    }
+}
