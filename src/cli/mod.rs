@@ -9,6 +9,7 @@ pub mod check;
 pub mod fit;
 pub mod report;
 pub mod simulate;
+pub mod stability;
 
 /// rangefit: ballistic-range trajectory reconstruction and aerodynamic parameter identification.
 #[derive(Debug, Parser)]
@@ -32,6 +33,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Fit every shot of a campaign in parallel, then its groups; write summaries and a report.
     Campaign(campaign::CampaignArgs),
+    /// Dynamic stability of a fit: effective damping, ξ, growth, limit cycles (JSON, CSV, figures).
+    Stability(stability::StabilityArgs),
 }
 
 /// Run a parsed command line; the exit code says whether everything succeeded.
@@ -42,5 +45,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Fit(a) => fit::run(a),
         Command::Report(a) => report::run(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Stability(a) => stability::run(a),
     }
 }

@@ -18,6 +18,7 @@ pub mod data;
 pub mod figures;
 pub mod pages;
 pub mod pdf;
+pub mod stability;
 pub mod style;
 
 pub use data::ReportData;

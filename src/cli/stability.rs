@@ -1,0 +1,150 @@
+//! `rangefit stability FIT.json|GROUP.json [--mach 1.5,2,2.5] [--amplitudes 2,5,10,15]
+//! [--compare TABLE.csv] [--out DIR]`: the dynamic stability of a fit (effective damping, ξ,
+//! growth, limit cycles) as `<id>.stability.json`, `<id>.stability.csv` and three figures.
+
+use crate::analysis::stability::compare::{compare, load_table};
+use crate::analysis::stability::result::StabilitySource;
+use crate::analysis::stability::{analyse, AnalysisSettings};
+use crate::campaign::outputs::group_slug;
+use crate::fit::{FitResult, GroupFitResult};
+use crate::report::file_stem;
+use crate::report::stability::{write_stability, StabilityData};
+use anyhow::{bail, Context};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `rangefit stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// A fit result (`<id>.fit.json`) or a group fit result (`<group>.group.json`).
+    pub fit: PathBuf,
+    /// Mach numbers to tabulate, comma-separated (default: 5 points over the fit's Mach span).
+    #[arg(long, value_delimiter = ',')]
+    pub mach: Vec<f64>,
+    /// Amplitudes to tabulate, deg, comma-separated (default 2,5,10,15).
+    #[arg(long, value_delimiter = ',')]
+    pub amplitudes: Vec<f64>,
+    /// An effective-damping table to compare (CSV `mach,amplitude_deg,cmqs,cmqs_sigma,source`).
+    #[arg(long)]
+    pub compare: Option<PathBuf>,
+    /// Output folder (default: the folder of the fit result).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Read a fit or group result.
+pub fn load_source(path: &Path) -> anyhow::Result<(StabilitySource, String)> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read the fit result", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not JSON", path.display()))?;
+    if v.get("members").is_some() {
+        let g: GroupFitResult = serde_json::from_value(v)
+            .with_context(|| format!("{}: not a rangefit group fit result", path.display()))?;
+        let src = StabilitySource::of_group(&g)
+            .with_context(|| format!("{}: the group has no member shots", path.display()))?;
+        Ok((src, group_slug(&g.name)))
+    } else {
+        let f: FitResult = serde_json::from_value(v)
+            .with_context(|| format!("{}: not a rangefit fit result", path.display()))?;
+        let stem = file_stem(&f.shot);
+        Ok((StabilitySource::of_fit(&f), stem))
+    }
+}
+
+/// Run the analysis and write its files.
+pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
+    for m in &args.mach {
+        if !m.is_finite() || *m < 0.0 {
+            bail!("--mach: each Mach number must be finite and ≥ 0, found {m}");
+        }
+    }
+    for a in &args.amplitudes {
+        if !(a.is_finite() && *a > 0.0 && *a < 90.0) {
+            bail!("--amplitudes: each amplitude must be in (0, 90) deg, found {a}");
+        }
+    }
+    let (src, stem) = load_source(&args.fit)?;
+    let table = match &args.compare {
+        Some(p) => load_table(p)?,
+        None => vec![],
+    };
+    let mut result = analyse(
+        &src,
+        &AnalysisSettings {
+            machs: args.mach.clone(),
+            amplitudes_deg: args.amplitudes.clone(),
+        },
+    );
+    result.comparison = compare(&src, &table);
+    let out = args.out.clone().unwrap_or_else(|| {
+        args.fit
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+    });
+    let files = write_stability(
+        &StabilityData {
+            source: &src,
+            result: &result,
+            compare: &table,
+        },
+        &stem,
+        &out,
+    )
+    .with_context(|| format!("{}: cannot write the stability files", src.name))?;
+    println!(
+        "{} ({}): m D²/2I_y = {:.3}, ρS/4m = {:.4e} /m",
+        src.name, src.kind, result.inertia_factor, result.growth_factor_per_m
+    );
+    for n in &result.notes {
+        println!("  note: {n}");
+    }
+    for &m in &result.machs {
+        let lcs: Vec<String> = result
+            .limit_cycles
+            .iter()
+            .filter(|l| l.mach == m)
+            .map(|l| {
+                format!(
+                    "{:.2}° ± {} ({}{})",
+                    l.amplitude_deg,
+                    l.sigma_deg.map_or("—".into(), |s| format!("{s:.2}°")),
+                    if l.stable { "stable" } else { "unstable" },
+                    if l.extrapolated { ", extrapolated" } else { "" }
+                )
+            })
+            .collect();
+        println!(
+            "  M = {m:.3}: limit cycles {}",
+            if lcs.is_empty() {
+                "none in (0, 90°)".to_string()
+            } else {
+                lcs.join(", ")
+            }
+        );
+    }
+    if !result.comparison.is_empty() {
+        println!("  compared with {} points:", result.comparison.len());
+        for c in &result.comparison {
+            println!(
+                "    M {:.2}, A {:>5.1}°: table {:+.4}, fit {:+.4} ± {}, difference {:+.4}{}{}",
+                c.mach,
+                c.amplitude_deg,
+                c.cmqs_table,
+                c.cmqs_fit,
+                c.cmqs_fit_sigma.map_or("—".into(), |s| format!("{s:.4}")),
+                c.difference,
+                c.difference_sigma
+                    .map_or(String::new(), |z| format!(" ({z:+.2}σ)")),
+                if c.extrapolated { ", extrapolated" } else { "" }
+            );
+        }
+    }
+    println!("  wrote {}", files.json.display());
+    println!("  wrote {}", files.csv.display());
+    for f in &files.figures {
+        println!("  wrote {}", f.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
