@@ -655,13 +655,26 @@ where
     )
     .map_or(1.0, |e| e.1);
     let (xr_start, xr_end) = (xr.start, xr.end);
+    // [stability hook, issue 13] room for the groups' limit cycles.
+    let groups = stability_groups(d);
+    let env_hi = crate::report::stability::limit_cycle_top_deg(&groups)
+        .map_or(env_hi, |t| env_hi.max(t / 1.08));
     let mut chart = panel(
         &bottom,
-        "amplitude envelope: per-cycle peaks of the fitted \u{3b1}_t (labels at each shot's start)",
+        "amplitude envelope: per-cycle peaks of the fitted \u{3b1}_t (labels at each shot's start); dashed: predicted, grey: limit cycles \u{b1}1\u{3c3}",
         xr,
         0.0..(env_hi * 1.08).max(0.1),
         "Mach number M",
         "peak \u{3b1}_t (deg)",
+    )?;
+    // [stability hook, issue 13] limit cycles of the groups and the shots' predicted envelopes.
+    let colours: Vec<_> = (0..d.shots.len()).map(|i| shot_style(i).0).collect();
+    crate::report::stability::campaign_amplitude_overlay(
+        &mut chart,
+        &d.shots,
+        &colours,
+        &groups,
+        env_hi * 1.08,
     )?;
     for (i, s) in d.shots.iter().enumerate() {
         let (c, m) = shot_style(i);
@@ -1214,6 +1227,16 @@ fn coefficient_name(c: Coefficient) -> &'static str {
     }
 }
 
+/// [stability hook, issue 13] the converged group fits as stability sources.
+fn stability_groups(d: &CampaignData) -> Vec<crate::analysis::stability::result::StabilitySource> {
+    d.run
+        .groups
+        .iter()
+        .filter_map(|g| g.converged_fit())
+        .filter_map(crate::analysis::stability::result::StabilitySource::of_group)
+        .collect()
+}
+
 /// All PDF pages of the campaign report (SVG), in order.
 pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, ReportError> {
     let mut doc = Document::new(&format!(
@@ -1226,6 +1249,12 @@ pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, Rep
     }
     let g = &d.run.campaign.database;
     database_pages(&mut doc, d.database, (g.mach_step, g.alpha_t_step_deg));
+    // [stability hook, issue 13] a dynamic-stability section per converged group fit.
+    crate::report::stability::campaign_stability_sections(
+        &mut doc,
+        &stability_groups(d),
+        CampaignFigure::ALL.len() + 1,
+    )?;
     Ok(doc.finish(&date_string(made)))
 }
 

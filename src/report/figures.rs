@@ -555,6 +555,11 @@ where
         Key::Point(style::MEASURED),
         "measured attitude, fitted velocity".to_string(),
     ));
+    // [stability hook, issue 13] the envelope predicted by dA/ds = λ(A, M) A from the first peak.
+    let predicted = super::stability::predicted_envelope(d);
+    if predicted.is_some() {
+        keys.push((Key::Dashed(style::MEASURED), "predicted envelope (\u{3be})".to_string()));
+    }
     let body = frame(area, title, &keys)?;
     let panels = body.split_evenly((2, 1));
     let deg = 1f64.to_degrees();
@@ -617,6 +622,17 @@ where
                 .iter()
                 .map(|e| TriangleMarker::new(ex(e), 7, fill(style::ENVELOPE))),
         )?;
+        // [stability hook, issue 13]
+        if let Some(p) = &predicted {
+            chart.draw_series(DashedLineSeries::new(
+                p.iter()
+                    .map(|&(x, m, a)| (if k == 0 { x } else { m }, a))
+                    .filter(|q| q.1 <= yr.end),
+                10,
+                7,
+                stroke(style::MEASURED, 2),
+            ))?;
+        }
         chart.draw_series(measured.iter().map(|&(x, m, a)| {
             Circle::new(
                 (if k == 0 { x } else { m }, a),

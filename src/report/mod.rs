@@ -718,6 +718,8 @@ pub fn report_pages(d: &ReportData, made: [u16; 6]) -> Result<Vec<String>, Repor
     for (i, fig) in Figure::ALL.iter().enumerate() {
         doc.push_page(figure_page(*fig, i + 1, d)?);
     }
+    // [stability hook, issue 13] the dynamic-stability section and its three figures.
+    stability::shot_stability_section(&mut doc, d, Figure::ALL.len() + 1)?;
     residual_pages(&mut doc, d);
     Ok(doc.finish(&date_string(made)))
 }
