@@ -44,7 +44,10 @@ fn main() -> anyhow::Result<()> {
         .map(|r| r.point())
         .collect();
     let local = local_from_effective(&row, &[(0, 0), (1, 0), (2, 0)], MACH)?;
-    println!("local C_mqs(α_t) at M = {MACH} from the table (inverse, rms {:.1e}):", local.rms);
+    println!(
+        "local C_mqs(α_t) at M = {MACH} from the table (inverse, rms {:.1e}):",
+        local.rms
+    );
     for (a, _, v) in &local.terms {
         println!("  c{a} = {v:+.4}");
     }

@@ -124,7 +124,10 @@ fn database_sigma_uses_the_correlations() {
             }
         }
     }
-    println!("{checked} cells checked; σ without correlations differs by up to {:.0} %", 100.0 * largest_change);
+    println!(
+        "{checked} cells checked; σ without correlations differs by up to {:.0} %",
+        100.0 * largest_change
+    );
     assert!(checked > 20);
     // The test can see the bug: ignoring ρ changes some σ by far more than the tolerance.
     assert!(largest_change > 0.1);

@@ -21,10 +21,7 @@ const CLOSED_FORM_TOL: f64 = 1e-12;
 fn est(c: Coefficient, a: u32, m: u32, v: f64, s: Option<f64>) -> CoefficientEstimate {
     CoefficientEstimate {
         name: format!("{c}{a}{m}"),
-        key: format!(
-            "{c}.{}",
-            rangefit::physics::aero::exponent_key(a, m)
-        ),
+        key: format!("{c}.{}", rangefit::physics::aero::exponent_key(a, m)),
         coefficient: c,
         alpha_power: a,
         mach_power: m,
@@ -72,7 +69,10 @@ fn planar_weights_are_the_cycle_averages() {
     let pi = std::f64::consts::PI;
     let formula = [1.0, 4.0 / (3.0 * pi), 0.25, 8.0 / (15.0 * pi), 0.125];
     for (k, w) in formula.iter().enumerate() {
-        assert!((planar_weight(k as u32) - w).abs() < CLOSED_FORM_TOL, "w_{k}");
+        assert!(
+            (planar_weight(k as u32) - w).abs() < CLOSED_FORM_TOL,
+            "w_{k}"
+        );
     }
     // Against quadrature of ⟨|sin φ|^k cos²φ⟩/⟨cos²φ⟩ (Simpson, 20 000 intervals on [0, π/2], where
     // the integrand is smooth: error ~1e-17 · k⁴, rounding ~1e-15).
@@ -85,7 +85,11 @@ fn planar_weights_are_the_cycle_averages() {
             s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
         }
         let q = 4.0 * s * h / 3.0 / pi;
-        assert!((planar_weight(k) - q).abs() < 1e-12, "w_{k}: {} vs {q}", planar_weight(k));
+        assert!(
+            (planar_weight(k) - q).abs() < 1e-12,
+            "w_{k}: {} vs {q}",
+            planar_weight(k)
+        );
     }
 }
 
@@ -104,8 +108,7 @@ fn closed_forms_of_effective_damping_and_xi() {
                 + 20.0 * a.powi(4) / 8.0
                 + 0.1 * dm
                 + -2.0 * dm * a * a / 4.0;
-            let circ = 0.2 + 0.3 * a - 9.0 * a * a + 4.0 * a.powi(3) + 20.0 * a.powi(4)
-                + 0.1 * dm
+            let circ = 0.2 + 0.3 * a - 9.0 * a * a + 4.0 * a.powi(3) + 20.0 * a.powi(4) + 0.1 * dm
                 - 2.0 * dm * a * a;
             assert!((m.cmqs_planar(a, mach).value - eff).abs() < CLOSED_FORM_TOL);
             assert!((m.cmqs_circular(a, mach).value - circ).abs() < CLOSED_FORM_TOL);
@@ -138,7 +141,11 @@ fn limit_cycle_of_a_quadratic_damping_is_its_closed_form() {
     let want = (-4.0 * (2.7 + k * 0.2) / (k * -9.0)).sqrt();
     let lc = m.limit_cycles(2.0);
     assert_eq!(lc.len(), 1);
-    assert!((lc[0].amplitude_rad - want).abs() < 1e-12, "{} vs {want}", lc[0].amplitude_rad);
+    assert!(
+        (lc[0].amplitude_rad - want).abs() < 1e-12,
+        "{} vs {want}",
+        lc[0].amplitude_rad
+    );
     assert!(lc[0].stable);
     // A damped body has none in range.
     let damped = model(
@@ -211,7 +218,11 @@ fn inverse_round_trips() {
         assert!((v - p.cmqs_eff).abs() < 1e-12);
     }
     // Too few amplitudes for the α⁴ term: an error, not a number.
-    let one_amp: Vec<_> = pts.iter().copied().filter(|p| p.amplitude_rad < 0.04).collect();
+    let one_amp: Vec<_> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.amplitude_rad < 0.04)
+        .collect();
     assert!(local_from_effective(&one_amp, &powers, mach_ref).is_err());
 }
 
@@ -237,7 +248,9 @@ fn delta_method_sigma_matches_monte_carlo() {
     set(1, 4, 0.1);
     let corr = Correlation {
         names,
-        matrix: (0..5).map(|i| (0..5).map(|j| r[(i, j)]).collect()).collect(),
+        matrix: (0..5)
+            .map(|i| (0..5).map(|j| r[(i, j)]).collect())
+            .collect(),
     };
     let m = model(terms.clone(), corr);
     let chol = m.coefficients.covariance.clone().cholesky().unwrap().l();
@@ -277,11 +290,18 @@ fn delta_method_sigma_matches_monte_carlo() {
     };
     let checks = [
         ("ξ(10°)", sd(&xs), m.xi(a, mach).sigma.unwrap()),
-        ("C_mqs,eff(10°)", sd(&es), m.cmqs_planar(a, mach).sigma.unwrap()),
+        (
+            "C_mqs,eff(10°)",
+            sd(&es),
+            m.cmqs_planar(a, mach).sigma.unwrap(),
+        ),
         ("A*", sd(&ls), lc0[0].sigma_rad.unwrap()),
     ];
     for (what, mc, dm) in checks {
-        println!("{what}: Monte Carlo σ {mc:.5e}, delta method {dm:.5e}, ratio {:.4}", mc / dm);
+        println!(
+            "{what}: Monte Carlo σ {mc:.5e}, delta method {dm:.5e}, ratio {:.4}",
+            mc / dm
+        );
         assert!((mc / dm - 1.0).abs() < 0.05, "{what}: {mc} vs {dm}");
     }
     assert!(ls.len() as f64 > 0.99 * n as f64);
@@ -310,7 +330,11 @@ impl Capsule {
             .map(|t| est(t.coefficient, t.alpha_power, t.mach_power, t.value, None))
             .collect();
         StabilityModel {
-            coefficients: FittedCoefficients::new(self.aero.mach_ref, &terms, &Correlation::default()),
+            coefficients: FittedCoefficients::new(
+                self.aero.mach_ref,
+                &terms,
+                &Correlation::default(),
+            ),
             body: StabilityBody {
                 mass_kg: self.body.mass_kg,
                 diameter_m: self.body.diameter_m,
@@ -381,16 +405,20 @@ fn fly(c: &Capsule, v0: f64, a0_deg: f64, t_s: f64, n: usize) -> Vec<(f64, f64, 
     let flight = sample_flight(&ctx, &c.aero, 0.0, y0, &time_grid(0.0, t_s, n)).unwrap();
     let env = envelope(&flight.samples);
     let first = env.peaks[0];
-    let pred = c
-        .stability()
-        .predicted_envelope_along(&flight.samples, first.t_s, first.alpha_t_rad);
+    let pred =
+        c.stability()
+            .predicted_envelope_along(&flight.samples, first.t_s, first.alpha_t_rad);
     env.peaks
         .iter()
         .map(|p| {
             let j = pred.partition_point(|q| q.0 < p.x_m).min(pred.len() - 1);
             let (x0, _, a0) = pred[j.saturating_sub(1)];
             let (x1, _, a1) = pred[j];
-            let f = if x1 > x0 { (p.x_m - x0) / (x1 - x0) } else { 0.0 };
+            let f = if x1 > x0 {
+                (p.x_m - x0) / (x1 - x0)
+            } else {
+                0.0
+            };
             (p.x_m, p.alpha_t_rad, a0 + f * (a1 - a0))
         })
         .collect()
@@ -419,7 +447,11 @@ fn predicted_envelope_follows_the_6dof_peaks() {
         last.0,
         100.0 * worst
     );
-    assert!(last.1.to_degrees() > 15.0, "the amplitude reached {}", last.1.to_degrees());
+    assert!(
+        last.1.to_degrees() > 15.0,
+        "the amplitude reached {}",
+        last.1.to_degrees()
+    );
     assert!(worst < 0.10);
 }
 

@@ -65,8 +65,12 @@ fn scores(fit: &StabilityModel, truth: &StabilityModel, mach: f64) -> ([f64; 3],
     let lf = fit.limit_cycles(mach);
     let lt = truth.limit_cycles(mach);
     let (lf, lt) = (
-        lf.iter().find(|l| l.stable).expect("a stable limit cycle in the fit"),
-        lt.iter().find(|l| l.stable).expect("a stable limit cycle in the truth"),
+        lf.iter()
+            .find(|l| l.stable)
+            .expect("a stable limit cycle in the fit"),
+        lt.iter()
+            .find(|l| l.stable)
+            .expect("a stable limit cycle in the truth"),
     );
     let s_lc = lf.sigma_rad.unwrap();
     let mut z = [(lf.amplitude_rad - lt.amplitude_rad) / s_lc, 0.0, 0.0];
@@ -100,8 +104,15 @@ fn val_reference_capsule_limit_cycle_and_damping_within_3_sigma() {
         &root().join("tests/data/reference/REF-CAP-01.truth.json"),
         &src.model,
     );
-    println!("REF-CAP-01 (Mach {:.2}–{:.2}):", fit.mach_range[0], fit.mach_range[1]);
-    for mach in [fit.mach_range[0], 0.5 * (fit.mach_range[0] + fit.mach_range[1]), fit.mach_range[1]] {
+    println!(
+        "REF-CAP-01 (Mach {:.2}–{:.2}):",
+        fit.mach_range[0], fit.mach_range[1]
+    );
+    for mach in [
+        fit.mach_range[0],
+        0.5 * (fit.mach_range[0] + fit.mach_range[1]),
+        fit.mach_range[1],
+    ] {
         let (z, _) = scores(&src.model, &truth, mach);
         for v in z {
             assert!(v.abs() < Z_MAX, "z = {v}");
@@ -118,16 +129,29 @@ fn val_group_fit_narrows_the_stability_sigma() {
         .iter()
         .map(|id| load_shot(&dir.join(format!("{id}.toml"))).unwrap())
         .collect();
-    let singles: Vec<_> = shots.iter().map(|s| fit_shot(s, &config).unwrap()).collect();
+    let singles: Vec<_> = shots
+        .iter()
+        .map(|s| fit_shot(s, &config).unwrap())
+        .collect();
     let refs: Vec<_> = shots.iter().collect();
     let opts: Vec<_> = singles.iter().cloned().map(Some).collect();
     let group = fit_group("M2 large amplitude", &refs, &config, &opts).unwrap();
     assert_eq!(group.status, FitStatus::Converged, "{}", group.message);
     let g = StabilitySource::of_group(&group).unwrap();
     // A Mach inside every shot's range and the group's.
-    let lo = singles.iter().map(|f| f.mach_range[0]).fold(group.mach_range[0], f64::max);
-    let hi = singles.iter().map(|f| f.mach_range[1]).fold(group.mach_range[1], f64::min);
-    let mach = if lo <= hi { 0.5 * (lo + hi) } else { 0.5 * (group.mach_range[0] + group.mach_range[1]) };
+    let lo = singles
+        .iter()
+        .map(|f| f.mach_range[0])
+        .fold(group.mach_range[0], f64::max);
+    let hi = singles
+        .iter()
+        .map(|f| f.mach_range[1])
+        .fold(group.mach_range[1], f64::min);
+    let mach = if lo <= hi {
+        0.5 * (lo + hi)
+    } else {
+        0.5 * (group.mach_range[0] + group.mach_range[1])
+    };
     println!("group {} at M = {mach:.3}:", group.name);
     let truth = truth_model(&dir.join("C-02.truth.json"), &g.model);
     let (zg, sg) = scores(&g.model, &truth, mach);
@@ -135,12 +159,20 @@ fn val_group_fit_narrows_the_stability_sigma() {
         assert!(v.abs() < Z_MAX, "group z = {v}");
     }
     for (id, f) in ids.iter().zip(&singles) {
-        println!(" single {id} ({:?}, α_t {:.1}–{:.1}°):", f.status, f.alpha_t_range_deg[0], f.alpha_t_range_deg[1]);
+        println!(
+            " single {id} ({:?}, α_t {:.1}–{:.1}°):",
+            f.status, f.alpha_t_range_deg[0], f.alpha_t_range_deg[1]
+        );
         let s = StabilitySource::of_fit(f);
         let truth = truth_model(&dir.join(format!("{id}.truth.json")), &s.model);
         let (_, ss) = scores(&s.model, &truth, mach);
         for k in 0..3 {
-            assert!(sg[k] < ss[k], "quantity {k}: group σ {} vs {id} σ {}", sg[k], ss[k]);
+            assert!(
+                sg[k] < ss[k],
+                "quantity {k}: group σ {} vs {id} σ {}",
+                sg[k],
+                ss[k]
+            );
         }
     }
 }

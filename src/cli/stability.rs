@@ -36,8 +36,8 @@ pub struct StabilityArgs {
 pub fn load_source(path: &Path) -> anyhow::Result<(StabilitySource, String)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read the fit result", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not JSON", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
     if v.get("members").is_some() {
         let g: GroupFitResult = serde_json::from_value(v)
             .with_context(|| format!("{}: not a rangefit group fit result", path.display()))?;

@@ -558,7 +558,10 @@ where
     // [stability hook, issue 13] the envelope predicted by dA/ds = λ(A, M) A from the first peak.
     let predicted = super::stability::predicted_envelope(d);
     if predicted.is_some() {
-        keys.push((Key::Dashed(style::MEASURED), "predicted envelope (\u{3be})".to_string()));
+        keys.push((
+            Key::Dashed(style::MEASURED),
+            "predicted envelope (\u{3be})".to_string(),
+        ));
     }
     let body = frame(area, title, &keys)?;
     let panels = body.split_evenly((2, 1));

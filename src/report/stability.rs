@@ -189,7 +189,10 @@ fn strip<DB: DrawingBackend>(
             y += 30;
         }
         if *square {
-            area.draw(&Rectangle::new([(x + 12, y - 6), (x + 24, y + 6)], fill(*c)))?;
+            area.draw(&Rectangle::new(
+                [(x + 12, y - 6), (x + 24, y + 6)],
+                fill(*c),
+            ))?;
         } else {
             area.draw(&PathElement::new(
                 vec![(x, y), (x + 36, y)],
@@ -266,11 +269,7 @@ where
         ys.push(0.0);
     }
     let yr = padded(extent(ys), 0.08);
-    let y_label = if xi {
-        "\u{3be}"
-    } else {
-        "C_mqs,eff"
-    };
+    let y_label = if xi { "\u{3be}" } else { "C_mqs,eff" };
     let mut chart = panel(
         &body,
         "",
@@ -342,9 +341,11 @@ where
                     stroke(style::SIGMA_BAR, 2),
                 )))?;
             }
-            chart.draw_series(std::iter::once(EmptyElement::at((r.amplitude_deg, r.cmqs))
-                + Rectangle::new([(-7, -7), (7, 7)], fill(c))
-                + Rectangle::new([(-7, -7), (7, 7)], stroke(style::INK, 1))))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((r.amplitude_deg, r.cmqs))
+                    + Rectangle::new([(-7, -7), (7, 7)], fill(c))
+                    + Rectangle::new([(-7, -7), (7, 7)], stroke(style::INK, 1)),
+            ))?;
         }
     }
     Ok(())
@@ -357,11 +358,16 @@ pub fn limit_cycle_curve(d: &StabilityData) -> Vec<(f64, f64, f64, bool)> {
         .result
         .machs
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &m| (l.min(m), h.max(m)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &m| {
+            (l.min(m), h.max(m))
+        });
     let (lo, hi) = if lo.is_finite() && hi > lo {
         (lo, hi)
     } else {
-        (d.source.mach_range[0], d.source.mach_range[1].max(d.source.mach_range[0] + 1e-3))
+        (
+            d.source.mach_range[0],
+            d.source.mach_range[1].max(d.source.mach_range[0] + 1e-3),
+        )
     };
     let mut out = vec![];
     for i in 0..LIMIT_CYCLE_MACH_POINTS {
@@ -393,7 +399,11 @@ where
         (tint(style::FIT), "\u{b1}1\u{3c3}".to_string(), true),
     ];
     let body = strip(area, title, &keys)?;
-    let machs: Vec<f64> = pts.iter().map(|p| p.0).chain(d.result.machs.iter().copied()).collect();
+    let machs: Vec<f64> = pts
+        .iter()
+        .map(|p| p.0)
+        .chain(d.result.machs.iter().copied())
+        .collect();
     let xr = padded(extent(machs), 0.03);
     let yr = 0.0..extent(
         pts.iter()
@@ -421,7 +431,10 @@ where
     ))?;
     chart.draw_series(std::iter::once(Text::new(
         "largest measured \u{3b1}_t",
-        (xr.start + 0.01 * (xr.end - xr.start), d.source.alpha_t_range_deg[1]),
+        (
+            xr.start + 0.01 * (xr.end - xr.start),
+            d.source.alpha_t_range_deg[1],
+        ),
         font(style::NOTE_PX)
             .color(&style::MUTED)
             .pos(Pos::new(HPos::Left, VPos::Bottom)),
@@ -451,17 +464,29 @@ where
         for w in br.windows(2) {
             let seg = vec![(w[0].0, w[0].1), (w[1].0, w[1].1)];
             if d.source.extrapolated(w[0].1, w[0].0) || d.source.extrapolated(w[1].1, w[1].0) {
-                chart.draw_series(DashedLineSeries::new(seg, 10, 7, stroke(c, style::CURVE_W + 1)))?;
+                chart.draw_series(DashedLineSeries::new(
+                    seg,
+                    10,
+                    7,
+                    stroke(c, style::CURVE_W + 1),
+                ))?;
             } else {
                 chart.draw_series(LineSeries::new(seg, stroke(c, style::CURVE_W + 1)))?;
             }
         }
     }
     for lc in &d.result.limit_cycles {
-        let c = if lc.stable { style::FIT } else { style::FLAGGED };
+        let c = if lc.stable {
+            style::FIT
+        } else {
+            style::FLAGGED
+        };
         let s = lc.sigma_deg.unwrap_or(0.0);
         chart.draw_series(std::iter::once(PathElement::new(
-            vec![(lc.mach, lc.amplitude_deg - s), (lc.mach, lc.amplitude_deg + s)],
+            vec![
+                (lc.mach, lc.amplitude_deg - s),
+                (lc.mach, lc.amplitude_deg + s),
+            ],
             stroke(c, 2),
         )))?;
     }
@@ -482,7 +507,10 @@ fn branches(pts: &[(f64, f64, f64, bool)]) -> Vec<Vec<(f64, f64, f64, bool)>> {
     let mut open: Vec<Vec<(f64, f64, f64, bool)>> = vec![];
     for roots in by_mach {
         let same = open.len() == roots.len()
-            && open.iter().zip(&roots).all(|(b, r)| b.last().is_some_and(|l| l.3 == r.3));
+            && open
+                .iter()
+                .zip(&roots)
+                .all(|(b, r)| b.last().is_some_and(|l| l.3 == r.3));
         if same {
             for (b, r) in open.iter_mut().zip(roots) {
                 b.push(r);
@@ -513,9 +541,10 @@ pub fn write_stability_png(
         fig.draw(d, &root).map_err(|e| draw_err(e.0))?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
-    let name = path
-        .file_name()
-        .map_or_else(|| "stability.png".into(), |n| n.to_string_lossy().into_owned());
+    let name = path.file_name().map_or_else(
+        || "stability.png".into(),
+        |n| n.to_string_lossy().into_owned(),
+    );
     let tmp = path.with_file_name(format!(".{name}.tmp.png"));
     {
         let mut backend = BitMapBackend::new(&tmp, (w, h));
@@ -595,8 +624,8 @@ pub fn stability_figure_page(
     };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (PAGE_W as u32, PAGE_H as u32))
-            .into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut svg, (PAGE_W as u32, PAGE_H as u32)).into_drawing_area();
         root.fill(&style::PAPER)
             .map_err(|e| draw_err(e.to_string()))?;
         let area = root
@@ -634,19 +663,22 @@ pub fn stability_section(
     );
     doc.key_values(
         &[
-            (
-                "m D\u{b2}/2I_y".into(),
-                format!("{:.4}", r.inertia_factor),
-            ),
+            ("m D\u{b2}/2I_y".into(), format!("{:.4}", r.inertia_factor)),
             (
                 "\u{3c1}S/4m".into(),
-                format!("{:.4e} 1/m (\u{3c1} = {:.4} kg/m\u{b3})", r.growth_factor_per_m, r.density_kg_m3),
+                format!(
+                    "{:.4e} 1/m (\u{3c1} = {:.4} kg/m\u{b3})",
+                    r.growth_factor_per_m, r.density_kg_m3
+                ),
             ),
             (
                 "data".into(),
                 format!(
                     "Mach {:.3}\u{2013}{:.3}, \u{3b1}_t {:.2}\u{2013}{:.2}\u{b0}",
-                    r.mach_range[0], r.mach_range[1], r.alpha_t_range_deg[0], r.alpha_t_range_deg[1]
+                    r.mach_range[0],
+                    r.mach_range[1],
+                    r.alpha_t_range_deg[0],
+                    r.alpha_t_range_deg[1]
                 ),
             ),
         ],
@@ -674,7 +706,10 @@ pub fn stability_section(
             let (xi, xs) = format_estimate(t.xi, t.xi_sigma);
             vec![
                 format!("{:.3}", t.mach).into(),
-                Cell::marked(format!("{:.1}", t.amplitude_deg), if t.extrapolated { "*" } else { "" }),
+                Cell::marked(
+                    format!("{:.1}", t.amplitude_deg),
+                    if t.extrapolated { "*" } else { "" },
+                ),
                 e.into(),
                 es.into(),
                 xi.into(),
@@ -712,8 +747,13 @@ pub fn stability_section(
                     .map(|l| {
                         vec![
                             format!("{m:.3}").into(),
-                            Cell::marked(format!("{:.2}", l.amplitude_deg), if l.extrapolated { "*" } else { "" }),
-                            l.sigma_deg.map_or("\u{2014}".into(), |s| format!("{s:.2}")).into(),
+                            Cell::marked(
+                                format!("{:.2}", l.amplitude_deg),
+                                if l.extrapolated { "*" } else { "" },
+                            ),
+                            l.sigma_deg
+                                .map_or("\u{2014}".into(), |s| format!("{s:.2}"))
+                                .into(),
                             (if l.stable { "stable" } else { "unstable" }).into(),
                         ]
                     })
@@ -769,17 +809,14 @@ pub fn limit_cycle_points(src: &StabilitySource, n: usize) -> Vec<(f64, f64, f64
     (0..n)
         .flat_map(|i| {
             let mach = lo + (hi - lo) * i as f64 / (n - 1) as f64;
-            src.model
-                .limit_cycles(mach)
-                .into_iter()
-                .map(move |lc| {
-                    (
-                        mach,
-                        lc.amplitude_rad.to_degrees(),
-                        lc.sigma_rad.unwrap_or(0.0).to_degrees(),
-                        lc.stable,
-                    )
-                })
+            src.model.limit_cycles(mach).into_iter().map(move |lc| {
+                (
+                    mach,
+                    lc.amplitude_rad.to_degrees(),
+                    lc.sigma_rad.unwrap_or(0.0).to_degrees(),
+                    lc.stable,
+                )
+            })
         })
         .collect()
 }
@@ -809,25 +846,43 @@ pub fn campaign_amplitude_overlay<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    for g in groups {
-        let pts: Vec<_> = limit_cycle_points(g, LIMIT_CYCLE_MACH_POINTS)
-            .into_iter()
-            .filter(|p| p.3)
-            .collect();
-        for br in branches(&pts) {
-            let mut band: Vec<(f64, f64)> =
-                br.iter().map(|p| (p.0, (p.1 + p.2).min(y_max_deg))).collect();
+    let stable: Vec<Vec<(f64, f64, f64, bool)>> = groups
+        .iter()
+        .map(|g| {
+            limit_cycle_points(g, LIMIT_CYCLE_MACH_POINTS)
+                .into_iter()
+                .filter(|p| p.3)
+                .collect()
+        })
+        .collect();
+    // All bands first, then every line and label on top of them.
+    for pts in &stable {
+        for br in branches(pts) {
+            let mut band: Vec<(f64, f64)> = br
+                .iter()
+                .map(|p| (p.0, (p.1 + p.2).min(y_max_deg)))
+                .collect();
             band.extend(br.iter().rev().map(|p| (p.0, (p.1 - p.2).max(0.0))));
-            chart.draw_series(std::iter::once(Polygon::new(band, fill(RGBColor(226, 226, 226)))))?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                band,
+                fill(RGBColor(226, 226, 226)),
+            )))?;
         }
-        for br in branches(&pts) {
+    }
+    for (g, pts) in groups.iter().zip(&stable) {
+        for br in branches(pts) {
             let line: Vec<(f64, f64)> = br.iter().map(|p| (p.0, p.1)).collect();
             if line.len() < 2 {
                 continue;
             }
             let ext = br.iter().any(|p| g.extrapolated(p.1, p.0));
             if ext {
-                chart.draw_series(DashedLineSeries::new(line.clone(), 10, 7, stroke(style::INK, 2)))?;
+                chart.draw_series(DashedLineSeries::new(
+                    line.clone(),
+                    10,
+                    7,
+                    stroke(style::INK, 2),
+                ))?;
             } else {
                 chart.draw_series(LineSeries::new(line.clone(), stroke(style::INK, 2)))?;
             }

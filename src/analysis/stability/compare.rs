@@ -112,7 +112,10 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<CompareRow>, CompareEr
         let cmqs = num(2, true)?.unwrap_or(0.0);
         let cmqs_sigma = num(3, false)?;
         if mach < 0.0 {
-            return Err(err(Some(line), format!("column 'mach': must be ≥ 0, found {mach}")));
+            return Err(err(
+                Some(line),
+                format!("column 'mach': must be ≥ 0, found {mach}"),
+            ));
         }
         if !(amplitude_deg > 0.0 && amplitude_deg < 90.0) {
             return Err(err(
@@ -182,9 +185,7 @@ pub struct ComparisonRow {
 pub fn compare(src: &StabilitySource, rows: &[CompareRow]) -> Vec<ComparisonRow> {
     rows.iter()
         .map(|r| {
-            let e = src
-                .model
-                .cmqs_planar(r.amplitude_deg.to_radians(), r.mach);
+            let e = src.model.cmqs_planar(r.amplitude_deg.to_radians(), r.mach);
             let s2 = e.sigma.unwrap_or(0.0).powi(2) + r.cmqs_sigma.unwrap_or(0.0).powi(2);
             let d = e.value - r.cmqs;
             ComparisonRow {

@@ -193,11 +193,12 @@ impl StabilityModel {
     /// Lift slope at zero incidence `C_Lα = C_Nα(M) − C_A0(M)`, 1/rad, with its 1σ.
     pub fn lift_slope(&self, mach: f64) -> Estimate {
         let dm = mach - self.coefficients.mach_ref;
-        self.coefficients.functional(|k| match (k.coefficient, k.alpha_power) {
-            (Coefficient::CN, 1) => Some(monomial(dm, k.mach_power)),
-            (Coefficient::CA, 0) => Some(-monomial(dm, k.mach_power)),
-            _ => None,
-        })
+        self.coefficients
+            .functional(|k| match (k.coefficient, k.alpha_power) {
+                (Coefficient::CN, 1) => Some(monomial(dm, k.mach_power)),
+                (Coefficient::CA, 0) => Some(-monomial(dm, k.mach_power)),
+                _ => None,
+            })
     }
 
     /// Static slope `C_mα = ∂C_m/∂α_t` at α_t → 0, 1/rad.
@@ -259,9 +260,8 @@ impl StabilityModel {
     /// The pitch wavelength `2π/√(−M_α)`, `M_α = ρSD C_mα/(2I_y)`, m; `None` unless `C_mα < 0`.
     pub fn wavelength_m(&self, mach: f64) -> Option<f64> {
         let cma = self.static_slope(mach);
-        let m_alpha =
-            self.density_kg_m3 * self.body.area_m2() * self.body.diameter_m * cma
-                / (2.0 * self.body.iyy_kg_m2);
+        let m_alpha = self.density_kg_m3 * self.body.area_m2() * self.body.diameter_m * cma
+            / (2.0 * self.body.iyy_kg_m2);
         (m_alpha < 0.0).then(|| 2.0 * std::f64::consts::PI / (-m_alpha).sqrt())
     }
 
@@ -277,8 +277,7 @@ impl StabilityModel {
         let f = |a: f64| self.xi(a, mach).value;
         let grid: Vec<f64> = (0..SCAN_POINTS)
             .map(|i| {
-                SCAN_MIN_RAD
-                    + (SCAN_MAX_RAD - SCAN_MIN_RAD) * i as f64 / (SCAN_POINTS - 1) as f64
+                SCAN_MIN_RAD + (SCAN_MAX_RAD - SCAN_MIN_RAD) * i as f64 / (SCAN_POINTS - 1) as f64
             })
             .collect();
         let mut out = vec![];

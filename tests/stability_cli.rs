@@ -1,0 +1,135 @@
+//! `rangefit stability`: outputs of a fit, a compare table, and bad input with clear messages.
+
+use rangefit::fit::{fit_shot, FitConfig};
+use rangefit::input::load_shot;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fit_json(dir: &Path) -> PathBuf {
+    let shot = load_shot(&root().join("tests/data/reference/REF-CAP-01.toml")).unwrap();
+    let config = FitConfig::load(&root().join("tests/data/ref-cap-01.fit.toml")).unwrap();
+    let fit = fit_shot(&shot, &config).unwrap();
+    let p = dir.join("REF-CAP-01.fit.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&fit).unwrap()).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_rangefit"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn writes_json_csv_figures_and_compares() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = fit_json(dir.path());
+    let out = dir.path().join("out");
+    let table = root().join("ranges/forced-oscillation/deployable-capsule-45deg-cfd.csv");
+    let (ok, stdout, stderr) = run(&[
+        "stability",
+        fit.to_str().unwrap(),
+        "--mach",
+        "1.6,2.0,2.5",
+        "--amplitudes",
+        "2,5,10",
+        "--compare",
+        table.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("REF-CAP-01.stability.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["source"], "REF-CAP-01");
+    assert_eq!(json["table"].as_array().unwrap().len(), 9);
+    for k in [
+        "mach",
+        "amplitude_deg",
+        "cmqs_eff",
+        "cmqs_eff_sigma",
+        "cmqs_circular",
+        "xi",
+        "xi_sigma",
+        "growth_per_m",
+        "extrapolated",
+    ] {
+        assert!(json["table"][0].get(k).is_some(), "table field {k}");
+    }
+    for k in ["mass_kg", "diameter_m", "iyy_kg_m2"] {
+        assert!(json["body"][k].is_number(), "body.{k}");
+    }
+    let lc = json["limit_cycles"].as_array().unwrap();
+    assert_eq!(lc.len(), 3, "one stable limit cycle per Mach");
+    // Beyond the measured 12.7°: extrapolated.
+    assert!(lc
+        .iter()
+        .all(|l| l["extrapolated"] == true && l["stable"] == true));
+    assert_eq!(json["comparison"].as_array().unwrap().len(), 12);
+    let csv = std::fs::read_to_string(out.join("REF-CAP-01.stability.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 10);
+    for f in ["damping", "xi", "limit-cycles"] {
+        let p = out.join(format!("REF-CAP-01-stability-{f}.png"));
+        assert!(
+            std::fs::metadata(&p).unwrap().len() > 10_000,
+            "{}",
+            p.display()
+        );
+    }
+    assert!(stdout.contains("limit cycles"), "{stdout}");
+}
+
+#[test]
+fn bad_input_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = fit_json(dir.path());
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad,
+        "mach,amplitude_deg,cmqs,cmqs_sigma,source\n2.0,5,-0.3,,cfd\n2.0,n/a,-0.3,,cfd\n",
+    )
+    .unwrap();
+    let (ok, _, err) = run(&[
+        "stability",
+        fit.to_str().unwrap(),
+        "--compare",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("bad.csv: line 3: column 'amplitude_deg': expected a number, found \"n/a\""),
+        "{err}"
+    );
+    std::fs::write(&bad, "mach,amplitude_deg,cmqs\n2.0,5,-0.3\n").unwrap();
+    let (ok, _, err) = run(&[
+        "stability",
+        fit.to_str().unwrap(),
+        "--compare",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("line 1: missing column 'cmqs_sigma'"), "{err}");
+    let (ok, _, err) = run(&["stability", fit.to_str().unwrap(), "--amplitudes", "5,95"]);
+    assert!(!ok);
+    assert!(err.contains("--amplitudes"), "{err}");
+    let junk = dir.path().join("junk.json");
+    std::fs::write(&junk, "{\"shot\": 3}").unwrap();
+    let (ok, _, err) = run(&["stability", junk.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("junk.json: not a rangefit fit result"),
+        "{err}"
+    );
+}
