@@ -211,6 +211,9 @@ fn strip<DB: DrawingBackend>(
     Ok(area.split_vertically(y + 22).1)
 }
 
+/// One Mach number's curve: `(mach, [(amplitude deg, value, σ)])`.
+type MachCurve = (f64, Vec<(f64, f64, f64)>);
+
 /// Effective damping (`xi = false`) or ξ (`xi = true`) vs amplitude, one curve per Mach.
 fn amplitude_figure<DB: DrawingBackend>(
     d: &StabilityData,
@@ -226,7 +229,7 @@ where
     let grid: Vec<f64> = (0..CURVE_POINTS)
         .map(|i| a_max * i as f64 / (CURVE_POINTS - 1) as f64)
         .collect();
-    let curves: Vec<(f64, Vec<(f64, f64, f64)>)> = d
+    let curves: Vec<MachCurve> = d
         .result
         .machs
         .iter()

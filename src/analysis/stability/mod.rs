@@ -92,12 +92,12 @@ pub const ROOT_TOL_RAD: f64 = 1e-13;
 /// damping (module page): `w_k = (4/π) J_k` with the recurrence of `J_k`.
 pub fn planar_weight(alpha_power: u32) -> f64 {
     let k = alpha_power;
-    let mut j = if k % 2 == 0 {
+    let mut j = if k.is_multiple_of(2) {
         std::f64::consts::FRAC_PI_4
     } else {
         1.0 / 3.0
     };
-    let mut n = if k % 2 == 0 { 0 } else { 1 };
+    let mut n = if k.is_multiple_of(2) { 0 } else { 1 };
     while n < k {
         n += 2;
         j *= f64::from(n - 1) / f64::from(n + 2);
