@@ -324,9 +324,12 @@ fn report_writes_every_figure_and_the_pdf() {
     let pages = count_pages(&bytes);
     assert_eq!(pages, files.pdf_pages);
     // Title block, coefficient tables and statistics (flowing over 1–3 pages), one page per figure,
-    // the residual table (48 stations fit on one page).
+    // the dynamic-stability section (one table page and one page per stability figure), the
+    // residual table (48 stations fit on one page).
+    let stability = 1 + rangefit::report::stability::StabilityFigure::ALL.len();
     assert!(
-        (1 + Figure::ALL.len() + 1..=3 + Figure::ALL.len() + 1).contains(&pages),
+        (1 + Figure::ALL.len() + stability + 1..=3 + Figure::ALL.len() + stability + 1)
+            .contains(&pages),
         "{pages} pages"
     );
     assert!(
@@ -387,7 +390,18 @@ fn report_writes_every_figure_and_the_pdf() {
                     front + k + 1
                 );
             }
-            assert_eq!(front + Figure::ALL.len() + 1, pages);
+            // Then the dynamic-stability section: its table page and its three figures.
+            let st = front + Figure::ALL.len();
+            assert!(by_page[st].contains("Dynamic stability"), "page {}", st + 1);
+            for k in 1..stability {
+                let n = Figure::ALL.len() + k;
+                assert!(
+                    by_page[st + k].contains(&format!("Figure {n}.")),
+                    "page {}",
+                    st + k + 1
+                );
+            }
+            assert_eq!(front + Figure::ALL.len() + stability + 1, pages);
             assert!(by_page[pages - 1].contains("Residuals per station"));
         }
     }
