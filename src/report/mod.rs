@@ -18,6 +18,7 @@ pub mod data;
 pub mod figures;
 pub mod kit;
 pub mod sections;
+pub mod stability;
 
 pub use data::ReportData;
 pub use figures::ShotFigure;
@@ -65,6 +66,8 @@ pub fn report_pages(d: &ReportData, made: [u16; 6]) -> Result<Vec<String>, Repor
     for (i, fig) in ShotFigure::ALL.iter().enumerate() {
         doc.push_page(kit::figure_page(fig, i + 1, d)?);
     }
+    // The dynamic-stability section and its figures (issue 13).
+    stability::shot_stability_section(&mut doc, d, ShotFigure::ALL.len() + 1)?;
     sections::back_pages(&mut doc, d);
     Ok(doc.finish(&date_string(made)))
 }

@@ -1,6 +1,7 @@
 //! What the campaign report shows, computed once.
 
 use crate::campaign::database::{sources, AeroDatabase, FitSource, SourceKind};
+use crate::analysis::stability::result::StabilitySource;
 use crate::campaign::run::{CampaignRun, GroupOrigin};
 use crate::physics::Coefficient;
 use crate::report::kit::format::format_number;
@@ -22,6 +23,8 @@ pub struct CampaignData<'a> {
     pub terms: Vec<(Coefficient, u32)>,
     /// The database.
     pub database: &'a AeroDatabase,
+    /// The converged group fits as dynamic-stability sources (limit cycles, stability sections).
+    pub stability: Vec<StabilitySource>,
 }
 
 impl<'a> CampaignData<'a> {
@@ -63,6 +66,12 @@ impl<'a> CampaignData<'a> {
             .collect();
         terms.sort();
         terms.dedup();
+        let stability = run
+            .groups
+            .iter()
+            .filter_map(|g| g.converged_fit())
+            .filter_map(StabilitySource::of_group)
+            .collect();
         CampaignData {
             run,
             sources,
@@ -71,6 +80,7 @@ impl<'a> CampaignData<'a> {
             not_drawn,
             terms,
             database,
+            stability,
         }
     }
 

@@ -46,6 +46,12 @@ pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, Rep
     }
     let g = &d.run.campaign.database;
     sections::database_pages(&mut doc, d.database, (g.mach_step, g.alpha_t_step_deg));
+    // A dynamic-stability section per converged group fit (explicit and Mach-bin groups).
+    crate::report::stability::campaign_stability_sections(
+        &mut doc,
+        &d.stability,
+        CampaignFigure::ALL.len() + 1,
+    )?;
     Ok(doc.finish(&date_string(made)))
 }
 

@@ -75,13 +75,25 @@ pub(super) fn amplitude<DB: Backend>(d: &CampaignData, area: &Area<DB>, title: &
     )
     .map_or(1.0, |e| e.1);
     let (xr_start, xr_end) = (xr.start, xr.end);
+    // Room for the groups' limit cycles (analysis::stability).
+    let env_hi = crate::report::stability::limit_cycle_top_deg(&d.stability)
+        .map_or(env_hi, |t| env_hi.max(t / 1.08));
     let mut chart = panel(
         &bottom,
-        "amplitude envelope: per-cycle peaks of the fitted \u{3b1}_t (labels at each shot's start)",
+        "amplitude envelope: per-cycle peaks of the fitted \u{3b1}_t (labels at each shot's start); \
+         dashed: predicted, grey: group limit cycles \u{b1}1\u{3c3}",
         xr,
         0.0..(env_hi * 1.08).max(0.1),
         "Mach number M",
         "peak \u{3b1}_t (deg)",
+    )?;
+    let colours: Vec<_> = (0..d.shots.len()).map(|i| shot_style(i).0).collect();
+    crate::report::stability::campaign_amplitude_overlay(
+        &mut chart,
+        &d.shots,
+        &colours,
+        &d.stability,
+        env_hi * 1.08,
     )?;
     for (i, s) in d.shots.iter().enumerate() {
         let (c, m) = shot_style(i);
