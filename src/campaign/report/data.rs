@@ -1,7 +1,7 @@
 //! What the campaign report shows, computed once.
 
-use crate::campaign::database::{sources, AeroDatabase, FitSource, SourceKind};
 use crate::analysis::stability::result::StabilitySource;
+use crate::campaign::database::{sources, AeroDatabase, FitSource, SourceKind};
 use crate::campaign::run::{CampaignRun, GroupOrigin};
 use crate::physics::Coefficient;
 use crate::report::kit::format::format_number;

@@ -632,6 +632,10 @@ where
             )))?;
         }
     }
+    // Labels: the group name above the middle of its line, moved up past any label already placed
+    // (pixel boxes from the embedded font's advances), so neighbouring groups stay readable.
+    let mut placed: Vec<(i32, i32, i32, i32)> = vec![];
+    let label_h = (style::NOTE_PX * 1.25) as i32;
     for (g, pts) in groups.iter().zip(&stable) {
         for br in branches(pts) {
             let line: Vec<(f64, f64)> = br.iter().map(|p| (p.0, p.1)).collect();
@@ -649,15 +653,35 @@ where
             } else {
                 chart.draw_series(LineSeries::new(line.clone(), stroke(style::INK, 2)))?;
             }
-            if let Some(&(m, a)) = line.first() {
-                chart.draw_series(std::iter::once(Text::new(
-                    format!("limit cycle, {}", g.name),
-                    (m, a),
-                    font(style::NOTE_PX)
-                        .color(&style::INK)
-                        .pos(Pos::new(HPos::Left, VPos::Bottom)),
-                )))?;
+            let (m, a) = line[line.len() / 2];
+            let text = g.name.clone();
+            let w =
+                crate::report::kit::text::text_width(&text, style::NOTE_PX, false).ceil() as i32;
+            let (px, mut py) = chart.backend_coord(&(m, a));
+            let mut bx = (px - w / 2, py - label_h, px + w / 2, py);
+            while let Some(hit) = placed
+                .iter()
+                .find(|b| bx.0 < b.2 && b.0 < bx.2 && bx.1 < b.3 && b.1 < bx.3)
+            {
+                py = hit.1 - 1;
+                bx = (bx.0, py - label_h, bx.2, py);
             }
+            placed.push(bx);
+            // Back to data coordinates for the chart's text element.
+            let (x0, x1) = (chart.x_range().start, chart.x_range().end);
+            let (y0, y1) = (chart.y_range().start, chart.y_range().end);
+            let (p0, p1) = (
+                chart.backend_coord(&(x0, y0)),
+                chart.backend_coord(&(x1, y1)),
+            );
+            let y_data = y0 + (f64::from(py - p0.1) / f64::from(p1.1 - p0.1)) * (y1 - y0);
+            chart.draw_series(std::iter::once(Text::new(
+                text,
+                (m, y_data),
+                font(style::NOTE_PX)
+                    .color(&style::INK)
+                    .pos(Pos::new(HPos::Center, VPos::Bottom)),
+            )))?;
         }
     }
     for (i, s) in shots.iter().enumerate() {
