@@ -49,6 +49,10 @@ fn check(id: &str, cfg: &str) {
             let est = fit
                 .term(&key)
                 .unwrap_or_else(|| panic!("{key} not in the fit"));
+            if est.fixed {
+                println!("  {key:10} true {v:>10.4}  held at {:>10.4}", est.value);
+                continue;
+            }
             let s = est.sigma.expect("free term has a σ");
             let z = (est.value - v) / s;
             println!(
@@ -69,4 +73,9 @@ fn val_reference_fit_capsule() {
 #[test]
 fn val_reference_fit_finner() {
     check("REF-FIN-01", "ref-fin-01.fit.toml");
+}
+
+#[test]
+fn val_reference_fit_shell() {
+    check("REF-SHL-01", "ref-shl-01.fit.toml");
 }

@@ -88,16 +88,21 @@ pub fn free_states(shot: &Shot, config: &FitConfig) -> [bool; 12] {
     f
 }
 
-/// The linear terms a staged start fits first.
-fn is_stage1(k: &TermKey) -> bool {
+/// The linear terms a staged start fits first; a tricyclic (spinning) start adds the Magnus slope
+/// and the roll damping, which set the arms' damping rates and the roll advance.
+fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
     k.mach_power == 0
-        && matches!(
+        && (matches!(
             (k.coefficient, k.alpha_power),
             (Coefficient::CA, 0)
                 | (Coefficient::CN, 1)
                 | (Coefficient::Cm, 1)
                 | (Coefficient::Cmqs, 0)
-        )
+        ) || (gyroscopic
+            && matches!(
+                (k.coefficient, k.alpha_power),
+                (Coefficient::Cnp, 1) | (Coefficient::Clp, 0)
+            )))
 }
 
 fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
@@ -109,6 +114,8 @@ fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
         (Coefficient::CN, 1) => sp.cna,
         (Coefficient::Cm, 1) => sp.cma,
         (Coefficient::Cmqs, 0) => sp.cmqs0,
+        (Coefficient::Cnp, 1) => sp.cnpa,
+        (Coefficient::Clp, 0) => sp.clp.unwrap_or(0.0),
         _ => 0.0,
     }
 }
@@ -321,11 +328,16 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let mach_ref = config
         .mach_ref
         .unwrap_or_else(|| (mean_mach(shot, &ctx, &starts[0]) * 100.0).round() / 100.0);
-    let stage1_terms: Vec<TermKey> = free_terms.iter().copied().filter(is_stage1).collect();
+    let gyroscopic = starts[0].gyroscopic;
+    let stage1_terms: Vec<TermKey> = free_terms
+        .iter()
+        .copied()
+        .filter(|k| is_stage1(k, gyroscopic))
+        .collect();
     let later_terms: Vec<TermKey> = free_terms
         .iter()
         .copied()
-        .filter(|k| !is_stage1(k))
+        .filter(|k| !is_stage1(k, gyroscopic))
         .collect();
     let no_reject = vec![BTreeSet::new()];
 

@@ -17,6 +17,7 @@
 
 use super::config::FitConfig;
 use crate::input::{Channel, Shot};
+use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
 use crate::physics::frames::wrap_pi;
 use crate::physics::FlightContext;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
@@ -40,9 +41,23 @@ pub struct StartPoint {
     pub cma: f64,
     /// Pitch-damping sum estimate.
     pub cmqs0: f64,
+    /// Magnus-moment slope `C_npα` estimate (0 unless the start is gyroscopic).
+    pub cnpa: f64,
+    /// Roll-damping `C_lp` estimate from the measured spin decay (gyroscopic starts with roll
+    /// measured only).
+    pub clp: Option<f64>,
+    /// Whether the start is tricyclic (fast and slow arms split by the spin, see
+    /// [`GYROSCOPIC_PHASE_MIN_RAD`]) rather than the single-arm planar oscillation.
+    pub gyroscopic: bool,
     /// Residual of the epicyclic fit, rad² (sum of squares).
     pub epicyclic_ss: f64,
 }
+
+/// The start is tricyclic when the gyroscopic term advances the mean phase of the two arms by at
+/// least this much over the range, `|P|·L ≥ π/2` with `P = I_xx p/(I_yy V)` (per metre): below a
+/// quarter turn the spin-split arms cannot be told from a planar (single-arm) oscillation over
+/// the stations (the same resolution as the lowest frequency of the scan).
+pub const GYROSCOPIC_PHASE_MIN_RAD: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Why no start could be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -268,7 +283,9 @@ pub fn start_points(
         0.1
     };
 
-    // Angles relative to the velocity, in distance.
+    // Angles relative to the velocity, in distance, as `ξ_b = −conj(ξ)` = (−(ψ − χ)) + i(θ − γ),
+    // the cross-flow angle of linear theory whose arms turn with the spin (see
+    // `physics::linear_theory`).
     let mut s = vec![];
     let mut xi = vec![];
     for o in obs {
@@ -280,7 +297,7 @@ pub fn start_points(
         let gamma = (-vz).atan2((vx * vx + vy * vy).sqrt());
         let chi = vy.atan2(vx);
         s.push(polyval(&px, t) - px[0]);
-        xi.push(C64::new(wrap_pi(ps - chi), wrap_pi(th - gamma)));
+        xi.push(C64::new(-wrap_pi(ps - chi), wrap_pi(th - gamma)));
     }
     let gamma0 = (-v0[2]).atan2((v0[0] * v0[0] + v0[1] * v0[1]).sqrt());
     let chi0 = v0[1].atan2(v0[0]);
@@ -316,63 +333,80 @@ pub fn start_points(
         .iter()
         .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - t0, v)))
         .collect();
-    // Roll: measured → linear fit of the unwrapped angle; else the configured or zero value.
-    let (roll0, roll_rate) = if roll_meas.len() >= 2 {
-        let mut unwrapped = vec![roll_meas[0].1];
-        for w in roll_meas.windows(2) {
-            let last = *unwrapped.last().unwrap_or(&0.0);
-            unwrapped.push(last + wrap_pi(w[1].1 - w[0].1));
-        }
-        let tt: Vec<f64> = roll_meas.iter().map(|r| r.0).collect();
-        match polyfit(&tt, &unwrapped, 1) {
-            Some(c) => (wrap_pi(c[0]), c[1]),
-            None => (roll_meas[0].1, 0.0),
-        }
-    } else {
-        (
+    let p_hint = config.initial.get("p_rad_s").copied();
+    // Roll: measured → unwrapped with the expected advance between stations; else the configured
+    // or zero value.
+    let roll_fit = unwrap_roll(&roll_meas, p_hint);
+    let (roll0, roll_rate) = match &roll_fit {
+        Some(r) => (wrap_pi(r.roll0_rad), r.rate_rad_s),
+        None => (
             config
                 .initial
                 .get("roll_deg")
                 .map(|v| v.to_radians())
                 .unwrap_or(0.0),
-            config.initial.get("p_rad_s").copied().unwrap_or(0.0),
-        )
+            p_hint.unwrap_or(0.0),
+        ),
     };
     // Gyroscopic splitting of the modes per metre, P = I_xx p/(I_yy V) (Murphy 1963, ch. 4).
-    let p_gyro = ixx * roll_rate / (iyy * speed0);
+    let mut p_gyro = ixx * roll_rate / (iyy * speed0);
     let free_p = roll_meas.len() < 2 && config.settings.fit_roll;
+    let gyroscopic = p_gyro.abs() * length >= GYROSCOPIC_PHASE_MIN_RAD;
+    // A spinner's measured roll decays visibly: take the angle and rate at the first station
+    // from the quadratic (the line gives the mean rate over the flight).
+    let (roll0, roll_rate, roll_accel) = match roll_fit.as_ref().and_then(|r| r.quadratic) {
+        Some(q) if gyroscopic => {
+            p_gyro = ixx * q[1] / (iyy * speed0);
+            (wrap_pi(q[0]), q[1], q[2])
+        }
+        _ => (roll0, roll_rate, 0.0),
+    };
     let mut scan = Vec::with_capacity(n_w);
     for i in 0..n_w {
         let w = w_min + i as f64 * (w_max - w_min) / (n_w - 1) as f64;
-        let mut best = (f64::INFINITY, 0.0);
+        let mut best = (f64::INFINITY, 0.0, 0.0);
         for &l in &lambdas {
-            let m = modes(&[l, l, w, p_gyro]);
-            if let Some((_, ss)) = epicyclic_linear(&s, &xi, m[0], m[1], m[2], m[3]) {
-                if ss < best.0 {
-                    best = (ss, l);
+            // Tricyclic: the fast and slow arms damp at their own rates (Magnus moment).
+            let l2s: &[f64] = if gyroscopic { &lambdas } else { &[l] };
+            for &l2 in l2s {
+                let m = modes(&[l, l2, w, p_gyro]);
+                if let Some((_, ss)) = epicyclic_linear(&s, &xi, m[0], m[1], m[2], m[3]) {
+                    if ss < best.0 {
+                        best = (ss, l, l2);
+                    }
                 }
             }
         }
-        scan.push((w, best.1, best.0));
+        scan.push((w, best.1, best.2, best.0));
     }
     // Local minima of the scan, best first, at least a grid resolution apart.
-    let mut minima: Vec<(f64, f64, f64)> = (0..scan.len())
+    let mut minima: Vec<(f64, f64, f64, f64)> = (0..scan.len())
         .filter(|&i| {
-            let c = scan[i].2;
-            (i == 0 || scan[i - 1].2 >= c)
-                && (i + 1 == scan.len() || scan[i + 1].2 >= c)
+            let c = scan[i].3;
+            (i == 0 || scan[i - 1].3 >= c)
+                && (i + 1 == scan.len() || scan[i + 1].3 >= c)
                 && c.is_finite()
         })
         .map(|i| scan[i])
         .collect();
-    minima.sort_by(|a, b| a.2.total_cmp(&b.2));
+    minima.sort_by(|a, b| a.3.total_cmp(&b.3));
     let n_cand = config.settings.start_candidates.max(1);
+    let flight = LinearFlight {
+        density_kg_m3: rho,
+        area_m2: s_ref,
+        diameter_m: d_ref,
+        mass_kg: m,
+        ixx_kg_m2: ixx,
+        iyy_kg_m2: iyy,
+        speed_m_s: speed0,
+        spin_rad_s: roll_rate,
+    };
     let mut out = Vec::new();
-    for &(w, l, _) in minima.iter() {
+    for &(w, l, l2, _) in minima.iter() {
         if out.len() >= n_cand {
             break;
         }
-        let th = refine_modes(&s, &xi, [l, l, w, p_gyro], free_p);
+        let th = refine_modes(&s, &xi, [l, l2, w, p_gyro], free_p);
         let Some((k, ss)) = epicyclic_linear(&s, &xi, th[0], th[1], th[2], th[3]) else {
             continue;
         };
@@ -389,8 +423,9 @@ pub fn start_points(
         }
         let e1 = C64::new(th[0], th[1]);
         let e2 = C64::new(th[2], th[3]);
-        let xi0 = k[0] + k[1] + k[2];
-        let dxi0 = k[0] * e1 + k[1] * e2;
+        // Back from ξ_b to the nose-vs-velocity angle ξ = −conj(ξ_b).
+        let xi0 = -(k[0] + k[1] + k[2]).conj();
+        let dxi0 = -(k[0] * e1 + k[1] * e2).conj();
         let (alpha0, b0) = (xi0.im, xi0.re);
         let pitch0 = alpha0 + gamma0;
         let yaw0 = b0 + chi0;
@@ -398,20 +433,69 @@ pub fn start_points(
         let psi_dot = dxi0.re * speed0 + chi_dot;
         let (sph, cph) = roll0.sin_cos();
         // Roll measured: p from the Euler-rate relation; else p is the held (or configured) spin.
-        let p_body = if roll_meas.len() >= 2 {
+        let p_body = if roll_fit.is_some() {
             roll_rate - psi_dot * pitch0.sin()
         } else {
             roll_rate
         };
         let q_body = theta_dot * cph + psi_dot * pitch0.cos() * sph;
         let r_body = -theta_dot * sph + psi_dot * pitch0.cos() * cph;
-        let cma = 2.0 * iyy * th[1] * th[3] / (rho * s_ref * d_ref);
-        let cna = 0.0;
-        let cmqs0 = 4.0 * iyy / (rho * s_ref * d_ref * d_ref)
-            * (rho * s_ref / (2.0 * m) * (cna - 2.0 * ca0) + th[0] + th[2]);
         let wavelength_m = 2.0 * std::f64::consts::PI / w_eff.max(1e-12);
+        let (cma, cna, cmqs0, cnpa, label) = if gyroscopic {
+            // Tricyclic: fast arm = the larger turning rate; C_Nα from the swerve of the CG
+            // driven by the fitted angular motion, then McCoy's inverse relations.
+            let (fast, slow) = {
+                let a = Arm {
+                    frequency_rad_m: th[1],
+                    damping_per_m: th[0],
+                };
+                let b = Arm {
+                    frequency_rad_m: th[3],
+                    damping_per_m: th[2],
+                };
+                if a.frequency_rad_m >= b.frequency_rad_m {
+                    (a, b)
+                } else {
+                    (b, a)
+                }
+            };
+            let lift = swerve_lift(obs, t0, &px, &k, e1, e2);
+            let cna = lift
+                .map(|a| 2.0 * m * a / (rho * s_ref) + ca0)
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .unwrap_or(0.0);
+            let (cma, cmqs, cnpa) = coefficients_from_arms(fast, slow, cna, ca0, &flight);
+            let sg = p_gyro * p_gyro / (4.0 * fast.frequency_rad_m * slow.frequency_rad_m);
+            let label = format!(
+                "tricyclic: fast arm {:.2} m, slow arm {:.2} m (S_g {:.2})",
+                2.0 * std::f64::consts::PI / fast.frequency_rad_m.abs().max(1e-12),
+                2.0 * std::f64::consts::PI / slow.frequency_rad_m.abs().max(1e-12),
+                sg
+            );
+            (cma, cna, cmqs, cnpa, label)
+        } else {
+            let cma = 2.0 * iyy * th[1] * th[3] / (rho * s_ref * d_ref);
+            let cna = 0.0;
+            let cmqs0 = 4.0 * iyy / (rho * s_ref * d_ref * d_ref)
+                * (rho * s_ref / (2.0 * m) * (cna - 2.0 * ca0) + th[0] + th[2]);
+            (
+                cma,
+                cna,
+                cmqs0,
+                0.0,
+                format!("pitch wavelength {wavelength_m:.2} m"),
+            )
+        };
+        let clp = if gyroscopic && roll_accel != 0.0 && roll_rate.abs() > 0.0 {
+            // ṗ = ρVSD² C_lp p/(4 I_xx) (conventions.md §3 with p̂ = pD/2V).
+            let v = 4.0 * ixx * roll_accel / (rho * speed0 * s_ref * d_ref * d_ref * roll_rate);
+            v.is_finite().then_some(v.min(0.0))
+        } else {
+            None
+        };
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
         out.push(StartPoint {
-            label: format!("pitch wavelength {wavelength_m:.2} m"),
+            label,
             wavelength_m,
             state: [
                 px[0],
@@ -428,15 +512,18 @@ pub fn start_points(
                 r_body,
             ],
             ca0,
-            cna,
-            cma: if cma.is_finite() { cma } else { 0.0 },
-            cmqs0: if cmqs0.is_finite() { cmqs0 } else { 0.0 },
+            cna: finite(cna),
+            cma: finite(cma),
+            cmqs0: finite(cmqs0),
+            cnpa: finite(cnpa),
+            clp,
+            gyroscopic,
             epicyclic_ss: ss,
         });
     }
     if out.is_empty() {
         // No oscillation could be fitted: start from the trajectory alone at zero incidence.
-        let b0 = xi.first().copied().unwrap_or_default();
+        let b0 = xi.first().map(|x| -x.conj()).unwrap_or_default();
         out.push(StartPoint {
             label: "no oscillation fitted; angles from the first station".into(),
             wavelength_m: f64::INFINITY,
@@ -447,10 +534,10 @@ pub fn start_points(
                 v0[0],
                 v0[1],
                 v0[2],
-                0.0,
+                roll0,
                 b0.im + gamma0,
                 b0.re + chi0,
-                0.0,
+                roll_rate,
                 0.0,
                 0.0,
             ],
@@ -458,8 +545,135 @@ pub fn start_points(
             cna: 0.0,
             cma: 0.0,
             cmqs0: 0.0,
+            cnpa: 0.0,
+            clp: None,
+            gyroscopic,
             epicyclic_ss: f64::INFINITY,
         });
     }
     Ok(out)
+}
+
+/// Lift parameter `a = ρS(C_Nα − C_A)/(2m)` (1/m) from the swerve: in distance, the lateral and
+/// vertical positions obey `W'' = a·ξ + gravity/drag terms` with `W = Y − iZ` and `ξ` the
+/// nose-vs-velocity angle (McCoy 1999, ch. 10, the swerve of the CG, eqs. 10.60ff.). With the
+/// fitted modal model `ξ = −conj(Σ K_j e^{z_j s} + K₃)`, `W = c₀ + c₁s + c₂s² + a·F(s)` where
+/// `F = −conj(Σ K_j (e^{z_j s} − 1 − z_j s)/z_j²)` (the trim and gravity parts go into `c₂`);
+/// the seven real unknowns are solved by linear least squares.
+fn swerve_lift(
+    obs: &[crate::input::Observation],
+    t0: f64,
+    px: &[f64],
+    k: &[C64; 3],
+    e1: C64,
+    e2: C64,
+) -> Option<f64> {
+    let x0 = px[0];
+    let mut rows = vec![];
+    for o in obs {
+        let (Some(x), Some(y), Some(z)) = (o.get(Channel::X), o.get(Channel::Y), o.get(Channel::Z))
+        else {
+            continue;
+        };
+        let _ = o.t_s - t0;
+        let s = x - x0;
+        let f = |kk: C64, e: C64| {
+            if e.norm() < 1e-9 {
+                kk * s * s * 0.5
+            } else {
+                kk * ((e * s).exp() - 1.0 - e * s) / (e * e)
+            }
+        };
+        let fs = -(f(k[0], e1) + f(k[1], e2)).conj();
+        rows.push((s, y, -z, fs));
+    }
+    if rows.len() < 6 {
+        return None;
+    }
+    let n = rows.len();
+    let mut a = DMatrix::zeros(2 * n, 7);
+    let mut b = DVector::zeros(2 * n);
+    for (i, &(s, y, mz, fs)) in rows.iter().enumerate() {
+        a[(2 * i, 0)] = 1.0;
+        a[(2 * i, 2)] = s;
+        a[(2 * i, 4)] = s * s;
+        a[(2 * i, 6)] = fs.re;
+        b[2 * i] = y;
+        a[(2 * i + 1, 1)] = 1.0;
+        a[(2 * i + 1, 3)] = s;
+        a[(2 * i + 1, 5)] = s * s;
+        a[(2 * i + 1, 6)] = fs.im;
+        b[2 * i + 1] = mz;
+    }
+    let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
+    x[6].is_finite().then_some(x[6])
+}
+
+/// Roll angle, rate and acceleration from the measured roll (see [`unwrap_roll`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollFit {
+    /// Roll angle at the first station, rad (not wrapped).
+    pub roll0_rad: f64,
+    /// Roll rate at the first station, rad/s.
+    pub rate_rad_s: f64,
+    /// The quadratic fit `[φ₀ rad, p₀ rad/s, ṗ rad/s²]` (spin decay), with six or more stations.
+    pub quadratic: Option<[f64; 3]>,
+}
+
+/// Stations used for the local roll rate that predicts the advance to the next station.
+const ROLL_RATE_WINDOW: usize = 6;
+
+/// Unwrap measured roll angles `(t − t₀, φ)` (rad, each in (−π, π]) with fast spin: the advance to
+/// the next station is predicted from the current spin estimate (the local slope of the last
+/// [`ROLL_RATE_WINDOW`] unwrapped stations, or `p_hint`, e.g. the configured `p_rad_s`, or the
+/// closest pair's wrapped difference before that), and the measurement is placed at the turn
+/// nearest the prediction, so many turns between stations are normal. Then `φ(t)` is fitted by a
+/// line, and by a quadratic (spin decay) with six or more stations. `None` with fewer than two.
+pub fn unwrap_roll(meas: &[(f64, f64)], p_hint: Option<f64>) -> Option<RollFit> {
+    if meas.len() < 2 {
+        return None;
+    }
+    let mut rate = match p_hint {
+        Some(p) if p.is_finite() => p,
+        _ => {
+            // The closest pair, assumed less than half a turn apart.
+            let mut best = (f64::INFINITY, 0.0);
+            for w in meas.windows(2) {
+                let dt = w[1].0 - w[0].0;
+                if dt > 0.0 && dt < best.0 {
+                    best = (dt, wrap_pi(w[1].1 - w[0].1) / dt);
+                }
+            }
+            if best.0.is_finite() {
+                best.1
+            } else {
+                0.0
+            }
+        }
+    };
+    let mut un = vec![meas[0].1];
+    for i in 1..meas.len() {
+        let dt = meas[i].0 - meas[i - 1].0;
+        let pred = un[i - 1] + rate * dt;
+        un.push(pred + wrap_pi(meas[i].1 - pred));
+        let lo = (i + 1).saturating_sub(ROLL_RATE_WINDOW);
+        let tt: Vec<f64> = meas[lo..=i].iter().map(|r| r.0).collect();
+        if let Some(c) = polyfit(&tt, &un[lo..=i], 1) {
+            if c[1].is_finite() {
+                rate = c[1];
+            }
+        }
+    }
+    let tt: Vec<f64> = meas.iter().map(|r| r.0).collect();
+    let lin = polyfit(&tt, &un, 1)?;
+    let quad = if meas.len() >= 6 {
+        polyfit(&tt, &un, 2)
+    } else {
+        None
+    };
+    Some(RollFit {
+        roll0_rad: lin[0],
+        rate_rad_s: lin[1],
+        quadratic: quad.map(|c| [c[0], c[1], 2.0 * c[2]]),
+    })
 }

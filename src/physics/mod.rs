@@ -5,6 +5,7 @@ pub mod atmosphere;
 pub mod body;
 pub mod eom;
 pub mod frames;
+pub mod linear_theory;
 pub mod scalar;
 
 pub use aero::{AeroModel, Coefficient, Term};
