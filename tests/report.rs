@@ -246,6 +246,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
         atmosphere: shot.atmosphere,
         gravity_m_s2: shot.facility.gravity_m_s2,
         elapsed_s: 0.0,
+        stability: None,
     }
 }
 

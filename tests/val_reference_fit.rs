@@ -12,6 +12,7 @@ const Z_MAX: f64 = 3.0;
 #[derive(Deserialize)]
 struct Case {
     aero: BTreeMap<String, Vec<[f64; 3]>>,
+    mach_ref: f64,
 }
 #[derive(Deserialize)]
 struct Truth {
@@ -22,7 +23,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn check(id: &str, cfg: &str) {
+fn check(id: &str, cfg: &str) -> rangefit::fit::FitResult {
     let shot = load_shot(&root().join(format!("tests/data/reference/{id}.toml"))).unwrap();
     let config = FitConfig::load(&root().join(format!("tests/data/{cfg}"))).unwrap();
     let fit = fit_shot(&shot, &config).unwrap();
@@ -63,6 +64,64 @@ fn check(id: &str, cfg: &str) {
         }
     }
     assert!(worst < Z_MAX, "{id}: worst |z| = {worst:.2}");
+    if let Some(st) = &fit.stability {
+        print!("{}", {
+            let mut s = String::new();
+            rangefit::fit::summary::stability_text(&mut s, st);
+            s
+        });
+    }
+    fit
+}
+
+/// `S_g` of the fit against the value of the truth coefficients at the fit's mean Mach, speed and
+/// spin (the same linear-theory formula, `physics::linear_theory`).
+fn check_sg(id: &str, fit: &rangefit::fit::FitResult) {
+    use rangefit::physics::linear_theory::{mccoy_terms, modes, LinearCoefficients, LinearFlight};
+    let truth: Truth = serde_json::from_str(
+        &std::fs::read_to_string(root().join(format!("tests/data/reference/{id}.truth.json")))
+            .unwrap(),
+    )
+    .unwrap();
+    let st = fit.stability.as_ref().expect("stability block");
+    assert!(st.spinning, "{id} is a spinner");
+    let sg = st.gyroscopic_sg.expect("S_g");
+    let sigma = sg.sigma.expect("σ of S_g");
+    let slope = |c: &str, a: f64| -> f64 {
+        truth.case.aero.get(c).map_or(0.0, |ts| {
+            ts.iter()
+                .filter(|t| t[1] == a)
+                .map(|t| t[0] * (st.mach - truth.case.mach_ref).powi(t[2] as i32))
+                .sum()
+        })
+    };
+    let ctx = fit.flight_context();
+    let t = mccoy_terms(
+        &LinearCoefficients {
+            ca: slope("CA", 0.0),
+            cna: slope("CN", 1.0),
+            cma: slope("Cm", 1.0),
+            cmqs: slope("Cmqs", 0.0),
+            cnpa: slope("Cnp", 1.0),
+        },
+        &LinearFlight {
+            density_kg_m3: ctx.density_kg_m3,
+            area_m2: ctx.area_m2,
+            diameter_m: ctx.diameter_m,
+            mass_kg: ctx.mass_kg,
+            ixx_kg_m2: ctx.inertia[0][0],
+            iyy_kg_m2: ctx.inertia[1][1],
+            speed_m_s: st.speed_m_s,
+            spin_rad_s: st.spin_rad_s,
+        },
+    );
+    let sg_true = modes(&t).gyroscopic_sg;
+    let z = (sg.value - sg_true) / sigma;
+    println!(
+        "{id}: S_g fit {:.4} ± {sigma:.4}, from truth {sg_true:.4}, z = {z:+.2}",
+        sg.value
+    );
+    assert!(z.abs() < Z_MAX, "{id}: S_g z = {z:.2}");
 }
 
 #[test]
@@ -77,5 +136,6 @@ fn val_reference_fit_finner() {
 
 #[test]
 fn val_reference_fit_shell() {
-    check("REF-SHL-01", "ref-shl-01.fit.toml");
+    let fit = check("REF-SHL-01", "ref-shl-01.fit.toml");
+    check_sg("REF-SHL-01", &fit);
 }

@@ -576,6 +576,7 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         atmosphere: shot.atmosphere,
         gravity_m_s2: shot.facility.gravity_m_s2,
         elapsed_s: 0.0,
+        stability: None,
     }
 }
 
@@ -778,6 +779,7 @@ pub(crate) fn assemble(
     // Residuals per station and ranges.
     let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
     fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
+    r.stability = super::stability::stability_block(problem, p, &cov, block, &r);
     r.status = match run.outcome {
         LmOutcome::Converged if cov.singular => FitStatus::Singular,
         LmOutcome::Converged => FitStatus::Converged,

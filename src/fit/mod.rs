@@ -6,6 +6,7 @@ pub mod multi;
 pub mod problem;
 pub mod result;
 pub mod solver;
+pub mod stability;
 pub mod start;
 pub mod summary;
 pub mod uncertainty;

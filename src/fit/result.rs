@@ -198,6 +198,69 @@ pub struct IterationRecord {
     pub lambda: f64,
 }
 
+/// A derived quantity with its delta-method 1-σ (from the scaled covariance).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ValueSigma {
+    /// Value.
+    pub value: f64,
+    /// 1-σ; `None` when the covariance does not cover the terms it depends on.
+    pub sigma: Option<f64>,
+}
+
+/// Linear-theory stability of the fitted shot at its mean Mach number (McCoy, *Modern Exterior
+/// Ballistics*, ch. 10; formulas in `physics::linear_theory`). Frequencies and dampings are those
+/// of the cross-flow angle `ξ_b` (McCoy's sign: both arms turn with the spin). For a non-spinning
+/// body only the planar fields are set.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stability {
+    /// Mean Mach number over the stations (the condition of every value below).
+    pub mach: f64,
+    /// Mean speed, m/s.
+    pub speed_m_s: f64,
+    /// Mean spin rate, rad/s.
+    pub spin_rad_s: f64,
+    /// Whether the spin splits the arms (tricyclic motion; see `fit::start::GYROSCOPIC_PHASE_MIN_RAD`).
+    pub spinning: bool,
+    /// Gyroscopic stability factor `S_g = P²/(4M)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyroscopic_sg: Option<ValueSigma>,
+    /// Dynamic stability factor `S_d = 2T/H`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamic_sd: Option<ValueSigma>,
+    /// Fast (nutation) arm turning rate, rad/m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fast_frequency_rad_m: Option<ValueSigma>,
+    /// Slow (precession) arm turning rate, rad/m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_frequency_rad_m: Option<ValueSigma>,
+    /// Fast arm damping exponent, 1/m (< 0 damped).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fast_damping_per_m: Option<ValueSigma>,
+    /// Slow arm damping exponent, 1/m (< 0 damped).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_damping_per_m: Option<ValueSigma>,
+    /// Fast arm damping exponent per calibre of travel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fast_damping_per_calibre: Option<ValueSigma>,
+    /// Slow arm damping exponent per calibre of travel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_damping_per_calibre: Option<ValueSigma>,
+    /// Whether `1/S_g < S_d(2 − S_d)` holds at the estimates (spinning bodies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition_met: Option<bool>,
+    /// Planar pitch-oscillation damping exponent `−H/2`, 1/m (non-spinning bodies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar_damping_per_m: Option<ValueSigma>,
+    /// Planar damping exponent per calibre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar_damping_per_calibre: Option<ValueSigma>,
+    /// Planar pitch frequency `√(−M)`, rad/m (statically stable non-spinning bodies).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planar_frequency_rad_m: Option<ValueSigma>,
+    /// The block in words.
+    pub message: String,
+}
+
 /// The result of fitting one shot (or a group of shots, see `fit::multi`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitResult {
@@ -259,6 +322,9 @@ pub struct FitResult {
     pub gravity_m_s2: f64,
     /// Wall time of the fit, s.
     pub elapsed_s: f64,
+    /// Linear-theory stability at the mean Mach number (absent in files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stability: Option<Stability>,
 }
 
 impl FitResult {

@@ -1,6 +1,6 @@
 //! Text summaries and the per-station residual table of a fit.
 
-use super::result::FitResult;
+use super::result::{FitResult, Stability, ValueSigma};
 use crate::input::Channel;
 use std::fmt::Write;
 
@@ -104,6 +104,9 @@ pub fn summary_text(f: &FitResult) -> String {
         opt(r.yaw_deg, 4),
         opt(r.roll_deg, 4)
     );
+    if let Some(st) = &f.stability {
+        stability_text(&mut s, st);
+    }
     if !f.flags.is_empty() {
         let _ = writeln!(s, "  flags:");
         for fl in &f.flags {
@@ -111,6 +114,61 @@ pub fn summary_text(f: &FitResult) -> String {
         }
     }
     s
+}
+
+fn vs(v: &Option<ValueSigma>) -> String {
+    match v {
+        Some(ValueSigma {
+            value,
+            sigma: Some(sg),
+        }) => format!("{} ± {}", fmt_sig(*value), fmt_sig(*sg)),
+        Some(ValueSigma { value, sigma: None }) => fmt_sig(*value),
+        None => "—".into(),
+    }
+}
+
+/// The stability block (linear theory at the mean Mach number) as text lines.
+pub fn stability_text(s: &mut String, st: &Stability) {
+    let _ = writeln!(
+        s,
+        "\n  stability (linear theory) at Mach {:.3}, V = {:.1} m/s, p = {:.1} rad/s: {}",
+        st.mach, st.speed_m_s, st.spin_rad_s, st.message
+    );
+    if st.spinning {
+        let _ = writeln!(
+            s,
+            "  S_g {}   S_d {}   condition 1/S_g < S_d(2 − S_d): {}",
+            vs(&st.gyroscopic_sg),
+            vs(&st.dynamic_sd),
+            match st.condition_met {
+                Some(true) => "met",
+                Some(false) => "NOT met",
+                None => "—",
+            }
+        );
+        let _ = writeln!(
+            s,
+            "  fast arm: {} rad/m, damping {} /m ({} /calibre)",
+            vs(&st.fast_frequency_rad_m),
+            vs(&st.fast_damping_per_m),
+            vs(&st.fast_damping_per_calibre)
+        );
+        let _ = writeln!(
+            s,
+            "  slow arm: {} rad/m, damping {} /m ({} /calibre)",
+            vs(&st.slow_frequency_rad_m),
+            vs(&st.slow_damping_per_m),
+            vs(&st.slow_damping_per_calibre)
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "  planar: frequency {} rad/m, damping {} /m ({} /calibre)",
+            vs(&st.planar_frequency_rad_m),
+            vs(&st.planar_damping_per_m),
+            vs(&st.planar_damping_per_calibre)
+        );
+    }
 }
 
 /// The per-station residual table as CSV (residuals in mm and deg, normalised by σ).
