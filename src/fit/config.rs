@@ -79,6 +79,9 @@ pub struct FitSettings {
     /// Convergence: stop when an accepted step lowers χ² by less than this. Default 1e-6
     /// (a millionth of the Δχ² = 1 that separates 1σ).
     pub chi2_tolerance: f64,
+    /// Wall-clock budget of one shot's fit (all stages), s: the solver stops with status
+    /// `time_limit` when it runs out. Default 10 (a typical shot takes 0.1–1.5 s).
+    pub time_limit_s: f64,
 }
 
 impl Default for FitSettings {
@@ -94,6 +97,7 @@ impl Default for FitSettings {
             fit_roll: false,
             correlation_threshold: 0.98,
             chi2_tolerance: 1e-6,
+            time_limit_s: 10.0,
         }
     }
 }
@@ -130,6 +134,12 @@ impl FitSettings {
             return Err(format!(
                 "settings.correlation_threshold: must be in (0, 1), found {}",
                 self.correlation_threshold
+            ));
+        }
+        if !pos(self.time_limit_s) {
+            return Err(format!(
+                "settings.time_limit_s: must be > 0, found {}",
+                self.time_limit_s
             ));
         }
         if !pos(self.chi2_tolerance) {

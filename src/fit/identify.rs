@@ -3,7 +3,7 @@
 use super::config::{FitConfig, TermKey, STATE_NAMES};
 use super::problem::{outputs, Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
-use super::solver::{solve, solve_relative, LmOutcome, LmRun};
+use super::solver::{solve_until, LmOutcome, LmRun, NO_PROGRESS_ITERATIONS};
 use super::start::{start_points, StartError, StartPoint};
 use super::uncertainty::{covariance, t_quantile_975, Covariance};
 use crate::input::{Channel, Shot};
@@ -289,6 +289,7 @@ fn mean_mach(shot: &Shot, ctx: &FlightContext, sp: &StartPoint) -> f64 {
 /// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
 pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
     let t_start = Instant::now();
+    let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
     let shot_name = shot.path.display().to_string();
     let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
     let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
@@ -395,12 +396,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 lin: None,
             }
         } else {
-            solve_relative(
+            solve_until(
                 &lay.problem,
                 lay.p0.clone(),
                 config.settings.stage1_iterations,
                 config.settings.chi2_tolerance,
                 STAGE1_RELATIVE_TOLERANCE,
+                deadline,
             )
         };
         iterations += run.iterations;
@@ -442,12 +444,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     };
 
     // The winner continues its staged fit to convergence before the nonlinear terms are freed.
-    let run1 = solve_relative(
+    let run1 = solve_until(
         &prob1,
         p1,
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
         STAGE1_RELATIVE_TOLERANCE,
+        deadline,
     );
     iterations += run1.iterations;
     let off1 = history.len();
@@ -473,11 +476,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         &[state1],
         &rejected,
     );
-    let mut run = solve(
+    let mut run = solve_until(
         &lay.problem,
         lay.p0.clone(),
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
+        0.0,
+        deadline,
     );
     iterations += run.iterations;
     let offset = history.len();
@@ -517,11 +522,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 &[st],
                 &rejected,
             );
-            run = solve(
+            run = solve_until(
                 &lay.problem,
                 lay.p0.clone(),
                 config.settings.max_iterations,
                 config.settings.chi2_tolerance,
+                0.0,
+                deadline,
             );
             iterations += run.iterations;
         }
@@ -786,6 +793,8 @@ pub(crate) fn assemble(
         LmOutcome::MaxIterations => FitStatus::MaxIterations,
         LmOutcome::Stalled => FitStatus::Stalled,
         LmOutcome::SimulationFailed => FitStatus::SimulationFailed,
+        LmOutcome::NoProgress => FitStatus::NoProgress,
+        LmOutcome::TimeLimit => FitStatus::TimeLimit,
     };
     r.message = match r.status {
         FitStatus::Converged => format!("converged in {iterations} iterations"),
@@ -793,8 +802,30 @@ pub(crate) fn assemble(
         FitStatus::MaxIterations => format!("stopped at the iteration limit ({}) before convergence", config.settings.max_iterations),
         FitStatus::Stalled => "stalled: no step lowers χ² further, but the convergence test was not met".into(),
         FitStatus::SimulationFailed => "the model could not be simulated".into(),
+        FitStatus::NoProgress => format!(
+            "stopped: χ² fell by less than {:.0e} relative over {NO_PROGRESS_ITERATIONS} iterations while χ²_ν = {:.2} (far above the noise): a wrong basin",
+            super::solver::NO_PROGRESS_RELATIVE,
+            r.reduced_chi2
+        ),
+        FitStatus::TimeLimit => format!(
+            "stopped at the time limit ({} s, settings.time_limit_s) before convergence",
+            config.settings.time_limit_s
+        ),
     };
     if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
+        // Say which start (and so which arm pair / frequency) the failed fit came from.
+        if let Some(c) = r.start.candidates.get(r.start.winner) {
+            r.message = format!(
+                "{}; from start candidate {} of {} ({}; χ² after the staged fit {})",
+                r.message,
+                r.start.winner + 1,
+                r.start.candidates.len(),
+                c.label,
+                c.chi2_stage1
+                    .map(|v| format!("{v:.1}"))
+                    .unwrap_or_else(|| "—".into())
+            );
+        }
         r.flags.push(Flag {
             kind: "not_converged".into(),
             message: r.message.clone(),

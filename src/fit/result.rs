@@ -17,6 +17,11 @@ pub enum FitStatus {
     Singular,
     /// The model could not be simulated at the start or during the fit.
     SimulationFailed,
+    /// Stopped early: χ² made no relative progress over several iterations while far above the
+    /// noise (a wrong basin, usually a wrong start).
+    NoProgress,
+    /// Stopped at the wall-clock budget (`settings.time_limit_s`).
+    TimeLimit,
 }
 
 impl FitStatus {

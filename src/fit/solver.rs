@@ -19,6 +19,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use nalgebra::DMatrix;
+use std::time::Instant;
 
 /// argmin iteration state of the LM solver.
 pub type LmState = IterState<Vec<f64>, (), (), (), (), f64>;
@@ -31,6 +32,17 @@ const LAMBDA_MAX: f64 = 1e16;
 /// parameter has no influence at the current point).
 const SCALE_FLOOR: f64 = 1e-14;
 
+/// Accepted iterations over which a fit must make relative χ² progress (see
+/// [`NO_PROGRESS_RELATIVE`]).
+pub const NO_PROGRESS_ITERATIONS: usize = 5;
+/// Relative χ² reduction over [`NO_PROGRESS_ITERATIONS`] below which a fit that is still far from
+/// describing the data (χ²_ν above [`HOPELESS_REDUCED_CHI2`]) is stopped: it crawls in a wrong
+/// basin (e.g. an aliased arm of the start) and would spend its whole iteration budget there.
+pub const NO_PROGRESS_RELATIVE: f64 = 1e-3;
+/// χ²_ν above which a crawling fit is hopeless: 3 is beyond 10σ of the χ²_ν sampling scatter
+/// (`√(2/ν)`) for ν ≥ 10, so a fit near its true minimum is never stopped by this test.
+pub const HOPELESS_REDUCED_CHI2: f64 = 3.0;
+
 /// How the LM run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LmOutcome {
@@ -42,6 +54,11 @@ pub enum LmOutcome {
     Stalled,
     /// The model failed at the starting point.
     SimulationFailed,
+    /// No relative χ² progress over [`NO_PROGRESS_ITERATIONS`] while χ²_ν stayed above
+    /// [`HOPELESS_REDUCED_CHI2`].
+    NoProgress,
+    /// The wall-clock budget (`settings.time_limit_s`) ran out.
+    TimeLimit,
 }
 
 /// The bounded LM solver (an argmin [`Solver`]).
@@ -61,6 +78,8 @@ pub struct BoundedLm {
     pub outcome: Option<LmOutcome>,
     /// Linearisation at the final point.
     pub final_lin: Option<Linearisation>,
+    /// Stop with [`LmOutcome::TimeLimit`] once this instant has passed.
+    pub deadline: Option<Instant>,
 }
 
 impl BoundedLm {
@@ -75,6 +94,7 @@ impl BoundedLm {
             history: vec![],
             outcome: None,
             final_lin: None,
+            deadline: None,
         }
     }
 }
@@ -234,6 +254,11 @@ impl Solver<FitProblem, LmState> for BoundedLm {
         let Some(lin) = self.lin.take() else {
             return Ok((state, None));
         };
+        if self.deadline.is_some_and(|d| Instant::now() > d) {
+            self.outcome = Some(LmOutcome::TimeLimit);
+            self.final_lin = Some(lin);
+            return Ok((state, None));
+        }
         let n = p.len();
         let chi2 = lin.chi2();
         let tol = self.chi2_tolerance.max(self.relative_tolerance * chi2);
@@ -282,6 +307,17 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                     && gauss_newton_prediction(fp, &p, &h, &g, &scale) < 10.0 * tol
                 {
                     self.outcome = Some(LmOutcome::Converged);
+                }
+                let dof = fp.n_residuals().saturating_sub(n).max(1) as f64;
+                let k = self.history.len();
+                if self.outcome.is_none()
+                    && k > NO_PROGRESS_ITERATIONS
+                    && new_chi2 / dof > HOPELESS_REDUCED_CHI2
+                {
+                    let old = self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2;
+                    if (old - new_chi2) < NO_PROGRESS_RELATIVE * old {
+                        self.outcome = Some(LmOutcome::NoProgress);
+                    }
                 }
                 match fp.linearise(&trial) {
                     Ok(l) => self.lin = Some(l),
@@ -355,8 +391,28 @@ pub fn solve_relative(
     chi2_tolerance: f64,
     relative_tolerance: f64,
 ) -> LmRun {
+    solve_until(
+        problem,
+        p0,
+        max_iterations,
+        chi2_tolerance,
+        relative_tolerance,
+        None,
+    )
+}
+
+/// [`solve_relative`] that also stops at a wall-clock `deadline` ([`LmOutcome::TimeLimit`]).
+pub fn solve_until(
+    problem: &FitProblem,
+    p0: Vec<f64>,
+    max_iterations: usize,
+    chi2_tolerance: f64,
+    relative_tolerance: f64,
+    deadline: Option<Instant>,
+) -> LmRun {
     let mut solver = BoundedLm::new(chi2_tolerance);
     solver.relative_tolerance = relative_tolerance;
+    solver.deadline = deadline;
     let res = Executor::new(problem.clone(), solver)
         .configure(|s| s.param(p0.clone()).max_iters(max_iterations as u64))
         .timer(false)

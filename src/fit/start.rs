@@ -336,7 +336,24 @@ pub fn start_points(
     let p_hint = config.initial.get("p_rad_s").copied();
     // Roll: measured → unwrapped with the expected advance between stations; else the configured
     // or zero value.
-    let roll_fit = unwrap_roll(&roll_meas, p_hint);
+    let roll_fit = if roll_meas.len() >= 2 && p_hint.is_none() {
+        choose_roll(&roll_meas, speed0, d_ref, ixx / iyy, &|p_gyro: f64| {
+            // Best epicyclic residual over the frequency grid with the arms split by p_gyro.
+            let mut best = f64::INFINITY;
+            for i in 0..n_w {
+                let w = w_min + i as f64 * (w_max - w_min) / (n_w - 1) as f64;
+                for &l in &lambdas {
+                    let m = modes(&[l, l, w, p_gyro]);
+                    if let Some((_, ss)) = epicyclic_linear(&s, &xi, m[0], m[1], m[2], m[3]) {
+                        best = best.min(ss);
+                    }
+                }
+            }
+            best
+        })
+    } else {
+        unwrap_roll(&roll_meas, p_hint)
+    };
     let (roll0, roll_rate) = match &roll_fit {
         Some(r) => (wrap_pi(r.roll0_rad), r.rate_rad_s),
         None => (
@@ -442,7 +459,7 @@ pub fn start_points(
         let r_body = -theta_dot * sph + psi_dot * pitch0.cos() * cph;
         let wavelength_m = 2.0 * std::f64::consts::PI / w_eff.max(1e-12);
         let (cma, cna, cmqs0, cnpa, label) = if gyroscopic {
-            // Tricyclic: fast arm = the larger turning rate; C_Nα from the swerve of the CG
+            // Tricyclic: fast arm = the larger |turning rate|; C_Nα from the swerve of the CG
             // driven by the fitted angular motion, then McCoy's inverse relations.
             let (fast, slow) = {
                 let a = Arm {
@@ -453,7 +470,7 @@ pub fn start_points(
                     frequency_rad_m: th[3],
                     damping_per_m: th[2],
                 };
-                if a.frequency_rad_m >= b.frequency_rad_m {
+                if a.frequency_rad_m.abs() >= b.frequency_rad_m.abs() {
                     (a, b)
                 } else {
                     (b, a)
@@ -607,6 +624,85 @@ fn swerve_lift(
     }
     let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
     x[6].is_finite().then_some(x[6])
+}
+
+/// Largest spin considered when the roll data alone must set it, as `pD/V` (spin-stabilised shells
+/// fly at 0.1–0.3; 0.5 leaves margin).
+pub const MAX_SPIN_RATIO: f64 = 0.5;
+/// Most spin candidates tried on each side of the closest pair's wrapped rate.
+const MAX_SPIN_ALIASES: i64 = 60;
+/// A spin candidate is kept when its roll residual is within this factor of the best one's (plus
+/// a floor of 0.01 rad per station, for noise-free data).
+const ROLL_SS_KEEP: f64 = 4.0;
+/// Another candidate replaces the closest pair's (wrapped) spin only if it describes the angular
+/// motion this much better (epicyclic residual ratio).
+const ALIAS_PREFERENCE: f64 = 0.5;
+
+/// Measured roll without a configured spin: the closest pair of stations gives the spin only
+/// modulo `2π/Δt`. Every alias `p_k = wrap(Δφ)/Δt + 2πk/Δt` with `|p_k| D/V ≤` [`MAX_SPIN_RATIO`]
+/// is unwrapped ([`unwrap_roll`]); those whose roll residual is within [`ROLL_SS_KEEP`] of the best
+/// are compared by how well the arms split by their gyroscopic term `P = (I_xx/I_yy) p/V` describe
+/// the pitch and yaw (`angle_ss(P)`), which separates aliases that uniform stations leave equal
+/// in roll.
+fn choose_roll(
+    meas: &[(f64, f64)],
+    speed_m_s: f64,
+    diameter_m: f64,
+    inertia_ratio: f64,
+    angle_ss: &dyn Fn(f64) -> f64,
+) -> Option<RollFit> {
+    let mut dt_min = (f64::INFINITY, 0.0);
+    for w in meas.windows(2) {
+        let dt = w[1].0 - w[0].0;
+        if dt > 0.0 && dt < dt_min.0 {
+            dt_min = (dt, wrap_pi(w[1].1 - w[0].1) / dt);
+        }
+    }
+    if !dt_min.0.is_finite() {
+        return unwrap_roll(meas, None);
+    }
+    let step = 2.0 * std::f64::consts::PI / dt_min.0;
+    let p_max = MAX_SPIN_RATIO * speed_m_s / diameter_m.max(1e-9);
+    let k_max = ((p_max / step).ceil() as i64).clamp(0, MAX_SPIN_ALIASES);
+    let roll_ss = |f: &RollFit| -> f64 {
+        let c = f
+            .quadratic
+            .map(|q| vec![q[0], q[1], 0.5 * q[2]])
+            .unwrap_or_else(|| vec![f.roll0_rad, f.rate_rad_s]);
+        // Residual of the fit to the unwrapped angles, wrapped (a wrong alias leaves jumps).
+        meas.iter()
+            .map(|&(t, v)| wrap_pi(v - polyval(&c, t)).powi(2))
+            .sum()
+    };
+    let mut cands = vec![];
+    for k in -k_max..=k_max {
+        let p = dt_min.1 + k as f64 * step;
+        if p.abs() > p_max && k != 0 {
+            continue;
+        }
+        if let Some(f) = unwrap_roll(meas, Some(p)) {
+            let ss = roll_ss(&f);
+            cands.push((k, f, ss));
+        }
+    }
+    let best_roll = cands.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+    let floor = meas.len() as f64 * 1e-4;
+    let kept: Vec<(i64, RollFit, f64)> = cands
+        .into_iter()
+        .filter(|c| c.2 <= ROLL_SS_KEEP * best_roll + floor)
+        .map(|(k, f, _)| {
+            let rate = f.quadratic.map(|q| q[1]).unwrap_or(f.rate_rad_s);
+            (k, f, angle_ss(inertia_ratio * rate / speed_m_s))
+        })
+        .collect();
+    let best = kept
+        .iter()
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .map(|c| (c.1, c.2))?;
+    match kept.iter().find(|c| c.0 == 0) {
+        Some(c0) if best.1 >= ALIAS_PREFERENCE * c0.2 => Some(c0.1),
+        _ => Some(best.0),
+    }
 }
 
 /// Roll angle, rate and acceleration from the measured roll (see [`unwrap_roll`]).

@@ -117,7 +117,7 @@ pub struct Modes {
 
 /// Modal frequencies and dampings (McCoy eqs. 10.29–10.30, 10.38–10.40), from the exact roots of
 /// the characteristic equation `z² + (H − iP)z − (M + iPT) = 0`, `z = λ + iφ'`. The roots are
-/// ordered fast (larger φ') first. For a gyroscopically unstable body (`P² < 4M`) the two roots
+/// ordered fast (larger |φ'|) first. For a gyroscopically unstable body (`P² < 4M`) the two roots
 /// share a frequency and one arm grows.
 pub fn modes(t: &McCoyTerms) -> Modes {
     use nalgebra::Complex;
@@ -126,7 +126,11 @@ pub fn modes(t: &McCoyTerms) -> Modes {
     let disc = (b * b - 4.0 * c).sqrt();
     let z1 = 0.5 * (-b + disc);
     let z2 = 0.5 * (-b - disc);
-    let (f, s) = if z1.im >= z2.im { (z1, z2) } else { (z2, z1) };
+    let (f, s) = if z1.im.abs() >= z2.im.abs() {
+        (z1, z2)
+    } else {
+        (z2, z1)
+    };
     let gyroscopic_sg = t.p_per_m * t.p_per_m / (4.0 * t.m_per_m2);
     Modes {
         fast: Arm {

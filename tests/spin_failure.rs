@@ -1,0 +1,62 @@
+//! Sensible failure: a spinner fitted with a wrong, held spin cannot describe its data; the fit
+//! must stop early with a status that says why and name the start it came from.
+
+use rangefit::fit::config::FitConfigFile;
+use rangefit::fit::{fit_shot, FitConfig, FitStatus};
+use rangefit::input::load_shot;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Iterations a hopeless fit may use in all (stage-1 candidates, continuation, final stage):
+/// well below the default budget (8 per candidate + 2 × 100), so the stop is the no-progress test.
+const EARLY_STOP_ITERATIONS: usize = 80;
+
+#[test]
+fn wrong_spin_stops_early_and_names_the_start() {
+    let shot = load_shot(&root().join("tests/data/reference/REF-SHL-01.toml")).unwrap();
+    // The spin held at the truth's magnitude but the wrong sense: the arms turn the wrong way and
+    // the model cannot follow the measured motion.
+    let text = r#"
+mach_ref = 2.45
+[terms]
+CA = ["a0", "a2"]
+CN = ["a1"]
+Cm = ["a1"]
+Cmqs = ["a0"]
+Cnp = ["a1"]
+[fixed]
+"Clp.a0" = -0.015
+[initial]
+p_rad_s = -10783.0
+"#;
+    let file: FitConfigFile = toml::from_str(text).unwrap();
+    let config = FitConfig::from_file(file, Path::new("<wrong spin>")).unwrap();
+    let fit = fit_shot(&shot, &config).unwrap();
+    println!(
+        "status {:?}, {} iterations, χ²_ν = {:.2}, {:.3} s: {}",
+        fit.status, fit.iterations, fit.reduced_chi2, fit.elapsed_s, fit.message
+    );
+    assert_ne!(fit.status, FitStatus::Converged, "{}", fit.message);
+    assert!(
+        fit.iterations < EARLY_STOP_ITERATIONS,
+        "{} iterations: {}",
+        fit.iterations,
+        fit.message
+    );
+    assert!(fit.message.contains("start candidate"), "{}", fit.message);
+    assert!(fit.flags.iter().any(|f| f.kind == "not_converged"));
+}
+
+#[test]
+fn time_limit_is_a_status() {
+    let shot = load_shot(&root().join("tests/data/reference/REF-SHL-01.toml")).unwrap();
+    let mut config = FitConfig::load(&root().join("tests/data/ref-shl-01.fit.toml")).unwrap();
+    config.settings.time_limit_s = 1e-3;
+    let fit = fit_shot(&shot, &config).unwrap();
+    println!("status {:?}: {}", fit.status, fit.message);
+    assert_eq!(fit.status, FitStatus::TimeLimit, "{}", fit.message);
+    assert!(fit.message.contains("time limit"), "{}", fit.message);
+}

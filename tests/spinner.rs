@@ -1,0 +1,536 @@
+//! Spin-stabilised projectiles: roll unwrapping (closed form), one quick spinner fit with roll
+//! measured (default suite), and the long twin experiment and start-robustness runs (ignored).
+//!
+//! The body is a generic 30 mm shell (not the reference REF-SHL-01's 20 mm): 0.35 kg,
+//! `I_xx = 0.1225 m D²`, `I_yy = 0.735 m D²`, `C_A = 0.30 + 2.5 α_t²`, `C_Nα = 2.8`,
+//! `C_mqs = −10`, `C_npα = 0.3`, `C_lp = −0.015`, with `C_mα = +2.0` (statically unstable,
+//! held by spin: the spin is set from the wanted gyroscopic stability factor, `P = √(4 M S_g)`,
+//! `p = P I_yy V/I_xx`) or `C_mα = −1.5` (statically stable, spun at a twist of 20 calibres).
+//! Stations: the clustered `ranges/arf-207m.toml` (10 clusters of 5, 1.5 m apart) or the uniform
+//! `tests/data/spin-uniform-120m.toml` (60 stations every 2 m). Free terms: `CA a0 a2, CN a1,
+//! Cm a1, Cmqs a0, Cnp a1`, plus `Clp a0` and the spin when roll is measured; without roll data
+//! `C_lp` is held at its truth and the spin at the true initial spin (`[initial] p_rad_s`).
+//!
+//! Long runs: `cargo test --release --test spinner -- --ignored --nocapture`.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rangefit::fit::config::FitConfigFile;
+use rangefit::fit::start::unwrap_roll;
+use rangefit::fit::{fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::input::load_shot;
+use rangefit::physics::aero::exponent_key;
+use rangefit::physics::FlightContext;
+use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
+use rangefit::simulate::synth::{resolve_facility, simulate_shot, write_shot, SimulationSpec};
+use rangefit::simulate::{propagate, IntegratorSettings};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Shell mass, kg, and calibre, m.
+const MASS_KG: f64 = 0.35;
+const DIAMETER_M: f64 = 0.03;
+/// Air of every shot (dry, sea level): ρ = P/(R T).
+const PRESSURE_PA: f64 = 101_325.0;
+const TEMPERATURE_K: f64 = 293.15;
+
+/// One flight condition of the spinner family.
+#[derive(Debug, Clone, Copy)]
+struct Flight {
+    /// `C_mα` (sign sets static stability).
+    cma: f64,
+    /// Wanted gyroscopic stability factor (statically unstable bodies); else the twist sets p.
+    sg: f64,
+    /// Launch speed, m/s.
+    speed_m_s: f64,
+    /// Clustered (`arf-207m`) or uniform (`spin-uniform-120m`) stations.
+    clustered: bool,
+    /// Roll measured.
+    roll: bool,
+    pitch_deg: f64,
+    yaw_deg: f64,
+    q_rad_s: f64,
+    r_rad_s: f64,
+}
+
+fn inertia() -> (f64, f64) {
+    let md2 = MASS_KG * DIAMETER_M * DIAMETER_M;
+    (0.1225 * md2, 0.735 * md2)
+}
+
+/// Spin rate for a flight: from `S_g = P²/(4M)` when statically unstable, else a 20-calibre twist.
+fn spin_rad_s(f: &Flight) -> f64 {
+    let (ixx, iyy) = inertia();
+    if f.cma > 0.0 {
+        let rho = PRESSURE_PA / (287.05 * TEMPERATURE_K);
+        let s = std::f64::consts::PI * DIAMETER_M * DIAMETER_M / 4.0;
+        let m = rho * s * DIAMETER_M * f.cma / (2.0 * iyy);
+        (4.0 * m * f.sg).sqrt() * iyy * f.speed_m_s / ixx
+    } else {
+        2.0 * std::f64::consts::PI * f.speed_m_s / (20.0 * DIAMETER_M)
+    }
+}
+
+fn spec_for(f: &Flight, id: &str, seed: u64) -> SimulationSpec {
+    let (ixx, iyy) = inertia();
+    let facility = if f.clustered {
+        root().join("ranges/arf-207m.toml")
+    } else {
+        root().join("tests/data/spin-uniform-120m.toml")
+    };
+    let text = format!(
+        r#"
+id = "{id}"
+facility = "{}"
+seed = {seed}
+mach_ref = {mach_ref:.2}
+t_max_s = 1.0
+measure_roll = {roll}
+[model]
+mass_kg = {MASS_KG}
+diameter_m = {DIAMETER_M}
+ixx_kg_m2 = {ixx:e}
+iyy_kg_m2 = {iyy:e}
+[atmosphere]
+pressure_pa = {PRESSURE_PA}
+temperature_k = {TEMPERATURE_K}
+[aero]
+CA = [[0.30, 0, 0], [2.5, 2, 0]]
+CN = [[2.8, 1, 0]]
+Cm = [[{cma}, 1, 0]]
+Cmqs = [[-10.0, 0, 0]]
+Cnp = [[0.3, 1, 0]]
+Clp = [[-0.015, 0, 0]]
+[initial]
+t_s = 0.0
+x_m = 0.0
+y_m = 0.0
+z_m = 0.0
+vx_m_s = {v}
+vy_m_s = 0.2
+vz_m_s = -0.6
+pitch_deg = {pitch}
+yaw_deg = {yaw}
+roll_deg = 0.0
+p_rad_s = {p}
+q_rad_s = {q}
+r_rad_s = {r}
+"#,
+        facility.display(),
+        mach_ref = f.speed_m_s / 343.2 - 0.05,
+        roll = f.roll,
+        cma = f.cma,
+        v = f.speed_m_s,
+        pitch = f.pitch_deg,
+        yaw = f.yaw_deg,
+        p = spin_rad_s(f),
+        q = f.q_rad_s,
+        r = f.r_rad_s,
+    );
+    toml::from_str(&text).unwrap()
+}
+
+/// The fit configuration: the true terms free (keys only), `C_lp` and the spin held at the truth
+/// when roll is not measured.
+fn config_for(spec: &SimulationSpec, roll: bool, initial: Option<&InitialStateFile>) -> FitConfig {
+    let mut text = format!(
+        "mach_ref = {}\n[terms]\nCA = [\"a0\", \"a2\"]\nCN = [\"a1\"]\nCm = [\"a1\"]\nCmqs = [\"a0\"]\nCnp = [\"a1\"]\n",
+        spec.mach_ref
+    );
+    if roll {
+        text.push_str("Clp = [\"a0\"]\n");
+    } else {
+        text.push_str("[fixed]\n\"Clp.a0\" = -0.015\n");
+    }
+    text.push_str("[initial]\n");
+    match initial {
+        Some(s) => {
+            for (name, v) in [
+                ("x_m", s.x_m),
+                ("y_m", s.y_m),
+                ("z_m", s.z_m),
+                ("vx_m_s", s.vx_m_s),
+                ("vy_m_s", s.vy_m_s),
+                ("vz_m_s", s.vz_m_s),
+                ("roll_deg", s.roll_deg),
+                ("pitch_deg", s.pitch_deg),
+                ("yaw_deg", s.yaw_deg),
+                ("p_rad_s", s.p_rad_s),
+                ("q_rad_s", s.q_rad_s),
+                ("r_rad_s", s.r_rad_s),
+            ] {
+                text.push_str(&format!("{name} = {v:e}\n"));
+            }
+        }
+        None if !roll => text.push_str(&format!("p_rad_s = {:e}\n", spec.initial.p_rad_s)),
+        None => {}
+    }
+    let file: FitConfigFile = toml::from_str(&text).unwrap();
+    FitConfig::from_file(file, Path::new("<spinner config>")).unwrap()
+}
+
+/// True terms `(key, value)` of a spec.
+fn true_terms(spec: &SimulationSpec) -> Vec<(String, f64)> {
+    let mut out = vec![];
+    for (coef, list) in &spec.aero {
+        for [v, a, m] in list {
+            out.push((format!("{coef}.{}", exponent_key(*a as u32, *m as u32)), *v));
+        }
+    }
+    out
+}
+
+/// Simulate, write, read back and fit; also return the shot's true state at its first station.
+fn simulate_and_fit(
+    spec: &SimulationSpec,
+    roll: bool,
+    with_truth_start: bool,
+) -> (Result<FitResult, String>, Option<Result<FitResult, String>>) {
+    let facility = resolve_facility(spec).unwrap();
+    let synthetic = simulate_shot(spec, &facility).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let written = write_shot(&synthetic, spec, &facility, dir.path()).unwrap();
+    let shot = load_shot(&written.shot).unwrap();
+    let auto = fit_shot(&shot, &config_for(spec, roll, None)).map_err(|e| e.to_string());
+    let truth = with_truth_start.then(|| {
+        let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+        let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
+        let t_first = shot.observations[0].t_s;
+        let prop = propagate(
+            &ctx,
+            &aero,
+            spec.initial.t_s,
+            spec.initial.state_vector(),
+            &[t_first],
+            IntegratorSettings::default(),
+        )
+        .unwrap();
+        let st = InitialStateFile::from_state(t_first, &prop.states[0]);
+        fit_shot(&shot, &config_for(spec, roll, Some(&st))).map_err(|e| e.to_string())
+    });
+    (auto, truth)
+}
+
+/// Roll unwrapping, closed form: 8000 rad/s (≈ 2.5 turns between clustered stations 1.5 m apart
+/// at 850 m/s, ≈ 36 turns across a 21.5 m cluster gap), decaying at 1 %/0.1 s, measured mod 2π
+/// without noise; the start's hint is 5 % off. The recovered rate must be within
+/// [`ROLL_RATE_TOL`] of the truth at the first station.
+#[test]
+fn roll_unwrapped_over_many_turns() {
+    /// Tolerance: the quadratic fits an exponential decay `e^{−kt}` (kt ≤ 0.03): the neglected
+    /// cubic term changes the fitted initial rate by ~1e-5 relative.
+    const ROLL_RATE_TOL: f64 = 1e-3;
+    let p0 = 8000.0;
+    let k = 0.1;
+    let v = 850.0;
+    let mut meas = vec![];
+    for c in 0..10 {
+        for j in 0..5 {
+            let x = 5.0 + 23.5 * c as f64 + 1.5 * j as f64;
+            let t = x / v;
+            let phi = p0 / k * (1.0 - (-k * t).exp());
+            let w = (phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                - std::f64::consts::PI;
+            meas.push((t - 5.0 / v, w));
+        }
+    }
+    let fit = unwrap_roll(&meas, Some(1.05 * p0)).unwrap();
+    let q = fit.quadratic.unwrap();
+    let p_first = p0 * (-k * 5.0 / v).exp();
+    println!("rate {:.3} (true {p_first:.3}), ṗ {:.2}", q[1], q[2]);
+    assert!(((q[1] - p_first) / p_first).abs() < ROLL_RATE_TOL, "{q:?}");
+    // Without a hint: the closest pair sets the first estimate (here 2.5 turns apart, so the
+    // wrapped difference cannot give it) — the unwrapping must then rely on the hint: a rate
+    // from the closest pair is only right when that pair is less than half a turn apart.
+    let slow: Vec<(f64, f64)> = meas
+        .iter()
+        .map(|&(t, _)| {
+            let phi: f64 = 200.0 * t;
+            (t, (phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI)
+        })
+        .collect();
+    let fit = unwrap_roll(&slow, None).unwrap();
+    assert!((fit.rate_rad_s - 200.0).abs() < ROLL_RATE_TOL * 200.0, "{fit:?}");
+}
+
+/// Largest |z| of a quick spinner fit from scratch (default suite).
+const QUICK_Z_MAX: f64 = 4.0;
+
+/// One 30 mm shell, statically unstable (S_g 2.5), clustered stations, roll measured (spin and
+/// C_lp fitted): converges from the automatic start with every free term within 4σ.
+#[test]
+fn spinner_with_roll_fits_from_scratch() {
+    let f = Flight {
+        cma: 2.0,
+        sg: 2.5,
+        speed_m_s: 850.0,
+        clustered: true,
+        roll: true,
+        pitch_deg: 1.5,
+        yaw_deg: -1.0,
+        q_rad_s: 20.0,
+        r_rad_s: -15.0,
+    };
+    let spec = spec_for(&f, "SPIN-QUICK", 11);
+    let (fit, _) = simulate_and_fit(&spec, true, false);
+    let fit = fit.unwrap();
+    println!(
+        "{:?} {} iterations χ²_ν {:.3} {:.3} s start {}",
+        fit.status,
+        fit.iterations,
+        fit.reduced_chi2,
+        fit.elapsed_s,
+        fit.candidates_summary().join(" | ")
+    );
+    assert_eq!(fit.status, FitStatus::Converged, "{}", fit.message);
+    for (key, v) in true_terms(&spec) {
+        let e = fit.term(&key).unwrap();
+        let z = (e.value - v) / e.sigma.unwrap();
+        println!("  {key:8} true {v:9.4} fit {:9.4} ± {:.4} z {z:+.2}", e.value, e.sigma.unwrap());
+        assert!(z.abs() < QUICK_Z_MAX, "{key}: z = {z:.2}");
+    }
+    assert!(fit.stability.as_ref().is_some_and(|s| s.spinning));
+}
+
+/// The twin cases: flight `k mod 8`.
+fn twin_flight(k: u64) -> Flight {
+    let base = Flight {
+        cma: 2.0,
+        sg: 2.5,
+        speed_m_s: 850.0,
+        clustered: true,
+        roll: false,
+        pitch_deg: 1.5,
+        yaw_deg: -1.0,
+        q_rad_s: 20.0,
+        r_rad_s: -15.0,
+    };
+    match k % 8 {
+        0 => Flight { sg: 4.0, ..base },
+        1 => Flight { sg: 1.5, speed_m_s: 600.0, clustered: false, ..base },
+        2 => Flight { clustered: false, roll: true, ..base },
+        3 => Flight { speed_m_s: 600.0, roll: true, ..base },
+        4 => Flight { cma: -1.5, ..base },
+        5 => Flight { cma: -1.5, speed_m_s: 600.0, clustered: false, roll: true, ..base },
+        6 => Flight { sg: 1.5, roll: true, ..base },
+        _ => Flight { sg: 4.0, speed_m_s: 600.0, clustered: false, ..base },
+    }
+}
+
+/// Twin-experiment acceptance (issue 9): pooled `|z| ≤ 1` in 60–76 %, `|z| ≤ 2` ≥ 92 %.
+const COVER1_BAND: (f64, f64) = (0.60, 0.76);
+const COVER2_POOLED_MIN: f64 = 0.92;
+
+#[test]
+#[ignore = "long: cargo test --release --test spinner -- --ignored --nocapture"]
+fn twin_spinner_coverage() {
+    let n: u64 = std::env::var("RANGEFIT_TWIN_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(64);
+    let t0 = std::time::Instant::now();
+    let rows: Vec<(u64, Flight, Result<FitResult, String>, Vec<(String, f64)>)> = (1..=n)
+        .into_par_iter()
+        .map(|k| {
+            let f = twin_flight(k);
+            let spec = spec_for(&f, &format!("SPIN-TWIN-{k:03}"), 1000 + k);
+            let (fit, _) = simulate_and_fit(&spec, f.roll, false);
+            (k, f, fit, true_terms(&spec))
+        })
+        .collect();
+    let wall = t0.elapsed().as_secs_f64();
+    let mut out = String::new();
+    let keys: Vec<String> = true_terms(&spec_for(&twin_flight(0), "x", 0))
+        .into_iter()
+        .map(|t| t.0)
+        .collect();
+    writeln!(out, "seed  Cm    S_g   V    stations  roll  status       chi2_nu  time_s  S_g fit  z per term ({})", keys.join(", ")).unwrap();
+    let mut per_term: Vec<Vec<f64>> = vec![vec![]; keys.len()];
+    let mut times = vec![];
+    for (k, f, fit, truth) in &rows {
+        let mut zs = vec![];
+        let (status, chi2, time, sg) = match fit {
+            Ok(fit) => {
+                times.push(fit.elapsed_s);
+                for (j, key) in keys.iter().enumerate() {
+                    let tv = truth.iter().find(|t| &t.0 == key).map(|t| t.1).unwrap();
+                    let z = match (fit.status, fit.term(key)) {
+                        (_, Some(e)) if e.fixed => continue,
+                        (FitStatus::Converged, Some(e)) => {
+                            e.sigma.map_or(f64::INFINITY, |s| (e.value - tv) / s)
+                        }
+                        _ => f64::INFINITY,
+                    };
+                    per_term[j].push(z);
+                    zs.push(format!("{key}:{z:+.2}"));
+                }
+                (
+                    format!("{:?}", fit.status),
+                    fit.reduced_chi2,
+                    fit.elapsed_s,
+                    fit.stability
+                        .as_ref()
+                        .and_then(|s| s.gyroscopic_sg)
+                        .map_or(f64::NAN, |v| v.value),
+                )
+            }
+            Err(e) => {
+                for z in per_term.iter_mut() {
+                    z.push(f64::INFINITY);
+                }
+                (format!("error {e}"), f64::NAN, f64::NAN, f64::NAN)
+            }
+        };
+        writeln!(
+            out,
+            "{k:>4}  {:+.1}  {:>4.1}  {:>4.0} {:<9} {:<5} {status:<12} {chi2:>7.3} {time:>7.3}  {sg:>7.3}  {}",
+            f.cma,
+            f.sg,
+            f.speed_m_s,
+            if f.clustered { "clustered" } else { "uniform" },
+            f.roll,
+            zs.join(" ")
+        )
+        .unwrap();
+    }
+    let mut pooled = vec![];
+    writeln!(out, "\nterm      n   mean z  std z  cover1  cover2").unwrap();
+    for (j, key) in keys.iter().enumerate() {
+        let z = &per_term[j];
+        if z.is_empty() {
+            continue;
+        }
+        pooled.extend(z.iter().copied());
+        let fin: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
+        let m = fin.iter().sum::<f64>() / fin.len().max(1) as f64;
+        let sd = (fin.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (fin.len().max(2) - 1) as f64)
+            .sqrt();
+        let c = |t: f64| z.iter().filter(|v| v.abs() <= t).count() as f64 / z.len() as f64;
+        writeln!(
+            out,
+            "{key:<8} {:>3}  {m:+.2}   {sd:.2}   {:>4.0}%   {:>4.0}%",
+            z.len(),
+            100.0 * c(1.0),
+            100.0 * c(2.0)
+        )
+        .unwrap();
+    }
+    let c1 = pooled.iter().filter(|v| v.abs() <= 1.0).count() as f64 / pooled.len() as f64;
+    let c2 = pooled.iter().filter(|v| v.abs() <= 2.0).count() as f64 / pooled.len() as f64;
+    let failed = rows
+        .iter()
+        .filter(|r| !matches!(&r.2, Ok(f) if f.status == FitStatus::Converged))
+        .count();
+    let mean_t = times.iter().sum::<f64>() / times.len().max(1) as f64;
+    writeln!(
+        out,
+        "pooled: |z| ≤ 1 {:.1} % (target 60–76 %), |z| ≤ 2 {:.1} % (target ≥ 92 %); not converged {failed}/{n}; mean fit {mean_t:.2} s, wall {wall:.1} s",
+        100.0 * c1,
+        100.0 * c2
+    )
+    .unwrap();
+    print!("{out}");
+    assert!(
+        (COVER1_BAND.0..=COVER1_BAND.1).contains(&c1) && c2 >= COVER2_POOLED_MIN,
+        "coverage |z|≤1 {c1:.3}, |z|≤2 {c2:.3}"
+    );
+}
+
+/// Start robustness (issue 9): 40 random spinner shots, S_g uniform in 1.3–5, initial pitch and
+/// yaw of random sign and magnitude 0.5–5°, rates q, r within ± the fast arm's turning rate ×
+/// speed × 2°, launch speed 600–900 m/s, stations alternately clustered and uniform, roll measured
+/// on every third shot. Reached when the automatic fit converged with a χ² no worse (1e-3
+/// relative) than the fit started at the true state. Acceptance ≥ 95 % (38 of 40).
+#[test]
+#[ignore = "long: cargo test --release --test spinner -- --ignored --nocapture"]
+fn spinner_start_robustness() {
+    const N: u64 = 40;
+    const MIN_REACHED: usize = 38;
+    const CHI2_REL_TOL: f64 = 1e-3;
+    let t0 = std::time::Instant::now();
+    let rows: Vec<(u64, Flight, String, bool)> = (0..N)
+        .into_par_iter()
+        .map(|k| {
+            let mut rng = ChaCha8Rng::seed_from_u64(9_000 + k);
+            let ang = |rng: &mut ChaCha8Rng| {
+                let s = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+                s * rng.gen_range(0.5..5.0)
+            };
+            let pitch = ang(&mut rng);
+            let yaw = ang(&mut rng);
+            let sg = rng.gen_range(1.3..5.0);
+            let v = rng.gen_range(600.0..900.0);
+            let mut f = Flight {
+                cma: 2.0,
+                sg,
+                speed_m_s: v,
+                clustered: k % 2 == 0,
+                roll: k % 3 == 0,
+                pitch_deg: pitch,
+                yaw_deg: yaw,
+                q_rad_s: 0.0,
+                r_rad_s: 0.0,
+            };
+            let (ixx, iyy) = inertia();
+            let p_m = ixx * spin_rad_s(&f) / (iyy * v);
+            let rate_max = p_m * v * 2f64.to_radians();
+            f.q_rad_s = rng.gen_range(-rate_max..rate_max);
+            f.r_rad_s = rng.gen_range(-rate_max..rate_max);
+            let spec = spec_for(&f, &format!("SPIN-ROB-{k:02}"), k);
+            let (auto, truth) = simulate_and_fit(&spec, f.roll, true);
+            let truth_chi2 = match truth {
+                Some(Ok(t)) if t.status == FitStatus::Converged => t.chi2,
+                _ => f64::INFINITY,
+            };
+            match auto {
+                Ok(a) => {
+                    let ok = a.status == FitStatus::Converged
+                        && a.chi2 <= truth_chi2 * (1.0 + CHI2_REL_TOL);
+                    let line = format!(
+                        "{:<12} χ²_ν {:>7.3} χ² {:>10.3} truth {:>10.3} {:>6.2} s  {}",
+                        format!("{:?}", a.status),
+                        a.reduced_chi2,
+                        a.chi2,
+                        truth_chi2,
+                        a.elapsed_s,
+                        a.start
+                            .candidates
+                            .get(a.start.winner)
+                            .map(|c| c.label.clone())
+                            .unwrap_or_default()
+                    );
+                    (k, f, line, ok)
+                }
+                Err(e) => (k, f, format!("error {e}"), false),
+            }
+        })
+        .collect();
+    let wall = t0.elapsed().as_secs_f64();
+    let mut out = String::new();
+    writeln!(out, "shot  S_g   V    pitch0 yaw0   q0      r0      stations  roll  result").unwrap();
+    for (k, f, line, ok) in &rows {
+        writeln!(
+            out,
+            "{k:>4}  {:.2}  {:>3.0}  {:+.2}  {:+.2}  {:+7.2} {:+7.2}  {:<9} {:<5} {:<4}  {line}",
+            f.sg,
+            f.speed_m_s,
+            f.pitch_deg,
+            f.yaw_deg,
+            f.q_rad_s,
+            f.r_rad_s,
+            if f.clustered { "clustered" } else { "uniform" },
+            f.roll,
+            if *ok { "ok" } else { "MISS" }
+        )
+        .unwrap();
+    }
+    let reached = rows.iter().filter(|r| r.3).count();
+    writeln!(out, "reached the truth-started minimum: {reached}/{N} (need {MIN_REACHED}); wall {wall:.1} s").unwrap();
+    print!("{out}");
+    assert!(reached >= MIN_REACHED, "{reached}/{N}");
+}
