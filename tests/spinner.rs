@@ -334,12 +334,30 @@ fn twin_spinner_coverage() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(64);
     let t0 = std::time::Instant::now();
-    let rows: Vec<(u64, Flight, Result<FitResult, String>, Vec<(String, f64)>)> = (1..=n)
+    // RANGEFIT_TWIN_ONLY=k runs seed k alone (to look at one case).
+    let only: Option<u64> = std::env::var("RANGEFIT_TWIN_ONLY")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let seeds: Vec<u64> = match only {
+        Some(k) => vec![k],
+        None => (1..=n).collect(),
+    };
+    let rows: Vec<(u64, Flight, Result<FitResult, String>, Vec<(String, f64)>)> = seeds
         .into_par_iter()
         .map(|k| {
             let f = twin_flight(k);
             let spec = spec_for(&f, &format!("SPIN-TWIN-{k:03}"), 1000 + k);
             let (fit, _) = simulate_and_fit(&spec, f.roll, false);
+            if only.is_some() {
+                if let Ok(fit) = &fit {
+                    println!("{}", rangefit::fit::summary::summary_text(fit));
+                    println!("{}", fit.candidates_summary().join("\n"));
+                    for h in &fit.history {
+                        print!("{:.1} ", h.chi2);
+                    }
+                    println!();
+                }
+            }
             (k, f, fit, true_terms(&spec))
         })
         .collect();

@@ -80,7 +80,8 @@ pub struct FitSettings {
     /// (a millionth of the Δχ² = 1 that separates 1σ).
     pub chi2_tolerance: f64,
     /// Wall-clock budget of one shot's fit (all stages), s: the solver stops with status
-    /// `time_limit` when it runs out. Default 10 (a typical shot takes 0.1–1.5 s).
+    /// `time_limit` when it runs out. Default 60: a backstop only (a typical shot takes 0.1–3 s;
+    /// a fit that cannot converge stops earlier at the no-progress test, `fit::solver`).
     pub time_limit_s: f64,
 }
 
@@ -97,7 +98,7 @@ impl Default for FitSettings {
             fit_roll: false,
             correlation_threshold: 0.98,
             chi2_tolerance: 1e-6,
-            time_limit_s: 10.0,
+            time_limit_s: 60.0,
         }
     }
 }

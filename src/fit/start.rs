@@ -3,17 +3,30 @@
 //! 1. **Trajectory**: least-squares polynomials `X(t)` (cubic), `Y(t)`, `Z(t)` (quadratic) give the
 //!    position and velocity at the first station and the deceleration, hence `C_A0 = −2 m Ẍ/(ρ S V²)`.
 //! 2. **Angular motion**: the nose direction relative to the velocity, `ξ = (ψ − χ) + i(θ − γ)`
-//!    (γ climb and χ heading of the velocity from the polynomials), is fitted in distance `s` by the
-//!    linear-theory epicyclic solution with a trim term (Murphy, *Free Flight Motion of Symmetric
-//!    Missiles*, BRL Report 1216, 1963, ch. 4; McCoy, *Modern Exterior Ballistics*, 1999, ch. 10):
-//!    `ξ(s) = K₁e^{(λ₁+iω₁)s} + K₂e^{(λ₂+iω₂)s} + K₃`. A scan over a grid of frequency and damping with
-//!    the K's solved linearly (variable projection, Golub & Pereyra 1973) finds every local minimum:
-//!    on clustered stations several frequencies alias, so each distinct minimum becomes a start
-//!    candidate for the 6-DoF fit, which decides.
-//! 3. **Coefficients** from the modal parameters (per metre of flight, same references):
-//!    `ω₁ω₂ = −M` with `M = ρSD C_mα/(2I_yy)` ⇒ `C_mα = 2 I_yy ω₁ω₂/(ρSD)`;
-//!    `λ₁ + λ₂ = −H` with `H = ρS/(2m)(C_Nα − 2C_A) − ρSD² C_mqs/(4 I_yy)` (the qD/2V convention)
-//!    ⇒ `C_mqs = 4I_yy/(ρSD²) [ρS/(2m)(C_Nα − 2C_A) + λ₁ + λ₂]`; `ω₁ + ω₂ = I_xx p/(I_yy V)`.
+//!    (γ climb and χ heading of the velocity from the polynomials), is turned into linear theory's
+//!    cross-flow angle `ξ_b = −conj(ξ)` (see [`crate::physics::linear_theory`] for the mapping of
+//!    McCoy's signs to ours) and fitted in distance `s` by the tricyclic solution
+//!    (Murphy, *Free Flight Motion of Symmetric Missiles*, BRL Report 1216, 1963, ch. 4; McCoy,
+//!    *Modern Exterior Ballistics*, 1999, ch. 10):
+//!    `ξ_b(s) = K_F e^{(λ_F+iφ'_F)s} + K_S e^{(λ_S+iφ'_S)s} + K₃` (K₃: trim / yaw of repose).
+//!    The arms are parametrised as `φ'_{F,S} = P/2 ± ω` with the gyroscopic term
+//!    `P = I_xx p/(I_yy V) = φ'_F + φ'_S` fixed by the known spin (configured `p_rad_s`, or the
+//!    measured roll, see [`unwrap_roll`]) or refined when `settings.fit_roll` frees it. A scan over
+//!    ω and the dampings with the K's solved linearly (variable projection, Golub & Pereyra 1973)
+//!    finds every local minimum: on clustered stations several frequencies alias, so each distinct
+//!    minimum becomes a start candidate for the 6-DoF fit, which decides (the staged fit ranks them).
+//! 3. **Single arm or tricyclic** is chosen by the gyroscopic parameter, not by guessing: when
+//!    `|P|·L` ≥ [`GYROSCOPIC_PHASE_MIN_RAD`] (L the range length) the arms are split by the spin and
+//!    damp at their own rates (`λ_F`, `λ_S` scanned separately); below it they form the planar
+//!    pitch oscillation `±ω` of a non-spinning body with one damping.
+//! 4. **Coefficients** from the modal parameters (per metre of flight, same references), linear
+//!    theory: `φ'_F φ'_S = M = ρSD C_mα/(2I_yy)` ⇒ `C_mα = 2 I_yy φ'_F φ'_S/(ρSD)` (a statically
+//!    unstable shell has `M > 0` and `S_g = P²/4M > 1`; a non-spinning stable body `φ' = ±ω`, `M < 0`);
+//!    `λ_F + λ_S = −H` with `H = ρS/(2m)(C_Nα − 2C_A) − ρSD² C_mqs/(4 I_yy)` (the qD/2V convention)
+//!    ⇒ `C_mqs = 4I_yy/(ρSD²) [ρS/(2m)(C_Nα − 2C_A) + λ_F + λ_S]`. Tricyclic starts also take
+//!    `C_Nα` from the swerve of the CG (`swerve_lift`) and the Magnus slope from
+//!    `λ_F − λ_S = P(2T − H)/(φ'_F − φ'_S)`, `T = ρS/(2m)(C_Nα − C_A) + ρSD² C_npα/(4 I_xx)`
+//!    ([`coefficients_from_arms`]), and `C_lp` from the measured spin decay.
 
 use super::config::FitConfig;
 use crate::input::{Channel, Shot};
