@@ -251,11 +251,18 @@ fn roll_unwrapped_over_many_turns() {
         .iter()
         .map(|&(t, _)| {
             let phi: f64 = 200.0 * t;
-            (t, (phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI)
+            (
+                t,
+                (phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI,
+            )
         })
         .collect();
     let fit = unwrap_roll(&slow, None).unwrap();
-    assert!((fit.rate_rad_s - 200.0).abs() < ROLL_RATE_TOL * 200.0, "{fit:?}");
+    assert!(
+        (fit.rate_rad_s - 200.0).abs() < ROLL_RATE_TOL * 200.0,
+        "{fit:?}"
+    );
 }
 
 /// Largest |z| of a quick spinner fit from scratch (default suite).
@@ -291,7 +298,11 @@ fn spinner_with_roll_fits_from_scratch() {
     for (key, v) in true_terms(&spec) {
         let e = fit.term(&key).unwrap();
         let z = (e.value - v) / e.sigma.unwrap();
-        println!("  {key:8} true {v:9.4} fit {:9.4} ± {:.4} z {z:+.2}", e.value, e.sigma.unwrap());
+        println!(
+            "  {key:8} true {v:9.4} fit {:9.4} ± {:.4} z {z:+.2}",
+            e.value,
+            e.sigma.unwrap()
+        );
         assert!(z.abs() < QUICK_Z_MAX, "{key}: z = {z:.2}");
     }
     assert!(fit.stability.as_ref().is_some_and(|s| s.spinning));
@@ -312,13 +323,41 @@ fn twin_flight(k: u64) -> Flight {
     };
     match k % 8 {
         0 => Flight { sg: 4.0, ..base },
-        1 => Flight { sg: 1.5, speed_m_s: 600.0, clustered: false, ..base },
-        2 => Flight { clustered: false, roll: true, ..base },
-        3 => Flight { speed_m_s: 600.0, roll: true, ..base },
+        1 => Flight {
+            sg: 1.5,
+            speed_m_s: 600.0,
+            clustered: false,
+            ..base
+        },
+        2 => Flight {
+            clustered: false,
+            roll: true,
+            ..base
+        },
+        3 => Flight {
+            speed_m_s: 600.0,
+            roll: true,
+            ..base
+        },
         4 => Flight { cma: -1.5, ..base },
-        5 => Flight { cma: -1.5, speed_m_s: 600.0, clustered: false, roll: true, ..base },
-        6 => Flight { sg: 1.5, roll: true, ..base },
-        _ => Flight { sg: 4.0, speed_m_s: 600.0, clustered: false, ..base },
+        5 => Flight {
+            cma: -1.5,
+            speed_m_s: 600.0,
+            clustered: false,
+            roll: true,
+            ..base
+        },
+        6 => Flight {
+            sg: 1.5,
+            roll: true,
+            ..base
+        },
+        _ => Flight {
+            sg: 4.0,
+            speed_m_s: 600.0,
+            clustered: false,
+            ..base
+        },
     }
 }
 
@@ -530,7 +569,11 @@ fn spinner_start_robustness() {
         .collect();
     let wall = t0.elapsed().as_secs_f64();
     let mut out = String::new();
-    writeln!(out, "shot  S_g   V    pitch0 yaw0   q0      r0      stations  roll  result").unwrap();
+    writeln!(
+        out,
+        "shot  S_g   V    pitch0 yaw0   q0      r0      stations  roll  result"
+    )
+    .unwrap();
     for (k, f, line, ok) in &rows {
         writeln!(
             out,
@@ -548,7 +591,11 @@ fn spinner_start_robustness() {
         .unwrap();
     }
     let reached = rows.iter().filter(|r| r.3).count();
-    writeln!(out, "reached the truth-started minimum: {reached}/{N} (need {MIN_REACHED}); wall {wall:.1} s").unwrap();
+    writeln!(
+        out,
+        "reached the truth-started minimum: {reached}/{N} (need {MIN_REACHED}); wall {wall:.1} s"
+    )
+    .unwrap();
     print!("{out}");
     assert!(reached >= MIN_REACHED, "{reached}/{N}");
 }

@@ -124,7 +124,12 @@ pub fn stability_block(
             continue;
         }
         let sd = cov.scaled[(k, k)].max(0.0).sqrt();
-        let h = DELTA_STEP_SIGMAS * if sd > 0.0 { sd } else { 1e-6 * (1.0 + p[i].abs()) };
+        let h = DELTA_STEP_SIGMAS
+            * if sd > 0.0 {
+                sd
+            } else {
+                1e-6 * (1.0 + p[i].abs())
+            };
         let mut qp = p.to_vec();
         let mut qm = p.to_vec();
         qp[i] += h;

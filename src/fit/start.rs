@@ -30,8 +30,8 @@
 
 use super::config::FitConfig;
 use crate::input::{Channel, Shot};
-use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
 use crate::physics::frames::wrap_pi;
+use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
 use crate::physics::FlightContext;
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
 

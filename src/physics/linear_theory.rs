@@ -86,8 +86,10 @@ pub fn mccoy_terms(c: &LinearCoefficients, f: &LinearFlight) -> McCoyTerms {
     McCoyTerms {
         p_per_m: f.ixx_kg_m2 * f.spin_rad_s / (f.iyy_kg_m2 * f.speed_m_s),
         m_per_m2: rs * d * c.cma / (2.0 * f.iyy_kg_m2),
-        h_per_m: rs / (2.0 * f.mass_kg) * (c.cna - 2.0 * c.ca) - rs * d * d * c.cmqs / (4.0 * f.iyy_kg_m2),
-        t_per_m: rs / (2.0 * f.mass_kg) * (c.cna - c.ca) + rs * d * d * c.cnpa / (4.0 * f.ixx_kg_m2),
+        h_per_m: rs / (2.0 * f.mass_kg) * (c.cna - 2.0 * c.ca)
+            - rs * d * d * c.cmqs / (4.0 * f.iyy_kg_m2),
+        t_per_m: rs / (2.0 * f.mass_kg) * (c.cna - c.ca)
+            + rs * d * d * c.cnpa / (4.0 * f.ixx_kg_m2),
     }
 }
 
