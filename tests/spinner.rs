@@ -210,7 +210,12 @@ fn simulate_and_fit(
             IntegratorSettings::default(),
         )
         .unwrap();
-        let st = InitialStateFile::from_state(t_first, &prop.states[0]);
+        let mut st = InitialStateFile::from_state(t_first, &prop.states[0]);
+        if !roll {
+            // Without roll data the spin is held, not fitted: both fits must hold the same value
+            // (the configured one), so that they differ only in their start.
+            st.p_rad_s = spec.initial.p_rad_s;
+        }
         fit_shot(&shot, &config_for(spec, roll, Some(&st))).map_err(|e| e.to_string())
     });
     (auto, truth)
@@ -361,6 +366,9 @@ fn twin_flight(k: u64) -> Flight {
     }
 }
 
+/// One twin seed: seed, flight, fit (or error), true terms.
+type TwinRow = (u64, Flight, Result<FitResult, String>, Vec<(String, f64)>);
+
 /// Twin-experiment acceptance (issue 9): pooled `|z| ≤ 1` in 60–76 %, `|z| ≤ 2` ≥ 92 %.
 const COVER1_BAND: (f64, f64) = (0.60, 0.76);
 const COVER2_POOLED_MIN: f64 = 0.92;
@@ -381,7 +389,7 @@ fn twin_spinner_coverage() {
         Some(k) => vec![k],
         None => (1..=n).collect(),
     };
-    let rows: Vec<(u64, Flight, Result<FitResult, String>, Vec<(String, f64)>)> = seeds
+    let rows: Vec<TwinRow> = seeds
         .into_par_iter()
         .map(|k| {
             let f = twin_flight(k);
@@ -502,7 +510,9 @@ fn twin_spinner_coverage() {
 /// yaw of random sign and magnitude 0.5–5°, rates q, r within ± the fast arm's turning rate ×
 /// speed × 2°, launch speed 600–900 m/s, stations alternately clustered and uniform, roll measured
 /// on every third shot. Reached when the automatic fit converged with a χ² no worse (1e-3
-/// relative) than the fit started at the true state. Acceptance ≥ 95 % (38 of 40).
+/// relative) than the fit started at the true state (free parameters at their true values at the
+/// first station; a held spin at the same configured value as the automatic fit's). Acceptance
+/// ≥ 95 % (38 of 40).
 #[test]
 #[ignore = "long: cargo test --release --test spinner -- --ignored --nocapture"]
 fn spinner_start_robustness() {
