@@ -138,4 +138,13 @@ fn val_reference_fit_finner() {
 fn val_reference_fit_shell() {
     let fit = check("REF-SHL-01", "ref-shl-01.fit.toml");
     check_sg("REF-SHL-01", &fit);
+    // The stability block survives the JSON round trip, and a file without it (older versions)
+    // still reads.
+    let json = serde_json::to_value(&fit).unwrap();
+    let back: rangefit::fit::FitResult = serde_json::from_value(json.clone()).unwrap();
+    assert_eq!(back.stability, fit.stability);
+    let mut old = json;
+    old.as_object_mut().unwrap().remove("stability");
+    let back: rangefit::fit::FitResult = serde_json::from_value(old).unwrap();
+    assert!(back.stability.is_none());
 }
