@@ -56,28 +56,32 @@ struct Flight {
     yaw_deg: f64,
     q_rad_s: f64,
     r_rad_s: f64,
+    /// Calibre scale (1 = the 30 mm shell; mass ∝ scale³, inertia ∝ scale⁵).
+    scale: f64,
 }
 
-fn inertia() -> (f64, f64) {
-    let md2 = MASS_KG * DIAMETER_M * DIAMETER_M;
-    (0.1225 * md2, 0.735 * md2)
+fn body(f: &Flight) -> (f64, f64, f64, f64) {
+    let d = DIAMETER_M * f.scale;
+    let m = MASS_KG * f.scale.powi(3);
+    let md2 = m * d * d;
+    (m, d, 0.1225 * md2, 0.735 * md2)
 }
 
 /// Spin rate for a flight: from `S_g = P²/(4M)` when statically unstable, else a 20-calibre twist.
 fn spin_rad_s(f: &Flight) -> f64 {
-    let (ixx, iyy) = inertia();
+    let (_, d, ixx, iyy) = body(f);
     if f.cma > 0.0 {
         let rho = PRESSURE_PA / (287.05 * TEMPERATURE_K);
-        let s = std::f64::consts::PI * DIAMETER_M * DIAMETER_M / 4.0;
-        let m = rho * s * DIAMETER_M * f.cma / (2.0 * iyy);
+        let s = std::f64::consts::PI * d * d / 4.0;
+        let m = rho * s * d * f.cma / (2.0 * iyy);
         (4.0 * m * f.sg).sqrt() * iyy * f.speed_m_s / ixx
     } else {
-        2.0 * std::f64::consts::PI * f.speed_m_s / (20.0 * DIAMETER_M)
+        2.0 * std::f64::consts::PI * f.speed_m_s / (20.0 * d)
     }
 }
 
 fn spec_for(f: &Flight, id: &str, seed: u64) -> SimulationSpec {
-    let (ixx, iyy) = inertia();
+    let (mass, diameter, ixx, iyy) = body(f);
     let facility = if f.clustered {
         root().join("ranges/arf-207m.toml")
     } else {
@@ -92,8 +96,8 @@ mach_ref = {mach_ref:.2}
 t_max_s = 1.0
 measure_roll = {roll}
 [model]
-mass_kg = {MASS_KG}
-diameter_m = {DIAMETER_M}
+mass_kg = {mass}
+diameter_m = {diameter}
 ixx_kg_m2 = {ixx:e}
 iyy_kg_m2 = {iyy:e}
 [atmosphere]
@@ -185,40 +189,56 @@ fn true_terms(spec: &SimulationSpec) -> Vec<(String, f64)> {
     out
 }
 
-/// Simulate, write, read back and fit; also return the shot's true state at its first station.
-fn simulate_and_fit(
+/// Simulate, write, read back and fit; optionally also fit from the true state at the first
+/// station. Without roll the spin is held at the spec's launch spin, or (`spin_at_first_station`)
+/// at the true spin at the first station.
+fn simulate_and_fit_with(
     spec: &SimulationSpec,
     roll: bool,
     with_truth_start: bool,
+    spin_at_first_station: bool,
 ) -> (Result<FitResult, String>, Option<Result<FitResult, String>>) {
     let facility = resolve_facility(spec).unwrap();
     let synthetic = simulate_shot(spec, &facility).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let written = write_shot(&synthetic, spec, &facility, dir.path()).unwrap();
     let shot = load_shot(&written.shot).unwrap();
-    let auto = fit_shot(&shot, &config_for(spec, roll, None)).map_err(|e| e.to_string());
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
+    let t_first = shot.observations[0].t_s;
+    let prop = propagate(
+        &ctx,
+        &aero,
+        spec.initial.t_s,
+        spec.initial.state_vector(),
+        &[t_first],
+        IntegratorSettings::default(),
+    )
+    .unwrap();
+    let mut st = InitialStateFile::from_state(t_first, &prop.states[0]);
+    let mut held = spec.clone();
+    if spin_at_first_station {
+        held.initial.p_rad_s = st.p_rad_s;
+    }
+    let auto = fit_shot(&shot, &config_for(&held, roll, None)).map_err(|e| e.to_string());
     let truth = with_truth_start.then(|| {
-        let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
-        let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
-        let t_first = shot.observations[0].t_s;
-        let prop = propagate(
-            &ctx,
-            &aero,
-            spec.initial.t_s,
-            spec.initial.state_vector(),
-            &[t_first],
-            IntegratorSettings::default(),
-        )
-        .unwrap();
-        let mut st = InitialStateFile::from_state(t_first, &prop.states[0]);
         if !roll {
             // Without roll data the spin is held, not fitted: both fits must hold the same value
             // (the configured one), so that they differ only in their start.
-            st.p_rad_s = spec.initial.p_rad_s;
+            st.p_rad_s = held.initial.p_rad_s;
         }
         fit_shot(&shot, &config_for(spec, roll, Some(&st))).map_err(|e| e.to_string())
     });
     (auto, truth)
+}
+
+/// [`simulate_and_fit_with`] holding the launch spin.
+fn simulate_and_fit(
+    spec: &SimulationSpec,
+    roll: bool,
+    with_truth_start: bool,
+) -> (Result<FitResult, String>, Option<Result<FitResult, String>>) {
+    simulate_and_fit_with(spec, roll, with_truth_start, false)
 }
 
 /// Roll unwrapping, closed form: 8000 rad/s (≈ 2.5 turns between clustered stations 1.5 m apart
@@ -287,6 +307,7 @@ fn spinner_with_roll_fits_from_scratch() {
         yaw_deg: -1.0,
         q_rad_s: 20.0,
         r_rad_s: -15.0,
+        scale: 1.0,
     };
     let spec = spec_for(&f, "SPIN-QUICK", 11);
     let (fit, _) = simulate_and_fit(&spec, true, false);
@@ -325,6 +346,7 @@ fn twin_flight(k: u64) -> Flight {
         yaw_deg: -1.0,
         q_rad_s: 20.0,
         r_rad_s: -15.0,
+        scale: 1.0,
     };
     match k % 8 {
         0 => Flight { sg: 4.0, ..base },
@@ -542,8 +564,9 @@ fn spinner_start_robustness() {
                 yaw_deg: yaw,
                 q_rad_s: 0.0,
                 r_rad_s: 0.0,
+                scale: 1.0,
             };
-            let (ixx, iyy) = inertia();
+            let (_, _, ixx, iyy) = body(&f);
             let p_m = ixx * spin_rad_s(&f) / (iyy * v);
             let rate_max = p_m * v * 2f64.to_radians();
             f.q_rad_s = rng.gen_range(-rate_max..rate_max);
@@ -608,4 +631,91 @@ fn spinner_start_robustness() {
     .unwrap();
     print!("{out}");
     assert!(reached >= MIN_REACHED, "{reached}/{N}");
+}
+
+/// Shots unlike the calibration ones: calibres 20, 40 and 57 mm (the 30 mm shell scaled) near the
+/// gyroscopic margin (S_g 1.1–1.3), clustered and uniform stations, with and without roll. Not an
+/// acceptance criterion of its own: it prints the outcome and asserts convergence with every
+/// free term within 4σ (as the quick test). Without roll the spin is held at its true value at the
+/// first station: near the margin a held spin off by the few 1e-4 of its decay before the first
+/// station biases `C_mα` by several σ (seen with the launch spin: `Cm.a1` z = 4.7 on a 20 mm shot).
+#[test]
+#[ignore = "long: cargo test --release --test spinner -- --ignored --nocapture"]
+fn spinner_margin_and_calibres() {
+    let cases: Vec<Flight> = (0..12)
+        .map(|k| Flight {
+            cma: 2.0,
+            sg: [1.1, 1.2, 1.3][k % 3],
+            speed_m_s: if k % 2 == 0 { 850.0 } else { 650.0 },
+            clustered: k % 4 < 2,
+            roll: k % 3 == 1 || k % 5 == 0,
+            pitch_deg: 1.5,
+            yaw_deg: -1.0,
+            q_rad_s: 10.0,
+            r_rad_s: -8.0,
+            // Calibres 20, 40, 57 mm, cycled independently of S_g.
+            scale: [2.0 / 3.0, 4.0 / 3.0, 1.9][(k / 3) % 3],
+        })
+        .collect();
+    let rows: Vec<TwinRow> = cases
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let k = k as u64;
+            let spec = spec_for(&f, &format!("SPIN-MARGIN-{k:02}"), 500 + k);
+            let (fit, _) = simulate_and_fit_with(&spec, f.roll, false, true);
+            (k, f, fit, true_terms(&spec))
+        })
+        .collect();
+    let mut bad = vec![];
+    for (k, f, fit, truth) in &rows {
+        let line = match fit {
+            Ok(fit) => {
+                let mut worst: f64 = 0.0;
+                let mut worst_key = String::new();
+                for (key, v) in truth {
+                    if let Some(e) = fit.term(key) {
+                        if let Some(s) = e.sigma {
+                            let z = ((e.value - v) / s).abs();
+                            if z > worst {
+                                worst = z;
+                                worst_key = format!("{key} {:.4} ± {s:.4} (true {v})", e.value);
+                            }
+                        }
+                    }
+                }
+                if fit.status != FitStatus::Converged || worst >= QUICK_Z_MAX {
+                    bad.push(*k);
+                }
+                format!(
+                    "{:?} χ²_ν {:.3} max|z| {worst:.2} [{worst_key}] S_g fit {:.3} {:.1} s  {}",
+                    fit.status,
+                    fit.reduced_chi2,
+                    fit.stability
+                        .as_ref()
+                        .and_then(|s| s.gyroscopic_sg)
+                        .map_or(f64::NAN, |v| v.value),
+                    fit.elapsed_s,
+                    fit.start
+                        .candidates
+                        .get(fit.start.winner)
+                        .map(|c| c.label.clone())
+                        .unwrap_or_default()
+                )
+            }
+            Err(e) => {
+                bad.push(*k);
+                format!("error {e}")
+            }
+        };
+        println!(
+            "{k:>3} D {:.0} mm S_g {:.1} V {:.0} {} roll {}: {line}",
+            1000.0 * DIAMETER_M * f.scale,
+            f.sg,
+            f.speed_m_s,
+            if f.clustered { "clustered" } else { "uniform" },
+            f.roll
+        );
+    }
+    assert!(bad.is_empty(), "failed cases: {bad:?}");
 }
