@@ -3,7 +3,7 @@
 use super::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
 use super::problem::{outputs, Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
-use super::solver::{solve, solve_relative, LmOutcome, LmRun};
+use super::solver::{solve_until, LmOutcome, LmRun, NO_PROGRESS_ITERATIONS};
 use super::start::{start_points, StartError, StartPoint};
 use super::uncertainty::{covariance, t_quantile_975, Covariance};
 use crate::input::{Channel, Shot};
@@ -88,16 +88,21 @@ pub fn free_states(shot: &Shot, config: &FitConfig) -> [bool; 12] {
     f
 }
 
-/// The linear terms a staged start fits first.
-fn is_stage1(k: &TermKey) -> bool {
+/// The linear terms a staged start fits first; a tricyclic (spinning) start adds the Magnus slope
+/// and the roll damping, which set the arms' damping rates and the roll advance.
+fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
     k.mach_power == 0
-        && matches!(
+        && (matches!(
             (k.coefficient, k.alpha_power),
             (Coefficient::CA, 0)
                 | (Coefficient::CN, 1)
                 | (Coefficient::Cm, 1)
                 | (Coefficient::Cmqs, 0)
-        )
+        ) || (gyroscopic
+            && matches!(
+                (k.coefficient, k.alpha_power),
+                (Coefficient::Cnp, 1) | (Coefficient::Clp, 0)
+            )))
 }
 
 fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
@@ -109,6 +114,8 @@ fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
         (Coefficient::CN, 1) => sp.cna,
         (Coefficient::Cm, 1) => sp.cma,
         (Coefficient::Cmqs, 0) => sp.cmqs0,
+        (Coefficient::Cnp, 1) => sp.cnpa,
+        (Coefficient::Clp, 0) => sp.clp.unwrap_or(0.0),
         _ => 0.0,
     }
 }
@@ -278,6 +285,7 @@ fn mean_mach(shot: &Shot, ctx: &FlightContext, sp: &StartPoint) -> f64 {
 /// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
 pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
     let t_start = Instant::now();
+    let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
     let shot_name = shot.path.display().to_string();
     let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
     let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
@@ -317,11 +325,16 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let mach_ref = config
         .mach_ref
         .unwrap_or_else(|| (mean_mach(shot, &ctx, &starts[0]) * 100.0).round() / 100.0);
-    let stage1_terms: Vec<TermKey> = free_terms.iter().copied().filter(is_stage1).collect();
+    let gyroscopic = starts[0].gyroscopic;
+    let stage1_terms: Vec<TermKey> = free_terms
+        .iter()
+        .copied()
+        .filter(|k| is_stage1(k, gyroscopic))
+        .collect();
     let later_terms: Vec<TermKey> = free_terms
         .iter()
         .copied()
-        .filter(|k| !is_stage1(k))
+        .filter(|k| !is_stage1(k, gyroscopic))
         .collect();
     let no_reject = vec![BTreeSet::new()];
 
@@ -375,12 +388,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 lin: None,
             }
         } else {
-            solve_relative(
+            solve_until(
                 &lay.problem,
                 lay.p0.clone(),
                 config.settings.stage1_iterations,
                 config.settings.chi2_tolerance,
                 STAGE1_RELATIVE_TOLERANCE,
+                deadline,
             )
         };
         iterations += run.iterations;
@@ -422,12 +436,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     };
 
     // The winner continues its staged fit to convergence before the nonlinear terms are freed.
-    let run1 = solve_relative(
+    let run1 = solve_until(
         &prob1,
         p1,
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
         STAGE1_RELATIVE_TOLERANCE,
+        deadline,
     );
     iterations += run1.iterations;
     let off1 = history.len();
@@ -453,11 +468,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         &[state1],
         &rejected,
     );
-    let mut run = solve(
+    let mut run = solve_until(
         &lay.problem,
         lay.p0.clone(),
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
+        0.0,
+        deadline,
     );
     iterations += run.iterations;
     let offset = history.len();
@@ -497,11 +514,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 &[st],
                 &rejected,
             );
-            run = solve(
+            run = solve_until(
                 &lay.problem,
                 lay.p0.clone(),
                 config.settings.max_iterations,
                 config.settings.chi2_tolerance,
+                0.0,
+                deadline,
             );
             iterations += run.iterations;
         }
@@ -556,6 +575,7 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         atmosphere: shot.atmosphere,
         gravity_m_s2: shot.facility.gravity_m_s2,
         elapsed_s: 0.0,
+        stability: None,
     }
 }
 
@@ -754,12 +774,15 @@ pub(crate) fn assemble(
     // Residuals per station and ranges.
     let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
     fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
+    r.stability = super::stability::stability_block(problem, p, &cov, block, &r);
     r.status = match run.outcome {
         LmOutcome::Converged if cov.singular => FitStatus::Singular,
         LmOutcome::Converged => FitStatus::Converged,
         LmOutcome::MaxIterations => FitStatus::MaxIterations,
         LmOutcome::Stalled => FitStatus::Stalled,
         LmOutcome::SimulationFailed => FitStatus::SimulationFailed,
+        LmOutcome::NoProgress => FitStatus::NoProgress,
+        LmOutcome::TimeLimit => FitStatus::TimeLimit,
     };
     r.message = match r.status {
         FitStatus::Converged => format!("converged in {iterations} iterations"),
@@ -767,8 +790,30 @@ pub(crate) fn assemble(
         FitStatus::MaxIterations => format!("stopped at the iteration limit ({}) before convergence", config.settings.max_iterations),
         FitStatus::Stalled => "stalled: no step lowers χ² further, but the convergence test was not met".into(),
         FitStatus::SimulationFailed => "the model could not be simulated".into(),
+        FitStatus::NoProgress => format!(
+            "stopped: χ² fell by less than {:.0e} relative over {NO_PROGRESS_ITERATIONS} iterations while χ²_ν = {:.2} (far above the noise): a wrong basin",
+            super::solver::NO_PROGRESS_RELATIVE,
+            r.reduced_chi2
+        ),
+        FitStatus::TimeLimit => format!(
+            "stopped at the time limit ({} s, settings.time_limit_s) before convergence",
+            config.settings.time_limit_s
+        ),
     };
     if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
+        // Say which start (and so which arm pair / frequency) the failed fit came from.
+        if let Some(c) = r.start.candidates.get(r.start.winner) {
+            r.message = format!(
+                "{}; from start candidate {} of {} ({}; χ² after the staged fit {})",
+                r.message,
+                r.start.winner + 1,
+                r.start.candidates.len(),
+                c.label,
+                c.chi2_stage1
+                    .map(|v| format!("{v:.1}"))
+                    .unwrap_or_else(|| "—".into())
+            );
+        }
         r.flags.push(Flag {
             kind: FlagKind::NotConverged,
             message: r.message.clone(),
