@@ -110,6 +110,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
                 ci95: Some([t.value - 2.0 * sigma, t.value + 2.0 * sigma]),
                 fixed: false,
                 at_bound: false,
+                sigma_colored: None,
             }
         })
         .collect();
@@ -246,6 +247,9 @@ fn truth_fit(shot: &Shot) -> FitResult {
         atmosphere: shot.atmosphere,
         gravity_m_s2: shot.facility.gravity_m_s2,
         elapsed_s: 0.0,
+        whiteness: None,
+        selection: None,
+        monte_carlo: None,
     }
 }
 

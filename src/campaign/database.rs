@@ -358,6 +358,7 @@ mod tests {
             ci95: None,
             fixed: false,
             at_bound: false,
+            sigma_colored: None,
         }
     }
 

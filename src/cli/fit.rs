@@ -1,9 +1,16 @@
-//! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]`
+//! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]
+//! [--select [--criterion bic|pse]] [--monte-carlo N [--seed S] [--jobs J]]`
 
+use crate::fit::at_solution::at_solution;
+use crate::fit::monte_carlo::{monte_carlo, MonteCarloSettings};
+use crate::fit::select::{load_config, select_and_fit, Criterion};
 use crate::fit::summary::{residual_csv, summary_text};
+use crate::fit::whiteness::annotate;
 use crate::fit::{fit_shot, FitConfig};
 use crate::output::write_atomic;
 use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -29,14 +36,60 @@ pub struct FitArgs {
     /// Print only the status line per shot.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Select the model structure: forward stepwise over the config's `[select]` candidates,
+    /// starting from its `[terms]`; the chosen model is the fit written.
+    #[arg(long)]
+    pub select: bool,
+    /// Selection criterion (overrides `[select] criterion`).
+    #[arg(long, value_enum)]
+    pub criterion: Option<Criterion>,
+    /// Monte Carlo σ: refit N replicas of the fitted shot with noise at the residual RMS.
+    #[arg(long, value_name = "N")]
+    pub monte_carlo: Option<usize>,
+    /// Seed of the Monte Carlo noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Threads of the Monte Carlo refits (default: all cores); the result does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+}
+
+/// A progress bar on stderr when it is a terminal (hidden otherwise).
+fn progress(n: usize, prefix: &str) -> ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>7} [{bar:30}] {pos}/{len} ({elapsed}, ETA {eta})")
+            .expect("a valid progress template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(prefix.to_string());
+    bar
 }
 
 /// Fit each shot; exit 0 when all converged, 1 when some did not, 2 on bad input.
 pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
-    let mut config = match &args.config {
-        Some(p) => FitConfig::load(p)?,
-        None => FitConfig::default(),
+    let (mut config, mut select) = match &args.config {
+        Some(p) => load_config(p)?,
+        None => (FitConfig::default(), None),
     };
+    if args.select && select.is_none() {
+        anyhow::bail!(
+            "--select needs a fit configuration with a [select] table (--config FIT.toml with e.g. [select] candidates = {{ Cm = [\"a3\"] }})"
+        );
+    }
+    if !args.select {
+        select = None;
+    }
+    if let (Some(s), Some(c)) = (select.as_mut(), args.criterion) {
+        s.criterion = c;
+    }
+    if args.monte_carlo == Some(0) || args.monte_carlo == Some(1) {
+        anyhow::bail!("--monte-carlo: need at least 2 replicas for a standard deviation");
+    }
     if args.reject_outliers {
         config.settings.reject_outliers = true;
     }
@@ -55,7 +108,11 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         for w in &shot.warnings {
             eprintln!("warning: {w}");
         }
-        let fit = match fit_shot(&shot, &config) {
+        let fitted = match &select {
+            Some(s) => select_and_fit(&shot, &config, s),
+            None => fit_shot(&shot, &config),
+        };
+        let mut fit = match fitted {
             Ok(f) => f,
             Err(e) => {
                 eprintln!("cannot fit: {e}");
@@ -63,6 +120,42 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
                 continue;
             }
         };
+        // The chosen model's configuration (selection changes the free terms).
+        let mut used = config.clone();
+        if let Some(sel) = &fit.selection {
+            used.free = sel
+                .chosen
+                .iter()
+                .filter_map(|k| crate::fit::config::TermKey::parse(k))
+                .collect();
+            used.mach_ref = Some(fit.mach_ref);
+        }
+        if let Some(sol) = at_solution(&shot, &used, &fit) {
+            annotate(&mut fit, &sol);
+        }
+        if let Some(n) = args.monte_carlo {
+            if fit.status.is_success() {
+                let bar = progress(n, "refits");
+                let mc = monte_carlo(
+                    &shot,
+                    &used,
+                    &fit,
+                    MonteCarloSettings {
+                        n,
+                        seed: args.seed,
+                        jobs: args.jobs,
+                    },
+                    &|| bar.inc(1),
+                )?;
+                bar.finish_and_clear();
+                fit.monte_carlo = Some(mc);
+            } else {
+                eprintln!(
+                    "{}: Monte Carlo skipped: the fit did not converge",
+                    fit.shot
+                );
+            }
+        }
         if args.quiet {
             println!(
                 "{}: {:?}, χ²_ν = {:.3}",

@@ -564,6 +564,9 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         atmosphere: shot.atmosphere,
         gravity_m_s2: shot.facility.gravity_m_s2,
         elapsed_s: 0.0,
+        whiteness: None,
+        selection: None,
+        monte_carlo: None,
     }
 }
 
@@ -693,6 +696,7 @@ pub(crate) fn assemble(
             ci95: sigma.map(|s| [value - t975 * s, value + t975 * s]),
             fixed,
             at_bound: atb,
+            sigma_colored: None,
         });
         if atb {
             r.flags.push(Flag {

@@ -1,14 +1,18 @@
 //! Identification: the problem, the automatic start, the solver, the uncertainty, multiple fits.
 
+pub mod at_solution;
 pub mod config;
 pub mod identify;
+pub mod monte_carlo;
 pub mod multi;
 pub mod problem;
 pub mod result;
+pub mod select;
 pub mod solver;
 pub mod start;
 pub mod summary;
 pub mod uncertainty;
+pub mod whiteness;
 
 pub use config::{FitConfig, FitSettings};
 pub use identify::{fit_shot, FitError};

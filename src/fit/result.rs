@@ -51,6 +51,10 @@ pub struct CoefficientEstimate {
     pub fixed: bool,
     /// Estimate on a bound (left out of the covariance).
     pub at_bound: bool,
+    /// 1-σ corrected for coloured (autocorrelated) residuals (Morelli & Klein, AIAA 95-3499;
+    /// [`crate::fit::whiteness`]); absent in results written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_colored: Option<f64>,
 }
 
 /// One initial-state parameter of the result (at `InitialStateEstimate::t_s`).
@@ -259,6 +263,15 @@ pub struct FitResult {
     pub gravity_m_s2: f64,
     /// Wall time of the fit, s.
     pub elapsed_s: f64,
+    /// Residual whiteness test per channel ([`crate::fit::whiteness`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub whiteness: Option<crate::fit::whiteness::Whiteness>,
+    /// Model-structure selection that chose this fit's terms ([`crate::fit::select`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<crate::fit::select::Selection>,
+    /// Monte Carlo (parametric bootstrap) σ's ([`crate::fit::monte_carlo`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub monte_carlo: Option<crate::fit::monte_carlo::MonteCarlo>,
 }
 
 impl FitResult {

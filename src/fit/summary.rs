@@ -104,6 +104,7 @@ pub fn summary_text(f: &FitResult) -> String {
         opt(r.yaw_deg, 4),
         opt(r.roll_deg, 4)
     );
+    extra_sections(&mut s, f);
     if !f.flags.is_empty() {
         let _ = writeln!(s, "  flags:");
         for fl in &f.flags {
@@ -111,6 +112,117 @@ pub fn summary_text(f: &FitResult) -> String {
         }
     }
     s
+}
+
+/// The optional sections: whiteness and coloured-residual σ, model selection, Monte Carlo.
+fn extra_sections(s: &mut String, f: &FitResult) {
+    if let Some(w) = &f.whiteness {
+        let _ = writeln!(
+            s,
+            "\n  residual whiteness (Ljung–Box per channel, α = {:.4} each): {}",
+            w.alpha_channel,
+            if w.white { "white" } else { "NOT white" }
+        );
+        for c in &w.channels {
+            let _ = writeln!(
+                s,
+                "  {:<12} n = {:>3}  lags {:>2}  ρ₁ = {:+.3}  Q = {:>7.2}  p = {:.3e}{}",
+                c.channel,
+                c.n,
+                c.lags,
+                c.rho1,
+                c.q,
+                c.p_value,
+                if c.white { "" } else { "   not white" }
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\n  {:<12} {:>12} {:>14} {:>8}",
+            "term", "σ", "σ (coloured)", "ratio"
+        );
+        for c in &f.coefficients {
+            if let (Some(a), Some(b)) = (c.sigma, c.sigma_colored) {
+                let _ = writeln!(
+                    s,
+                    "  {:<12} {:>12} {:>14} {:>8.2}",
+                    c.key,
+                    fmt_sig(a),
+                    fmt_sig(b),
+                    b / a
+                );
+            }
+        }
+    }
+    if let Some(sel) = &f.selection {
+        let _ = writeln!(
+            s,
+            "\n  model selection ({}; candidates {}): chosen {}",
+            sel.criterion.to_uppercase(),
+            sel.candidates.join(", "),
+            sel.chosen.join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "  {:<16} {:>10} {:>4} {:>14} {:>9}   terms beyond the start",
+            "step", "χ²", "n", "criterion", "F"
+        );
+        let start: Vec<String> = sel
+            .models
+            .first()
+            .map(|m| m.terms.clone())
+            .unwrap_or_default();
+        for m in &sel.models {
+            let extra: Vec<&str> = m
+                .terms
+                .iter()
+                .filter(|t| !start.contains(t))
+                .map(String::as_str)
+                .collect();
+            let _ = writeln!(
+                s,
+                "  {:<16} {:>10.2} {:>4} {:>14} {:>9}   {}{}",
+                m.step,
+                m.chi2,
+                m.n_free,
+                fmt_sig(m.criterion_value),
+                m.f.map(|v| format!("{v:.2}")).unwrap_or_else(|| "—".into()),
+                if extra.is_empty() {
+                    "—".to_string()
+                } else {
+                    extra.join(" ")
+                },
+                if m.converged { "" } else { "  (not converged)" }
+            );
+        }
+    }
+    if let Some(mc) = &f.monte_carlo {
+        let _ = writeln!(
+            s,
+            "\n  Monte Carlo: {} of {} refits converged (seed {}, {:.1} s)",
+            mc.converged, mc.n, mc.seed, mc.elapsed_s
+        );
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>14} {:>14} {:>12} {:>12} {:>12} {:>7}",
+            "term", "value", "MC mean", "bias", "σ_MC", "σ", "σ_MC/σ"
+        );
+        for t in &mc.terms {
+            let _ = writeln!(
+                s,
+                "  {:<12} {:>14} {:>14} {:>12} {:>12} {:>12} {:>7}",
+                t.key,
+                fmt_sig(t.value),
+                fmt_sig(t.mean),
+                fmt_sig(t.bias),
+                fmt_sig(t.sigma_mc),
+                t.sigma.map(fmt_sig).unwrap_or_else(|| "—".into()),
+                t.sigma
+                    .map(|v| format!("{:.2}", t.sigma_mc / v))
+                    .unwrap_or_else(|| "—".into())
+            );
+        }
+    }
 }
 
 /// The per-station residual table as CSV (residuals in mm and deg, normalised by σ).

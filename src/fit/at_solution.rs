@@ -1,0 +1,94 @@
+//! The identification problem rebuilt at a fit's solution, from the result alone: the same
+//! parameter layout as [`fit_shot`](super::identify::fit_shot) (free terms in the result's order,
+//! then the free initial-state components), the same rejected cells, the accurate Jacobian.
+//!
+//! Used after a fit by the coloured-residual covariance ([`super::whiteness`]), the Monte Carlo
+//! replicas ([`super::monte_carlo`]) and the warm starts of model selection ([`super::select`]).
+
+use super::config::{FitConfig, TermKey, STATE_NAMES};
+use super::identify::layout;
+use super::problem::{FitProblem, Linearisation};
+use super::result::FitResult;
+use crate::input::{Channel, Shot};
+use crate::physics::FlightContext;
+use std::collections::BTreeSet;
+
+/// A problem, the fitted parameter vector and the exact linearisation there.
+#[derive(Debug, Clone)]
+pub struct AtSolution {
+    /// The problem (one shot block).
+    pub problem: FitProblem,
+    /// Parameters at the solution (SI, radians).
+    pub p: Vec<f64>,
+    /// Residuals and exact Jacobian at `p`.
+    pub lin: Linearisation,
+}
+
+/// The rejected cells of a result, as `(observation index, channel)`.
+pub fn rejected_cells(fit: &FitResult) -> BTreeSet<(usize, Channel)> {
+    let mut out = BTreeSet::new();
+    for (i, st) in fit.stations.iter().enumerate() {
+        for col in &st.rejected {
+            if let Some(c) = Channel::ALL.iter().find(|c| c.column() == col) {
+                out.insert((i, *c));
+            }
+        }
+    }
+    out
+}
+
+/// The fitted 12-component initial state of a result in SI units (angles in rad).
+pub fn state_of(fit: &FitResult) -> [f64; 12] {
+    let mut s = [0.0; 12];
+    for (i, name) in STATE_NAMES.iter().enumerate() {
+        let v = fit.initial_state.get(name).unwrap_or(0.0);
+        s[i] = if name.ends_with("_deg") {
+            v.to_radians()
+        } else {
+            v
+        };
+    }
+    s
+}
+
+/// The free terms of a result, in its order.
+pub fn free_terms(fit: &FitResult) -> Vec<TermKey> {
+    fit.coefficients
+        .iter()
+        .filter(|c| !c.fixed)
+        .map(|c| TermKey {
+            coefficient: c.coefficient,
+            alpha_power: c.alpha_power,
+            mach_power: c.mach_power,
+        })
+        .collect()
+}
+
+/// Rebuild the single-shot problem of `fit` (made of `shot` with `config`) and linearise it at
+/// the solution with the accurate integrator. `None` when the model cannot be simulated there.
+pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<AtSolution> {
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let free = free_terms(fit);
+    let value = |k: &TermKey| fit.term(&k.key()).map(|c| c.value).unwrap_or(0.0);
+    let lay = layout(
+        &[shot],
+        &[ctx],
+        config,
+        fit.mach_ref,
+        &free,
+        &[],
+        &value,
+        &[state_of(fit)],
+        &[rejected_cells(fit)],
+    );
+    let problem = FitProblem {
+        jacobian_tolerance: None,
+        ..lay.problem
+    };
+    let lin = problem.linearise(&lay.p0).ok()?;
+    Some(AtSolution {
+        problem,
+        p: lay.p0,
+        lin,
+    })
+}

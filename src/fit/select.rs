@@ -1,0 +1,406 @@
+//! Model-structure selection: which candidate terms do the data support?
+//!
+//! Forward stepwise regression with backward checks (Klein & Morelli, *Aircraft System
+//! Identification*, AIAA 2006, §5.4.2): starting from the configuration's `[terms]`, each step
+//! fits every model with one more candidate term (warm-started from the current model's solution,
+//! the new term at 0) and takes the one with the lowest criterion if it beats the current model;
+//! then every candidate already in the model is tried out again, and one whose removal lowers the
+//! criterion is dropped. Each distinct model is fitted once.
+//!
+//! Criteria (m weighted residuals, n free parameters, χ² at the stated σ's):
+//! - **BIC** (default): `χ² + n ln m` — −2 ln L + n ln m for Gaussian errors of known σ
+//!   (Schwarz, *Ann. Statist.* 6(2), 1978);
+//! - **PSE**, Morelli's predicted squared error: `χ²/m + 2 s²_max n/m`, with `s²_max` the
+//!   reduced χ² of the largest model (every candidate in) as the error variance
+//!   (Morelli, "Global nonlinear parametric modeling with application to F-16 aerodynamics",
+//!   AIAA 98-4155, 1998, eq. 10; Klein & Morelli 2006, eq. 5.87).
+//!
+//! Beside each model the partial F statistic of the term that last entered (or left):
+//! `F = (χ²_smaller − χ²_larger) / (χ²_larger/(m − n_larger))` (Klein & Morelli 2006, eq. 5.79;
+//! Draper & Smith, *Applied Regression Analysis*, 3rd ed., §15.2); F > 4 is the usual
+//! F-to-enter.
+//!
+//! The chosen model is then fitted from the automatic start like any other fit; its result carries
+//! the `selection` block.
+
+use super::at_solution::{rejected_cells, state_of};
+use super::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
+use super::identify::{fit_shot, layout, FitError};
+use super::result::FitResult;
+use super::solver::{solve, LmOutcome};
+use crate::input::Shot;
+use crate::physics::aero::parse_exponent_key;
+use crate::physics::{Coefficient, FlightContext};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Partial-F threshold quoted as "F-to-enter" (F(1, ∞) at about 95 %: 3.84, rounded up as in
+/// Klein & Morelli 2006, §5.4.2).
+pub const F_TO_ENTER: f64 = 4.0;
+
+/// The ranking criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Criterion {
+    /// Bayesian information criterion `χ² + n ln m`.
+    Bic,
+    /// Morelli's predicted squared error `χ²/m + 2 s²_max n/m`.
+    Pse,
+}
+
+impl Criterion {
+    fn name(self) -> &'static str {
+        match self {
+            Criterion::Bic => "bic",
+            Criterion::Pse => "pse",
+        }
+    }
+}
+
+/// The `[select]` table of a fit configuration.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelectFile {
+    /// Candidate terms per coefficient, e.g. `{ Cm = ["a3", "a5"], CA = ["a4"] }`.
+    #[serde(default)]
+    pub candidates: BTreeMap<String, Vec<String>>,
+    /// `bic` (default) or `pse`.
+    #[serde(default)]
+    pub criterion: Option<Criterion>,
+}
+
+/// Resolved selection settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelectSettings {
+    /// Candidate terms, in the order listed.
+    pub candidates: Vec<TermKey>,
+    /// The criterion.
+    pub criterion: Criterion,
+}
+
+/// One model evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelRecord {
+    /// Free terms of the model.
+    pub terms: Vec<String>,
+    /// χ² at the stated σ's.
+    pub chi2: f64,
+    /// Free parameters (terms + state).
+    pub n_free: usize,
+    /// The criterion's value.
+    pub criterion_value: f64,
+    /// Partial F of the term by which it differs from the model it was reached from.
+    pub f: Option<f64>,
+    /// How it was reached (`start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
+    pub step: String,
+    /// Whether its fit converged (a model whose fit did not is never chosen).
+    pub converged: bool,
+}
+
+/// The `selection` block of a fit result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Selection {
+    /// `bic` or `pse`.
+    pub criterion: String,
+    /// Keys of the chosen model's free terms.
+    pub chosen: Vec<String>,
+    /// Candidates offered.
+    pub candidates: Vec<String>,
+    /// Every model fitted, in the order evaluated.
+    pub models: Vec<ModelRecord>,
+}
+
+/// Resolve a `[select]` table; `path` names the file in errors.
+pub fn settings_from_file(
+    f: &SelectFile,
+    path: &Path,
+    config: &FitConfig,
+) -> Result<SelectSettings, ConfigError> {
+    let err = |m: String| ConfigError {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let mut candidates = vec![];
+    for (coef, list) in &f.candidates {
+        let c = Coefficient::from_key(coef).ok_or_else(|| {
+            err(format!(
+                "select.candidates: unknown coefficient '{coef}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
+            ))
+        })?;
+        for e in list {
+            let (a, m) = parse_exponent_key(e).ok_or_else(|| {
+                err(format!(
+                    "select.candidates.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ)"
+                ))
+            })?;
+            let k = TermKey {
+                coefficient: c,
+                alpha_power: a,
+                mach_power: m,
+            };
+            if config.free.contains(&k) || config.fixed.iter().any(|f| f.0 == k) {
+                return Err(err(format!(
+                    "select.candidates.{coef}: '{e}' is already in [terms] or [fixed]; candidates are terms that may be added"
+                )));
+            }
+            if candidates.contains(&k) {
+                return Err(err(format!("select.candidates.{coef}: '{e}' listed twice")));
+            }
+            candidates.push(k);
+        }
+    }
+    if candidates.is_empty() {
+        return Err(err("select.candidates: no candidate term".into()));
+    }
+    Ok(SelectSettings {
+        candidates,
+        criterion: f.criterion.unwrap_or(Criterion::Bic),
+    })
+}
+
+/// Read a fit configuration that may hold a `[select]` table (the rest is read as by
+/// [`FitConfig::load`]).
+pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), ConfigError> {
+    let err = |m: String| ConfigError {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let mut value: toml::Table =
+        toml::from_str(&text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+    let select = value.remove("select");
+    let file: FitConfigFile = toml::Value::Table(value)
+        .try_into()
+        .map_err(|e: toml::de::Error| err(e.to_string().trim_end().to_string()))?;
+    let config = FitConfig::from_file(file, path)?;
+    let select = match select {
+        None => None,
+        Some(v) => {
+            let f: SelectFile = v
+                .try_into()
+                .map_err(|e: toml::de::Error| err(format!("select: {}", e.to_string().trim_end())))?;
+            Some(settings_from_file(&f, path, &config)?)
+        }
+    };
+    Ok((config, select))
+}
+
+/// A fitted model: its terms' values and state, for warm starts.
+#[derive(Debug, Clone)]
+struct Fitted {
+    values: BTreeMap<TermKey, f64>,
+    state: [f64; 12],
+    chi2: f64,
+    n_free: usize,
+    m: usize,
+    converged: bool,
+}
+
+struct Stepper<'a> {
+    shot: &'a Shot,
+    config: FitConfig,
+    ctx: FlightContext,
+    mach_ref: f64,
+    rejected: BTreeSet<(usize, crate::input::Channel)>,
+    order: Vec<TermKey>,
+    cache: BTreeMap<BTreeSet<TermKey>, Fitted>,
+}
+
+impl Stepper<'_> {
+    /// Fit the model `terms` warm-started from `from` (terms missing there start at 0).
+    fn fit(&mut self, terms: &BTreeSet<TermKey>, from: &Fitted) -> Fitted {
+        if let Some(f) = self.cache.get(terms) {
+            return f.clone();
+        }
+        let list: Vec<TermKey> = self
+            .order
+            .iter()
+            .copied()
+            .filter(|k| terms.contains(k))
+            .collect();
+        let lay = layout(
+            &[self.shot],
+            &[self.ctx],
+            &self.config,
+            self.mach_ref,
+            &list,
+            &[],
+            &|k| from.values.get(k).copied().unwrap_or(0.0),
+            &[from.state],
+            std::slice::from_ref(&self.rejected),
+        );
+        let run = solve(
+            &lay.problem,
+            lay.p0.clone(),
+            self.config.settings.max_iterations,
+            self.config.settings.chi2_tolerance,
+        );
+        let chi2 = run
+            .lin
+            .as_ref()
+            .map(|l| l.chi2())
+            .unwrap_or(f64::INFINITY);
+        let fitted = Fitted {
+            values: list.iter().enumerate().map(|(i, k)| (*k, run.p[i])).collect(),
+            state: lay.problem.state_params(0, &run.p),
+            chi2,
+            n_free: lay.problem.n_params(),
+            m: lay.problem.n_residuals(),
+            converged: matches!(run.outcome, LmOutcome::Converged) && chi2.is_finite(),
+        };
+        self.cache.insert(terms.clone(), fitted.clone());
+        fitted
+    }
+}
+
+fn keys(order: &[TermKey], terms: &BTreeSet<TermKey>) -> Vec<String> {
+    order
+        .iter()
+        .filter(|k| terms.contains(k))
+        .map(|k| k.key())
+        .collect()
+}
+
+fn partial_f(small: &Fitted, large: &Fitted) -> Option<f64> {
+    let dn = large.n_free.checked_sub(small.n_free)?;
+    let dof = large.m.checked_sub(large.n_free)?;
+    (dn > 0 && dof > 0 && large.chi2 > 0.0)
+        .then(|| (small.chi2 - large.chi2) / dn as f64 / (large.chi2 / dof as f64))
+}
+
+/// Select the model structure of `shot` from `config`'s `[terms]` plus `settings.candidates`,
+/// then fit the chosen model from the automatic start. The result carries the `selection` block.
+pub fn select_and_fit(
+    shot: &Shot,
+    config: &FitConfig,
+    settings: &SelectSettings,
+) -> Result<FitResult, FitError> {
+    let base_fit = fit_shot(shot, config)?;
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let mut cfg = config.clone();
+    cfg.mach_ref = Some(base_fit.mach_ref);
+    let mut order = config.free.clone();
+    order.extend(settings.candidates.iter().copied());
+    let mut st = Stepper {
+        shot,
+        config: cfg.clone(),
+        ctx,
+        mach_ref: base_fit.mach_ref,
+        rejected: rejected_cells(&base_fit),
+        order: order.clone(),
+        cache: BTreeMap::new(),
+    };
+    let start = Fitted {
+        values: base_fit
+            .coefficients
+            .iter()
+            .filter(|c| !c.fixed)
+            .filter_map(|c| Some((TermKey::parse(&c.key)?, c.value)))
+            .collect(),
+        state: state_of(&base_fit),
+        chi2: 0.0,
+        n_free: 0,
+        m: 0,
+        converged: true,
+    };
+    let base: BTreeSet<TermKey> = config.free.iter().copied().collect();
+    let mut current = st.fit(&base, &start);
+    // PSE needs the error variance of the largest model.
+    let all: BTreeSet<TermKey> = order.iter().copied().collect();
+    let largest = st.fit(&all, &current);
+    let s2_max = largest.chi2 / (largest.m.saturating_sub(largest.n_free)).max(1) as f64;
+    let crit = |f: &Fitted| -> f64 {
+        if !f.converged {
+            return f64::INFINITY;
+        }
+        let (m, n) = (f.m as f64, f.n_free as f64);
+        match settings.criterion {
+            Criterion::Bic => f.chi2 + n * m.ln(),
+            Criterion::Pse => f.chi2 / m + 2.0 * s2_max * n / m,
+        }
+    };
+    let mut models = vec![];
+    let record = |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: String| {
+        ModelRecord {
+            terms: keys(&order, terms),
+            chi2: f.chi2,
+            n_free: f.n_free,
+            criterion_value: crit(f),
+            f: fstat,
+            step,
+            converged: f.converged,
+        }
+    };
+    models.push(record(&base, &current, None, "start".into()));
+    models.push(record(
+        &all,
+        &largest,
+        partial_f(&current, &largest),
+        "largest".into(),
+    ));
+    let mut model = base.clone();
+    let mut seen: BTreeSet<BTreeSet<TermKey>> = [base.clone(), all.clone()].into();
+    // Each step adds a term, or removes one that entered earlier; a model is never revisited, so
+    // the loop ends (at most 2^candidates models).
+    loop {
+        let mut best: Option<(TermKey, BTreeSet<TermKey>, Fitted)> = None;
+        for c in &settings.candidates {
+            if model.contains(c) {
+                continue;
+            }
+            let mut t = model.clone();
+            t.insert(*c);
+            let f = st.fit(&t, &current);
+            if seen.insert(t.clone()) {
+                models.push(record(&t, &f, partial_f(&current, &f), format!("+{}", c.key())));
+            }
+            if best.as_ref().map(|b| crit(&f) < crit(&b.2)).unwrap_or(true) {
+                best = Some((*c, t, f));
+            }
+        }
+        let Some((_, t, f)) = best else { break };
+        if crit(&f) >= crit(&current) {
+            break;
+        }
+        model = t;
+        current = f;
+        // Backward checks: drop an earlier candidate whose removal lowers the criterion.
+        loop {
+            let mut drop: Option<(BTreeSet<TermKey>, Fitted)> = None;
+            for c in &settings.candidates {
+                if !model.contains(c) {
+                    continue;
+                }
+                let mut t = model.clone();
+                t.remove(c);
+                let f = st.fit(&t, &current);
+                if seen.insert(t.clone()) {
+                    models.push(record(&t, &f, partial_f(&f, &current), format!("−{}", c.key())));
+                }
+                if crit(&f) < crit(&current)
+                    && drop.as_ref().map(|d| crit(&f) < crit(&d.1)).unwrap_or(true)
+                {
+                    drop = Some((t, f));
+                }
+            }
+            match drop {
+                Some((t, f)) => {
+                    model = t;
+                    current = f;
+                }
+                None => break,
+            }
+        }
+    }
+    let mut final_cfg = cfg;
+    final_cfg.free = order.iter().copied().filter(|k| model.contains(k)).collect();
+    let mut fit = fit_shot(shot, &final_cfg)?;
+    fit.selection = Some(Selection {
+        criterion: settings.criterion.name().into(),
+        chosen: final_cfg.free.iter().map(|k| k.key()).collect(),
+        candidates: settings.candidates.iter().map(|k| k.key()).collect(),
+        models,
+    });
+    Ok(fit)
+}

@@ -1,0 +1,333 @@
+//! Coloured residuals: a whiteness test per channel and the covariance corrected for residual
+//! autocorrelation.
+//!
+//! Output-error least squares assumes the residuals are white. When the model misses a systematic
+//! part of the motion (a term left out) or the measurement errors are correlated from station to
+//! station, the residuals are coloured and the usual `s²(JᵀJ)⁻¹` bounds are optimistic
+//! (Morelli & Klein, "Determining the accuracy of maximum likelihood parameter estimates with
+//! colored residuals", NASA CR-194893 / AIAA 95-3499, 1995; Klein & Morelli, *Aircraft System
+//! Identification*, AIAA 2006, §6.4 and §5.5).
+//!
+//! **Whiteness test** (per channel, along the stations in order): the Ljung–Box portmanteau
+//! statistic of the σ-weighted residuals
+//! `Q = n(n+2) Σ_{k=1}^{h} ρ̂_k²/(n − k)`, `ρ̂_k = Σ_i e_i e_{i+k} / Σ_i e_i²` (mean removed),
+//! which is χ²(h) for a white sequence (Ljung & Box, *Biometrika* 65(2), 1978, eq. 2.1;
+//! Box, Jenkins & Reinsel, *Time Series Analysis*, 4th ed., §8.2.2). The lag count is
+//! `h = clamp(n/5, 1, 10)` ([`max_lags`]). The fit's residuals are declared not white when some
+//! channel's p-value is below `α/n_channels` (Bonferroni over the channels, family-wise level α =
+//! [`FAMILY_ALPHA`]).
+//!
+//! **Corrected covariance** (Morelli & Klein 1995, eq. 27; Klein & Morelli 2006, eq. 6.46): with
+//! `e(i)` the vector of weighted residuals at station `i` and `J(i)` its Jacobian rows,
+//! `Cov(θ̂) = M⁻¹ [Σ_i Σ_j J(i)ᵀ R̂(i − j) J(j)] M⁻¹`, `M = Σ_i J(i)ᵀ J(i)`,
+//! `R̂(k) = (1/N) Σ_i e(i) e(i + k)ᵀ` (cross-channel terms included, unmeasured cells as zero).
+//! The lag sum is truncated at `L = max(1, ⌊4(N/100)^{2/9}⌋)` stations (Newey & West, *Rev. Econ.
+//! Stud.* 61(4), 1994, their rule for the Bartlett kernel) with Bartlett weights
+//! `1 − |k|/(L + 1)`, which keep the bracket positive semi-definite (Newey & West, *Econometrica*
+//! 55(3), 1987) where the unweighted sum of noisy sample autocorrelations need not be. A short
+//! `L` matters here: the residuals of a fit are orthogonal to its Jacobian columns, which vary
+//! smoothly along the stations, so long lags of `R̂` bias the bracket low (measured on REF-CAP-01:
+//! `L = N/4 = 12` gave 0.57 σ for the drag terms of a correct model). `R̂` is scaled by
+//! `m/(m − n)` (m residuals, n parameters) so that for white residuals the result is the usual
+//! χ²_ν-scaled covariance. Its square-root diagonal is `sigma_colored`.
+
+use super::at_solution::AtSolution;
+use super::problem::ParamKind;
+use super::result::{Flag, FitResult};
+use super::uncertainty::covariance;
+use crate::input::Channel;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Family-wise false-alarm level of the whiteness flag over all channels of a fit: 5 % (so that
+/// correct-model fits are flagged in about one in twenty shots).
+pub const FAMILY_ALPHA: f64 = 0.05;
+
+/// Fewest residuals in a channel for the test to be run (below it `ρ̂_k` is too noisy to mean
+/// anything: at n = 8 its standard error is already 0.35).
+pub const MIN_RESIDUALS: usize = 8;
+
+/// The test of one channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelWhiteness {
+    /// Channel column name (`x_m`, `pitch_deg`, …).
+    pub channel: String,
+    /// Residuals in the sequence.
+    pub n: usize,
+    /// Lags in the statistic.
+    pub lags: usize,
+    /// Lag-1 autocorrelation of the weighted residuals.
+    pub rho1: f64,
+    /// Ljung–Box statistic.
+    pub q: f64,
+    /// P(χ²(lags) ≥ q).
+    pub p_value: f64,
+    /// Whether the channel passes at the per-channel level.
+    pub white: bool,
+}
+
+/// The whiteness block of a fit result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Whiteness {
+    /// Test used, in words.
+    pub test: String,
+    /// Family-wise level over the channels.
+    pub alpha: f64,
+    /// Per-channel level (`alpha / channels tested`).
+    pub alpha_channel: f64,
+    /// Per channel.
+    pub channels: Vec<ChannelWhiteness>,
+    /// Whether every channel passes.
+    pub white: bool,
+    /// Lag truncation `L` of the corrected covariance (in stations).
+    pub covariance_lags: usize,
+}
+
+/// Lags of the Ljung–Box statistic for a sequence of `n`: `clamp(n/5, 1, 10)` (the common rule
+/// `min(10, n/5)`; Hyndman & Athanasopoulos, *Forecasting: Principles and Practice*, §5.4).
+pub fn max_lags(n: usize) -> usize {
+    (n / 5).clamp(1, 10)
+}
+
+/// Lag truncation of the corrected covariance for `n` stations: `max(1, ⌊4(n/100)^{2/9}⌋)`
+/// (Newey & West 1994).
+pub fn covariance_lags(n: usize) -> usize {
+    ((4.0 * (n as f64 / 100.0).powf(2.0 / 9.0)).floor() as usize).max(1)
+}
+
+/// Ljung–Box statistic of `e` (mean removed) with `h` lags, and its lag-1 autocorrelation.
+pub fn ljung_box(e: &[f64], h: usize) -> (f64, f64) {
+    let n = e.len();
+    let m = e.iter().sum::<f64>() / n as f64;
+    let d: Vec<f64> = e.iter().map(|v| v - m).collect();
+    let c0: f64 = d.iter().map(|v| v * v).sum();
+    if c0 <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let rho = |k: usize| (0..n - k).map(|i| d[i] * d[i + k]).sum::<f64>() / c0;
+    let nf = n as f64;
+    let q = nf * (nf + 2.0) * (1..=h.min(n - 1)).map(|k| rho(k).powi(2) / (nf - k as f64)).sum::<f64>();
+    (q, rho(1))
+}
+
+/// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; relative error < 1e-13: Press et al., *Numerical
+/// Recipes*, 3rd ed., §6.1).
+fn ln_gamma(x: f64) -> f64 {
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + 7.5;
+    for (i, c) in C.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// Regularised upper incomplete gamma `Q(a, x)`: series for `x < a + 1`, else Lentz's continued
+/// fraction (Numerical Recipes, 3rd ed., §6.2). Relative accuracy 1e-14.
+pub fn gamma_q(a: f64, x: f64) -> f64 {
+    const EPS: f64 = 1e-15;
+    const TINY: f64 = 1e-300;
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let gln = ln_gamma(a);
+    if x < a + 1.0 {
+        let (mut ap, mut sum, mut del) = (a, 1.0 / a, 1.0 / a);
+        for _ in 0..1000 {
+            ap += 1.0;
+            del *= x / ap;
+            sum += del;
+            if del.abs() < sum.abs() * EPS {
+                break;
+            }
+        }
+        1.0 - sum * (-x + a * x.ln() - gln).exp()
+    } else {
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / TINY;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..1000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < TINY {
+                d = TINY;
+            }
+            c = b + an / c;
+            if c.abs() < TINY {
+                c = TINY;
+            }
+            d = 1.0 / d;
+            let del = d * c;
+            h *= del;
+            if (del - 1.0).abs() < EPS {
+                break;
+            }
+        }
+        (-x + a * x.ln() - gln).exp() * h
+    }
+}
+
+/// Upper tail of χ²(k): `P(χ² ≥ x)`.
+pub fn chi2_sf(x: f64, k: usize) -> f64 {
+    gamma_q(k as f64 / 2.0, x / 2.0)
+}
+
+/// Test the residuals of a solution and compute the corrected σ of every free parameter
+/// (indexed like `sol.problem.params`; `None` for parameters at a bound or undetermined).
+pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
+    let blk = &sol.problem.blocks[0];
+    let n_st = blk.times_s.len();
+    let n = sol.problem.n_params();
+    let m = sol.lin.r.len();
+    // Per channel: the residual sequence along the stations.
+    let mut seqs: Vec<Vec<f64>> = vec![vec![]; 6];
+    for (row, c) in blk.cells.iter().enumerate() {
+        seqs[c.channel.index()].push(sol.lin.r[row]);
+    }
+    let tested: Vec<Channel> = Channel::ALL
+        .into_iter()
+        .filter(|c| seqs[c.index()].len() >= MIN_RESIDUALS)
+        .collect();
+    let alpha_channel = FAMILY_ALPHA / tested.len().max(1) as f64;
+    let channels: Vec<ChannelWhiteness> = tested
+        .iter()
+        .map(|c| {
+            let e = &seqs[c.index()];
+            let h = max_lags(e.len());
+            let (q, rho1) = ljung_box(e, h);
+            let p_value = chi2_sf(q, h);
+            ChannelWhiteness {
+                channel: c.column().to_string(),
+                n: e.len(),
+                lags: h,
+                rho1,
+                q,
+                p_value,
+                white: p_value >= alpha_channel,
+            }
+        })
+        .collect();
+    let lags = covariance_lags(n_st);
+    let white = channels.iter().all(|c| c.white);
+
+    // Station-indexed residual vectors and Jacobian rows (zero where unmeasured).
+    let jac = sol.lin.dense_jacobian(n);
+    let mut e = DMatrix::<f64>::zeros(n_st, 6);
+    let mut js: Vec<DMatrix<f64>> = vec![DMatrix::zeros(6, n); n_st];
+    for (row, c) in blk.cells.iter().enumerate() {
+        e[(c.time_index, c.channel.index())] = sol.lin.r[row];
+        for k in 0..n {
+            js[c.time_index][(c.channel.index(), k)] = jac[(row, k)];
+        }
+    }
+    let dof_scale = if m > n { m as f64 / (m - n) as f64 } else { 1.0 };
+    let mut middle = DMatrix::<f64>::zeros(n, n);
+    for lag in 0..=lags.min(n_st - 1) {
+        // R̂(lag) = (1/N) Σ_i e(i) e(i+lag)ᵀ.
+        let mut r = DMatrix::<f64>::zeros(6, 6);
+        for i in 0..n_st - lag {
+            for a in 0..6 {
+                for b in 0..6 {
+                    r[(a, b)] += e[(i, a)] * e[(i + lag, b)];
+                }
+            }
+        }
+        let w = 1.0 - lag as f64 / (lags as f64 + 1.0);
+        r *= w * dof_scale / n_st as f64;
+        for i in 0..n_st - lag {
+            let t = js[i].transpose() * &r * &js[i + lag];
+            if lag == 0 {
+                middle += t;
+            } else {
+                middle += &t + t.transpose();
+            }
+        }
+    }
+    let (h, _) = sol.lin.normal_equations(n);
+    let index: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let q = &sol.problem.params[i];
+            let v = sol.p[i];
+            let near = |b: f64| b.is_finite() && (v - b).abs() <= 1e-7 * (1.0 + b.abs());
+            !(near(q.lower) || near(q.upper))
+        })
+        .collect();
+    let cov = covariance(&h, &index, 1.0);
+    let sub = DMatrix::from_fn(index.len(), index.len(), |a, b| {
+        middle[(index[a], index[b])]
+    });
+    let corrected = &cov.crb * sub * &cov.crb;
+    let mut sig = vec![None; n];
+    for (a, &i) in index.iter().enumerate() {
+        let v = corrected[(a, a)];
+        if v.is_finite() && v >= 0.0 && cov.crb[(a, a)] > 0.0 {
+            sig[i] = Some(v.sqrt());
+        }
+    }
+    (
+        Whiteness {
+            test: format!(
+                "Ljung–Box on the weighted residuals along the stations, per channel at α = {:.4} (family-wise {FAMILY_ALPHA} over {} channels); corrected covariance M⁻¹[ΣΣ Jᵀ R̂ J]M⁻¹ (Morelli & Klein, AIAA 95-3499) with Bartlett weights to L = {lags} stations",
+                alpha_channel,
+                tested.len()
+            ),
+            alpha: FAMILY_ALPHA,
+            alpha_channel,
+            channels,
+            white,
+            covariance_lags: lags,
+        },
+        sig,
+    )
+}
+
+/// Add the whiteness block, `sigma_colored` of each free term and, when the residuals are not
+/// white, a `colored_residuals` flag with the remedy, to `fit`.
+pub fn annotate(fit: &mut FitResult, sol: &AtSolution) {
+    let (w, sig) = assess(sol);
+    for (i, p) in sol.problem.params.iter().enumerate() {
+        if let ParamKind::Aero(k) = p.kind {
+            if let Some(c) = fit.coefficients.iter_mut().find(|c| c.key == k.key()) {
+                c.sigma_colored = sig[i];
+            }
+        }
+    }
+    if !w.white {
+        let bad: Vec<String> = w
+            .channels
+            .iter()
+            .filter(|c| !c.white)
+            .map(|c| format!("{} (ρ₁ = {:+.2}, p = {:.1e})", c.channel, c.rho1, c.p_value))
+            .collect();
+        let ratio = fit
+            .coefficients
+            .iter()
+            .filter_map(|c| Some(c.sigma_colored? / c.sigma?))
+            .fold(0.0f64, f64::max);
+        fit.flags.push(Flag {
+            kind: "colored_residuals".into(),
+            message: format!(
+                "residuals are not white in {}: the model misses a systematic part of the motion or the measurement errors are correlated, and the covariance σ's are optimistic (sigma_colored is up to {ratio:.2}× sigma); quote sigma_colored, and try more terms (rangefit fit --select) or look for a station-to-station error pattern",
+                bad.join(", ")
+            ),
+        });
+    }
+    fit.whiteness = Some(w);
+}
