@@ -15,6 +15,14 @@
 //!   (Morelli, "Global nonlinear parametric modeling with application to F-16 aerodynamics",
 //!   AIAA 98-4155, 1998, eq. 10; Klein & Morelli 2006, eq. 5.87).
 //!
+//! **Hierarchy** (default on, `hierarchical = false` turns it off): a power of α_t or of
+//! (M − M_ref) enters only after the lower powers of the same coefficient that are offered
+//! (in `[terms]` or among the candidates) are in the model, and such a lower power is not removed
+//! while a higher one depends on it — the hierarchy principle of polynomial model building
+//! (Peixoto, "Hierarchical variable selection in polynomial regression models", *Am. Stat.*
+//! 41(4), 1987). Without it the data often cannot tell `Cmqs.a2` from `Cmqs.a4` over a shot's α_t
+//! range (on REF-CAP-01 their χ² differ by 0.3), and the pick between them is a coin toss.
+//!
 //! Beside each model the partial F statistic of the term that last entered (or left):
 //! `F = (χ²_smaller − χ²_larger) / (χ²_larger/(m − n_larger))` (Klein & Morelli 2006, eq. 5.79;
 //! Draper & Smith, *Applied Regression Analysis*, 3rd ed., §15.2); F > 4 is the usual
@@ -68,6 +76,9 @@ pub struct SelectFile {
     /// `bic` (default) or `pse`.
     #[serde(default)]
     pub criterion: Option<Criterion>,
+    /// Enforce the hierarchy of powers (default true).
+    #[serde(default)]
+    pub hierarchical: Option<bool>,
 }
 
 /// Resolved selection settings.
@@ -77,6 +88,27 @@ pub struct SelectSettings {
     pub candidates: Vec<TermKey>,
     /// The criterion.
     pub criterion: Criterion,
+    /// Enforce the hierarchy of powers.
+    pub hierarchical: bool,
+}
+
+impl SelectSettings {
+    /// Candidates with the given criterion, hierarchical.
+    pub fn new(candidates: Vec<TermKey>, criterion: Criterion) -> Self {
+        SelectSettings {
+            candidates,
+            criterion,
+            hierarchical: true,
+        }
+    }
+}
+
+/// Whether `lower` is a lower power that `k` needs under the hierarchy: same coefficient, and
+/// either the same Mach power with a lower α_t power or the same α_t power with a lower Mach power.
+fn requires(k: &TermKey, lower: &TermKey) -> bool {
+    k.coefficient == lower.coefficient
+        && ((k.mach_power == lower.mach_power && lower.alpha_power < k.alpha_power)
+            || (k.alpha_power == lower.alpha_power && lower.mach_power < k.mach_power))
 }
 
 /// One model evaluated.
@@ -103,6 +135,9 @@ pub struct ModelRecord {
 pub struct Selection {
     /// `bic` or `pse`.
     pub criterion: String,
+    /// Whether the hierarchy of powers was enforced.
+    #[serde(default)]
+    pub hierarchical: bool,
     /// Keys of the chosen model's free terms.
     pub chosen: Vec<String>,
     /// Candidates offered.
@@ -156,6 +191,7 @@ pub fn settings_from_file(
     Ok(SelectSettings {
         candidates,
         criterion: f.criterion.unwrap_or(Criterion::Bic),
+        hierarchical: f.hierarchical.unwrap_or(true),
     })
 }
 
@@ -349,6 +385,13 @@ pub fn select_and_fit(
             if model.contains(c) {
                 continue;
             }
+            if settings.hierarchical
+                && order
+                    .iter()
+                    .any(|j| requires(c, j) && !model.contains(j))
+            {
+                continue;
+            }
             let mut t = model.clone();
             t.insert(*c);
             let f = st.fit(&t, &current);
@@ -370,6 +413,9 @@ pub fn select_and_fit(
             let mut drop: Option<(BTreeSet<TermKey>, Fitted)> = None;
             for c in &settings.candidates {
                 if !model.contains(c) {
+                    continue;
+                }
+                if settings.hierarchical && model.iter().any(|k| requires(k, c)) {
                     continue;
                 }
                 let mut t = model.clone();
@@ -398,6 +444,7 @@ pub fn select_and_fit(
     let mut fit = fit_shot(shot, &final_cfg)?;
     fit.selection = Some(Selection {
         criterion: settings.criterion.name().into(),
+        hierarchical: settings.hierarchical,
         chosen: final_cfg.free.iter().map(|k| k.key()).collect(),
         candidates: settings.candidates.iter().map(|k| k.key()).collect(),
         models,
