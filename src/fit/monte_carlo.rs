@@ -4,7 +4,10 @@
 //! The fitted model is the truth of the replicas: each replica of the shot keeps its stations,
 //! times, σ's and measured cells, and its values are the fitted model's values at the stations
 //! (measured − residual of the fit, i.e. the fitted trajectory itself) plus Gaussian noise with
-//! the residual RMS of each channel as standard deviation. Each replica is refitted from the
+//! the residual RMS of each channel, inflated by `√(m/(m − n))` (m residuals, n free parameters:
+//! fit residuals are smaller than the errors by about that factor — the "modified residuals" of
+//! Davison & Hinkley, *Bootstrap Methods and their Application*, 1997, §6.2.3), as standard
+//! deviation. Each replica is refitted from the
 //! automatic start with the same configuration (and the fit's `M_ref`); per free term the mean,
 //! the bias (mean − fitted value) and the standard deviation `sigma_mc` of the converged refits
 //! are reported beside the covariance σ of the fit.
@@ -66,7 +69,7 @@ pub struct MonteCarlo {
     /// Seed.
     pub seed: u64,
     /// Noise standard deviation per channel (x_mm, y_mm, z_mm, pitch_deg, yaw_deg, roll_deg;
-    /// null = not measured): the fit's residual RMS.
+    /// null = not measured): the fit's residual RMS × √(m/(m − n)).
     pub noise: [Option<f64>; 6],
     /// Per free term.
     pub terms: Vec<MonteCarloTerm>,
@@ -74,18 +77,34 @@ pub struct MonteCarlo {
     pub elapsed_s: f64,
 }
 
-/// Residual RMS of the fit per channel, SI (m, rad).
-fn noise_si(fit: &FitResult) -> [Option<f64>; 6] {
+/// Degrees-of-freedom inflation `√(m/(m − n))` of the residual RMS (1 when undefined).
+fn dof_inflation(fit: &FitResult) -> f64 {
+    if fit.n_residuals > fit.n_free {
+        (fit.n_residuals as f64 / (fit.n_residuals - fit.n_free) as f64).sqrt()
+    } else {
+        1.0
+    }
+}
+
+/// Noise of the replicas per channel (mm, deg): the residual RMS times [`dof_inflation`].
+fn noise_out(fit: &FitResult) -> [Option<f64>; 6] {
     let r = &fit.residual_rms;
+    let k = dof_inflation(fit);
+    [r.x_mm, r.y_mm, r.z_mm, r.pitch_deg, r.yaw_deg, r.roll_deg].map(|v| v.map(|x| x * k))
+}
+
+/// Noise of the replicas per channel, SI (m, rad).
+fn noise_si(fit: &FitResult) -> [Option<f64>; 6] {
+    let r = noise_out(fit);
     let mm = |v: Option<f64>| v.map(|x| x / 1000.0);
     let deg = |v: Option<f64>| v.map(f64::to_radians);
     [
-        mm(r.x_mm),
-        mm(r.y_mm),
-        mm(r.z_mm),
-        deg(r.pitch_deg),
-        deg(r.yaw_deg),
-        deg(r.roll_deg),
+        mm(r[0]),
+        mm(r[1]),
+        mm(r[2]),
+        deg(r[3]),
+        deg(r[4]),
+        deg(r[5]),
     ]
 }
 
@@ -172,12 +191,11 @@ pub fn monte_carlo(
             }
         })
         .collect();
-    let r = &fit.residual_rms;
     Ok(MonteCarlo {
         n: settings.n,
         converged: ok.len(),
         seed: settings.seed,
-        noise: [r.x_mm, r.y_mm, r.z_mm, r.pitch_deg, r.yaw_deg, r.roll_deg],
+        noise: noise_out(fit),
         terms,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })

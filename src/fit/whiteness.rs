@@ -13,7 +13,9 @@
 //! `Q = n(n+2) Σ_{k=1}^{h} ρ̂_k²/(n − k)`, `ρ̂_k = Σ_i e_i e_{i+k} / Σ_i e_i²` (mean removed),
 //! which is χ²(h) for a white sequence (Ljung & Box, *Biometrika* 65(2), 1978, eq. 2.1;
 //! Box, Jenkins & Reinsel, *Time Series Analysis*, 4th ed., §8.2.2). The lag count is
-//! `h = clamp(n/5, 1, 10)` ([`max_lags`]). The fit's residuals are declared not white when some
+//! `h = clamp(n/5, 1, 10)` ([`max_lags`]). Its p-value comes from the statistic's distribution for
+//! residuals of *this fit* under white noise ([`null_statistics`]), not from χ²(h). The fit's
+//! residuals are declared not white when some
 //! channel's p-value is below `α/n_channels` (Bonferroni over the channels, family-wise level α =
 //! [`FAMILY_ALPHA`]).
 //!
@@ -60,8 +62,12 @@ pub struct ChannelWhiteness {
     pub rho1: f64,
     /// Ljung–Box statistic.
     pub q: f64,
-    /// P(χ²(lags) ≥ q).
+    /// P(Q_null ≥ q) under white measurement noise, from [`NULL_REPLICAS`] projected noise
+    /// vectors (the p-value the test uses).
     pub p_value: f64,
+    /// P(χ²(lags) ≥ q), the textbook asymptotic p-value (for comparison: it ignores the fit).
+    #[serde(default)]
+    pub p_value_asymptotic: f64,
     /// Whether the channel passes at the per-channel level.
     pub white: bool,
 }
@@ -81,6 +87,51 @@ pub struct Whiteness {
     pub white: bool,
     /// Lag truncation `L` of the corrected covariance (in stations).
     pub covariance_lags: usize,
+}
+
+/// White-noise vectors of the null distribution: resolution 1/2000 = 5e-4, 20× below the
+/// per-channel level of 0.01.
+pub const NULL_REPLICAS: usize = 2000;
+
+/// Ljung–Box statistics of each tested channel for [`NULL_REPLICAS`] residual vectors of white
+/// noise projected through the fit, `e = (I − J(JᵀJ)⁻¹Jᵀ)ε`, `ε ~ N(0, I)`: the null distribution
+/// of the statistic for *fit residuals*, which the χ²(h) of Ljung & Box (derived for ARMA
+/// residuals) does not give here — a fit of ~10 parameters to ~50 stations in clusters leaves
+/// residuals correlated along the stations even when the noise is white (measured: the χ²(h)
+/// p-value flagged 25–35 % of correct-model capsule twins). The same reasoning gives exact tests
+/// for regression residuals (Durbin & Watson, *Biometrika* 37, 1950). Fixed seed: deterministic.
+fn null_statistics(
+    sol: &AtSolution,
+    index: &[usize],
+    hinv: &DMatrix<f64>,
+    tested: &[Channel],
+) -> Vec<Vec<f64>> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let blk = &sol.problem.blocks[0];
+    let m = sol.lin.r.len();
+    let full = sol.lin.dense_jacobian(sol.problem.n_params());
+    let j = DMatrix::from_fn(m, index.len(), |r, c| full[(r, index[c])]);
+    let rows: Vec<Vec<usize>> = tested
+        .iter()
+        .map(|c| {
+            (0..m)
+                .filter(|&r| blk.cells[r].channel == *c)
+                .collect()
+        })
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5EED_0010);
+    let mut out = vec![Vec::with_capacity(NULL_REPLICAS); tested.len()];
+    for _ in 0..NULL_REPLICAS {
+        let eps = nalgebra::DVector::from_fn(m, |_, _| StandardNormal.sample(&mut rng));
+        let d = hinv * j.tr_mul(&eps);
+        let e = &eps - &j * d;
+        for (k, rs) in rows.iter().enumerate() {
+            let seq: Vec<f64> = rs.iter().map(|&r| e[r]).collect();
+            out[k].push(ljung_box(&seq, max_lags(seq.len())).0);
+        }
+    }
+    out
 }
 
 /// Lags of the Ljung–Box statistic for a sequence of `n`: `clamp(n/5, 1, 10)` (the common rule
@@ -206,27 +257,7 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
         .filter(|c| seqs[c.index()].len() >= MIN_RESIDUALS)
         .collect();
     let alpha_channel = FAMILY_ALPHA / tested.len().max(1) as f64;
-    let channels: Vec<ChannelWhiteness> = tested
-        .iter()
-        .map(|c| {
-            let e = &seqs[c.index()];
-            let h = max_lags(e.len());
-            let (q, rho1) = ljung_box(e, h);
-            let p_value = chi2_sf(q, h);
-            ChannelWhiteness {
-                channel: c.column().to_string(),
-                n: e.len(),
-                lags: h,
-                rho1,
-                q,
-                p_value,
-                white: p_value >= alpha_channel,
-            }
-        })
-        .collect();
     let lags = covariance_lags(n_st);
-    let white = channels.iter().all(|c| c.white);
-
     // Station-indexed residual vectors and Jacobian rows (zero where unmeasured).
     let jac = sol.lin.dense_jacobian(n);
     let mut e = DMatrix::<f64>::zeros(n_st, 6);
@@ -274,6 +305,29 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
         middle[(index[a], index[b])]
     });
     let corrected = &cov.crb * sub * &cov.crb;
+    let null = null_statistics(sol, &index, &cov.crb, &tested);
+    let channels: Vec<ChannelWhiteness> = tested
+        .iter()
+        .zip(&null)
+        .map(|(c, qs)| {
+            let e = &seqs[c.index()];
+            let h = max_lags(e.len());
+            let (q, rho1) = ljung_box(e, h);
+            let exceed = qs.iter().filter(|&&v| v >= q).count();
+            let p_value = (1 + exceed) as f64 / (1 + qs.len()) as f64;
+            ChannelWhiteness {
+                channel: c.column().to_string(),
+                n: e.len(),
+                lags: h,
+                rho1,
+                q,
+                p_value,
+                p_value_asymptotic: chi2_sf(q, h),
+                white: p_value >= alpha_channel,
+            }
+        })
+        .collect();
+    let white = channels.iter().all(|c| c.white);
     let mut sig = vec![None; n];
     for (a, &i) in index.iter().enumerate() {
         let v = corrected[(a, a)];
@@ -284,7 +338,7 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
     (
         Whiteness {
             test: format!(
-                "Ljung–Box on the weighted residuals along the stations, per channel at α = {:.4} (family-wise {FAMILY_ALPHA} over {} channels); corrected covariance M⁻¹[ΣΣ Jᵀ R̂ J]M⁻¹ (Morelli & Klein, AIAA 95-3499) with Bartlett weights to L = {lags} stations",
+                "Ljung–Box on the weighted residuals along the stations, per channel at α = {:.4} (family-wise {FAMILY_ALPHA} over {} channels), p-value from {NULL_REPLICAS} white-noise residual vectors projected through the fit (I − J(JᵀJ)⁻¹Jᵀ); corrected covariance M⁻¹[ΣΣ Jᵀ R̂ J]M⁻¹ (Morelli & Klein, AIAA 95-3499) with Bartlett weights to L = {lags} stations",
                 alpha_channel,
                 tested.len()
             ),
