@@ -182,6 +182,11 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
                 files.pdf_pages,
                 files.figures.len()
             );
+            let hist = crate::report::monte_carlo::write_histograms(&fit, &args.out)
+                .map_err(|e| anyhow::anyhow!("Monte Carlo histogram: {e}"))?;
+            for h in &hist {
+                println!("wrote {}", h.display());
+            }
         }
     }
     Ok(if bad_input > 0 {

@@ -16,6 +16,7 @@
 
 pub mod data;
 pub mod figures;
+pub mod monte_carlo;
 pub mod pages;
 pub mod pdf;
 pub mod style;
