@@ -31,5 +31,6 @@ pub mod fit;
 pub mod input;
 pub mod output;
 pub mod physics;
+pub mod plan;
 pub mod report;
 pub mod simulate;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 pub mod campaign;
 pub mod check;
 pub mod fit;
+pub mod plan;
 pub mod report;
 pub mod simulate;
 
@@ -30,6 +31,8 @@ pub enum Command {
     Fit(fit::FitArgs),
     /// Write the report (PNG figures + PDF) of a fit already made.
     Report(report::ReportArgs),
+    /// Predict the σ of every term for planned shots (test planning) before firing them.
+    Plan(plan::PlanArgs),
     /// Fit every shot of a campaign in parallel, then its groups; write summaries and a report.
     Campaign(campaign::CampaignArgs),
 }
@@ -42,5 +45,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Fit(a) => fit::run(a),
         Command::Report(a) => report::run(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Plan(a) => plan::run(a),
     }
 }

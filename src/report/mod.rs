@@ -19,6 +19,7 @@ pub mod figures;
 pub mod monte_carlo;
 pub mod pages;
 pub mod pdf;
+pub mod plan;
 pub mod style;
 
 pub use data::ReportData;

@@ -1,0 +1,70 @@
+//! `rangefit plan PLAN.toml --out DIR`: predict the σ of every fitted term for planned shots and
+//! their multiple fit; write `plan.json`, `plan.csv`, the sweep figures and `plan.pdf`.
+
+use crate::output::write_atomic;
+use crate::plan::{evaluate, load_plan, Prediction};
+use anyhow::Context;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `rangefit plan`.
+#[derive(Debug, clap::Args)]
+pub struct PlanArgs {
+    /// The plan file.
+    pub plan: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = ".")]
+    pub out: PathBuf,
+}
+
+fn print(p: &Prediction) {
+    println!(
+        "{}: Mach {:.2}, α_t {:.1}–{:.1}°, condition {:.2e}",
+        p.label, p.mach, p.alpha_t_range_deg[0], p.alpha_t_range_deg[1], p.condition
+    );
+    for t in &p.terms {
+        println!(
+            "  {:<10} {:>13.5e} ± {:<11}{}",
+            t.key,
+            t.value,
+            t.sigma_predicted
+                .map(|s| format!("{s:.3e}"))
+                .unwrap_or_else(|| "—".into()),
+            if t.identified { "" } else { "  NOT identified" }
+        );
+    }
+}
+
+/// Evaluate the plan; exit 0 when every term of the combined fit is identified, 1 otherwise,
+/// 2 for a bad plan file.
+pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
+    let plan = match load_plan(&args.plan) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("invalid: {e}");
+            return Ok(ExitCode::from(2));
+        }
+    };
+    let result = evaluate(&plan, &|_| {})?;
+    for p in result.shots.iter().chain(std::iter::once(&result.combined)) {
+        print(p);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let json = args.out.join("plan.json");
+    write_atomic(&json, serde_json::to_string_pretty(&result)?.as_bytes())
+        .with_context(|| format!("cannot write {}", json.display()))?;
+    let csv = args.out.join("plan.csv");
+    write_atomic(&csv, crate::plan::plan_csv(&result).as_bytes())
+        .with_context(|| format!("cannot write {}", csv.display()))?;
+    let figs = crate::report::plan::write_figures(&result, &args.out)
+        .map_err(|e| anyhow::anyhow!("plan figure: {e}"))?;
+    let pdf = args.out.join("plan.pdf");
+    crate::report::plan::write_pdf(&result, &pdf).map_err(|e| anyhow::anyhow!("plan PDF: {e}"))?;
+    println!("wrote {}, {}, {} and {} figures", json.display(), csv.display(), pdf.display(), figs.len());
+    Ok(if result.combined.terms.iter().all(|t| t.identified) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

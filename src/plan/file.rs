@@ -1,0 +1,201 @@
+//! The plan file (`rangefit plan PLAN.toml`), field for field, and its resolution into a
+//! [`Plan`](super::Plan). Every error names the file and the field.
+//!
+//! ```toml
+//! facility = "arf-207m"          # a facility name or a path ending in .toml (relative to this file)
+//! mach_ref = 2.5
+//! [model]                        # as in a shot file
+//! mass_kg = 0.62
+//! diameter_m = 0.05
+//! ixx_kg_m2 = 1.6e-4
+//! iyy_kg_m2 = 1.1e-4
+//! [atmosphere]
+//! pressure_pa = 101325.0
+//! temperature_k = 293.15
+//! [sigma]                        # optional: the facility's by default
+//! angle_deg = 0.15
+//! [aero]                         # expected coefficients: [value, alpha_power, mach_power]
+//! CA = [[1.55, 0, 0], [-1.2, 2, 0]]
+//! [terms]                        # the terms to be fitted (as a fit configuration's)
+//! CA = ["a0", "a2"]
+//! [fixed]                        # held terms (as a fit configuration's)
+//! [[shot]]
+//! mach = 2.8
+//! alpha0_deg = 6.0
+//! p_rad_s = 0.0                  # optional
+//! count = 2                      # optional, default 1
+//! [sweep]                        # optional
+//! alpha0_deg = [2, 4, 6, 8, 10, 12, 14]
+//! max_shots = 6
+//! ```
+
+use super::Plan;
+use crate::fit::config::{FitConfig, FitConfigFile};
+use crate::input::error::read_text;
+use crate::input::{find_facility, load_facility, InputError};
+use crate::physics::{Atmosphere, BodyProperties};
+use crate::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
+use crate::simulate::synth::{AtmosphereSpec, ModelSpec, SigmaSpec, SimulationSpec};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A planned shot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannedShot {
+    /// Mach number at launch.
+    #[serde(default)]
+    pub mach: f64,
+    /// Initial total angle of attack, deg.
+    #[serde(default)]
+    pub alpha0_deg: f64,
+    /// Spin, rad/s (default 0).
+    #[serde(default)]
+    pub p_rad_s: f64,
+    /// Number of such shots (default 1).
+    #[serde(default = "one")]
+    pub count: usize,
+    /// Full initial state instead of `mach`/`alpha0_deg` (as a simulation spec's `[initial]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialStateFile>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// The `[sweep]` table.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Initial amplitudes, deg (default 2, 4, …, 14).
+    #[serde(default)]
+    pub alpha0_deg: Option<Vec<f64>>,
+    /// Largest number of shots (default 6).
+    #[serde(default)]
+    pub max_shots: Option<usize>,
+}
+
+/// The plan file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanFile {
+    /// Facility name or path.
+    pub facility: String,
+    /// M_ref of the terms.
+    pub mach_ref: f64,
+    /// Body.
+    pub model: ModelSpec,
+    /// Air.
+    pub atmosphere: AtmosphereSpec,
+    /// Measurement σ's (default the facility's).
+    #[serde(default)]
+    pub sigma: Option<SigmaSpec>,
+    /// Expected coefficients.
+    pub aero: AeroTermsFile,
+    /// Terms to be fitted.
+    pub terms: BTreeMap<String, Vec<String>>,
+    /// Held terms.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, f64>,
+    /// Planned shots.
+    pub shot: Vec<PlannedShot>,
+    /// Sweeps.
+    #[serde(default)]
+    pub sweep: SweepFile,
+    /// Simulation time limit, s (default 5).
+    #[serde(default)]
+    pub t_max_s: Option<f64>,
+}
+
+/// Read and resolve a plan file.
+pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
+    let text = read_text(path)?;
+    let f: PlanFile = toml::from_str(&text).map_err(|e| InputError::toml(path, &text, &e))?;
+    let field = |name: &str, m: String| InputError::field(path, name, m);
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let facility = load_facility(&find_facility(&f.facility, dir)?)?;
+    if f.shot.is_empty() {
+        return Err(field("shot", "expected at least one [[shot]]".into()));
+    }
+    for (i, s) in f.shot.iter().enumerate() {
+        if s.initial.is_none() && !(s.mach.is_finite() && s.mach > 0.0) {
+            return Err(field(
+                &format!("shot[{}].mach", i + 1),
+                format!("expected a Mach number > 0, found {}", s.mach),
+            ));
+        }
+        if !(s.alpha0_deg.is_finite() && (0.0..90.0).contains(&s.alpha0_deg)) {
+            return Err(field(
+                &format!("shot[{}].alpha0_deg", i + 1),
+                format!("expected 0 ≤ alpha0_deg < 90, found {}", s.alpha0_deg),
+            ));
+        }
+        if s.count == 0 {
+            return Err(field(&format!("shot[{}].count", i + 1), "expected ≥ 1".into()));
+        }
+    }
+    let aero = aero_from_file(&f.aero, f.mach_ref).map_err(|e| field("aero", e))?;
+    let cfg_file = FitConfigFile {
+        mach_ref: Some(f.mach_ref),
+        terms: Some(f.terms.clone()),
+        fixed: f.fixed.clone(),
+        ..FitConfigFile::default()
+    };
+    let config = FitConfig::from_file(cfg_file, path).map_err(|e| field("terms", e.message))?;
+    let body = BodyProperties {
+        mass_kg: f.model.mass_kg,
+        diameter_m: f.model.diameter_m,
+        ixx_kg_m2: f.model.ixx_kg_m2,
+        iyy_kg_m2: f.model.iyy_kg_m2,
+        izz_kg_m2: f.model.izz_kg_m2.unwrap_or(f.model.iyy_kg_m2),
+        products_kg_m2: [0.0; 3],
+        xcg_m: f.model.xcg_m,
+    };
+    let atmosphere = Atmosphere {
+        pressure_pa: f.atmosphere.pressure_pa,
+        temperature_k: f.atmosphere.temperature_k,
+        relative_humidity: f.atmosphere.relative_humidity,
+        gas: facility.gas,
+    };
+    let template = SimulationSpec {
+        id: "plan".into(),
+        facility: f.facility.clone(),
+        seed: 0,
+        model: f.model,
+        atmosphere: f.atmosphere,
+        mach_ref: f.mach_ref,
+        aero: f.aero.clone(),
+        sigma: f.sigma,
+        // Replaced by each planned shot's initial state.
+        initial: InitialStateFile::from_state(
+            0.0,
+            &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ),
+        t_max_s: f.t_max_s.unwrap_or(5.0),
+        measure_roll: false,
+        stations: None,
+        missing: vec![],
+        missing_fraction: None,
+        outlier: vec![],
+        path: path.to_path_buf(),
+    };
+    let sweep_alpha0_deg = f
+        .sweep
+        .alpha0_deg
+        .clone()
+        .unwrap_or_else(|| (1..=7).map(|k| 2.0 * k as f64).collect());
+    Ok(Plan {
+        path: path.to_path_buf(),
+        facility,
+        body,
+        atmosphere,
+        aero,
+        config,
+        template,
+        shots: f.shot,
+        sweep_alpha0_deg,
+        max_shots: f.sweep.max_shots.unwrap_or(6).max(1),
+    })
+}

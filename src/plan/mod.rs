@@ -1,0 +1,452 @@
+//! Test planning: which shots to fire. Before any shot, predict every term's σ from the
+//! Cramér–Rao bound at the stated measurement σ's, `Cov = (JᵀWJ)⁻¹`, with the model's exact
+//! sensitivities `J` along the simulated (noise-free) planned flight (Bard, *Nonlinear Parameter
+//! Estimation*, 1974, §7-5; for ballistic ranges: Chapman & Kirk, *AIAA J.* 8(4), 1970 — the same
+//! information matrix the fit inverts, [`crate::fit::uncertainty`]).
+//!
+//! A plan file names a facility, a body, the expected coefficients and the terms to be fitted,
+//! and the planned shots; for each shot and for the multiple fit of all of them (shared terms, own
+//! initial states: [`crate::fit::multi`]) every term gets a predicted σ, and a term is flagged as
+//! not identified when its predicted σ exceeds |expected value| or the information matrix is
+//! near-singular (condition > [`CONDITION_LIMIT`]). Sweeps give the predicted σ of each damping
+//! and nonlinear term vs the initial amplitude and vs the number of shots.
+//!
+//! Sits after `fit` (it builds fit problems) and before `analysis`/`report` in the pipeline.
+
+pub mod file;
+
+pub use file::load_plan;
+
+use crate::fit::config::{FitConfig, TermKey, STATE_NAMES};
+use crate::fit::identify::{free_states, layout};
+use crate::fit::problem::ParamKind;
+use crate::fit::uncertainty::covariance;
+use crate::input::{Facility, Observation, Shot};
+use crate::physics::frames::euler_from_quat;
+use crate::physics::{AeroModel, Atmosphere, BodyProperties, FlightContext};
+use crate::simulate::spec::InitialStateFile;
+use crate::simulate::synth::{simulate_shot, SimulationSpec};
+use crate::simulate::{propagate, IntegratorSettings};
+pub use file::{PlanFile, PlannedShot};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// Condition number of the scaled information matrix above which the plan flags a near-singular
+/// direction (the fit's threshold, [`crate::fit::identify::report_singular`]).
+pub const CONDITION_LIMIT: f64 = 1e10;
+
+/// Why a plan cannot be evaluated.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// Bad plan file (names the file and field).
+    #[error("{0}")]
+    Input(#[from] crate::input::InputError),
+    /// A planned shot could not be simulated.
+    #[error("{file}: shot[{index}]: {message}")]
+    Shot {
+        /// Plan file.
+        file: String,
+        /// 1-based shot entry.
+        index: usize,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// A predicted term.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PredictedTerm {
+    /// Term key.
+    pub key: String,
+    /// Expected value.
+    pub value: f64,
+    /// Predicted 1-σ (Cramér–Rao at the stated σ's); `None` when undetermined.
+    pub sigma_predicted: Option<f64>,
+    /// Whether the term is expected to be identified.
+    pub identified: bool,
+}
+
+/// The prediction for one planned shot or one combination.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    /// `shot N` (1-based entry, copy) or `combined`.
+    pub label: String,
+    /// Mach number at the first station, α_t range over the stations (deg).
+    pub mach: f64,
+    /// α_t over the stations, deg `[min, max]`.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Condition number of the scaled information matrix.
+    pub condition: f64,
+    /// Per term.
+    pub terms: Vec<PredictedTerm>,
+    /// Findings in words.
+    pub flags: Vec<String>,
+}
+
+/// One planned flight, simulated.
+#[derive(Debug, Clone)]
+pub struct PlannedFlight {
+    /// A shot holding the noise-free values at the stated σ's.
+    pub shot: Shot,
+    /// The true initial state at the first station (12 parameters, SI).
+    pub state: [f64; 12],
+    /// α_t range, deg.
+    pub alpha_t_range_deg: [f64; 2],
+    /// Mach at the first station.
+    pub mach: f64,
+}
+
+/// The resolved plan.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Plan file path (for messages).
+    pub path: std::path::PathBuf,
+    /// Facility.
+    pub facility: Facility,
+    /// Body.
+    pub body: BodyProperties,
+    /// Air.
+    pub atmosphere: Atmosphere,
+    /// Expected coefficients.
+    pub aero: AeroModel,
+    /// Terms fitted, held terms.
+    pub config: FitConfig,
+    /// A spec template (model, air, aero, σ) the flights are simulated from.
+    pub template: SimulationSpec,
+    /// Planned shots.
+    pub shots: Vec<PlannedShot>,
+    /// Initial amplitudes of the sweep, deg.
+    pub sweep_alpha0_deg: Vec<f64>,
+    /// Largest number of shots of the shots sweep.
+    pub max_shots: usize,
+}
+
+/// Simulate a planned shot: the initial state `initial` if given, else upstream of the first
+/// station at `x = first − 1 m` at the planned Mach, horizontal, nose up by `alpha0_deg` and
+/// yawed by half of it (a non-planar start, so both planes are excited), no body rates except the
+/// spin `p_rad_s`.
+pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight, String> {
+    let ctx = FlightContext::new(&plan.body, &plan.atmosphere, plan.facility.gravity_m_s2);
+    let first_x = plan.facility.stations.first().map(|s| s.x_m).unwrap_or(1.0);
+    let initial = match &s.initial {
+        Some(i) => i.clone(),
+        None => InitialStateFile {
+            t_s: 0.0,
+            x_m: first_x - 1.0,
+            y_m: 0.0,
+            z_m: 0.0,
+            vx_m_s: s.mach * ctx.speed_of_sound_m_s,
+            vy_m_s: 0.0,
+            vz_m_s: 0.0,
+            pitch_deg: s.alpha0_deg,
+            yaw_deg: 0.5 * s.alpha0_deg,
+            roll_deg: 0.0,
+            p_rad_s: s.p_rad_s,
+            q_rad_s: 0.0,
+            r_rad_s: 0.0,
+        },
+    };
+    let mut spec = plan.template.clone();
+    spec.id = label.to_string();
+    spec.initial = initial.clone();
+    let syn = simulate_shot(&spec, &plan.facility).map_err(|e| e.to_string())?;
+    let sig = syn.sigma;
+    let observations: Vec<Observation> = syn
+        .truth
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let mut values = [None; 6];
+            let mut sigma = [0.0; 6];
+            for c in crate::input::Channel::ALL {
+                if c == crate::input::Channel::Roll && !spec.measure_roll {
+                    sigma[c.index()] = sig.angle_rad;
+                    continue;
+                }
+                let v = row.get(c);
+                values[c.index()] = Some(if c.is_angle() { v.to_radians() } else { v });
+                sigma[c.index()] = if c.is_angle() {
+                    sig.angle_rad
+                } else {
+                    sig.position_m
+                };
+            }
+            Observation {
+                station: row.station.clone(),
+                t_s: row.t_s,
+                values,
+                sigma,
+                line: i + 2,
+            }
+        })
+        .collect();
+    let t1 = observations[0].t_s;
+    let y = propagate(
+        &ctx,
+        &plan.aero,
+        initial.t_s,
+        initial.state_vector(),
+        &[t1],
+        IntegratorSettings::default(),
+    )
+    .map_err(|e| e.to_string())?
+    .states[0];
+    let (roll, pitch, yaw) = euler_from_quat(&[y[6], y[7], y[8], y[9]]);
+    let state = [
+        y[0], y[1], y[2], y[3], y[4], y[5], roll, pitch, yaw, y[10], y[11], y[12],
+    ];
+    let al: Vec<f64> = syn.truth.iter().map(|r| r.alpha_t_deg).collect();
+    Ok(PlannedFlight {
+        shot: Shot {
+            id: label.to_string(),
+            path: plan.path.clone(),
+            table_path: plan.path.clone(),
+            facility: plan.facility.clone(),
+            body: plan.body,
+            atmosphere: plan.atmosphere,
+            observations,
+            warnings: vec![],
+        },
+        state,
+        alpha_t_range_deg: [
+            al.iter().copied().fold(f64::INFINITY, f64::min),
+            al.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ],
+        mach: syn.truth.first().map(|r| r.mach).unwrap_or(f64::NAN),
+    })
+}
+
+/// Predict the σ of every fitted term for the fit of `flights` together (one flight: a single
+/// fit), at the true values.
+pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Prediction {
+    let shots: Vec<&Shot> = flights.iter().map(|f| &f.shot).collect();
+    let ctxs: Vec<FlightContext> = shots
+        .iter()
+        .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
+        .collect();
+    let free = plan.config.free.clone();
+    let truth = |k: &TermKey| plan.aero.term_value(k.coefficient, k.alpha_power, k.mach_power);
+    let states: Vec<[f64; 12]> = flights.iter().map(|f| f.state).collect();
+    let rejected = vec![BTreeSet::new(); flights.len()];
+    let lay = layout(
+        &shots,
+        &ctxs,
+        &plan.config,
+        plan.aero.mach_ref,
+        &free,
+        &[],
+        &truth,
+        &states,
+        &rejected,
+    );
+    let problem = crate::fit::problem::FitProblem {
+        jacobian_tolerance: None,
+        ..lay.problem
+    };
+    let mut flags = vec![];
+    let mut terms: Vec<PredictedTerm> = free
+        .iter()
+        .map(|k| PredictedTerm {
+            key: k.key(),
+            value: truth(k),
+            sigma_predicted: None,
+            identified: false,
+        })
+        .collect();
+    let mut condition = f64::INFINITY;
+    match problem.linearise(&lay.p0) {
+        Err(e) => flags.push(format!("the planned flight could not be linearised: {e}")),
+        Ok(lin) => {
+            let n = problem.n_params();
+            let (h, _) = lin.normal_equations(n);
+            let cov = covariance(&h, &(0..n).collect::<Vec<_>>(), 1.0);
+            condition = cov.condition;
+            let singular = cov.singular || cov.condition > CONDITION_LIMIT;
+            if singular {
+                let names: Vec<String> = cov
+                    .weakest
+                    .iter()
+                    .take(3)
+                    .filter(|w| w.1.abs() > 0.2)
+                    .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
+                    .collect();
+                flags.push(format!(
+                    "near-singular information matrix (condition {:.2e}): weakest direction {}",
+                    cov.condition,
+                    names.join(", ")
+                ));
+            }
+            for (i, p) in problem.params.iter().enumerate() {
+                if let ParamKind::Aero(k) = p.kind {
+                    let t = terms.iter_mut().find(|t| t.key == k.key()).expect("term");
+                    let s = cov.crb[(i, i)].max(0.0).sqrt();
+                    let weak = cov.weakest.iter().take(3).any(|w| w.0 == i && w.1.abs() > 0.2);
+                    t.sigma_predicted = (s > 0.0).then_some(s);
+                    t.identified = s > 0.0 && s <= t.value.abs() && !(singular && weak);
+                    if !t.identified {
+                        flags.push(format!(
+                            "{}: predicted σ {:.3e} vs expected |value| {:.3e}: not identified by this plan",
+                            t.key,
+                            s,
+                            t.value.abs()
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    let (lo, hi) = flights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, f| {
+        (a.0.min(f.alpha_t_range_deg[0]), a.1.max(f.alpha_t_range_deg[1]))
+    });
+    let _ = (STATE_NAMES, free_states);
+    Prediction {
+        label: label.to_string(),
+        mach: flights.first().map(|f| f.mach).unwrap_or(f64::NAN),
+        alpha_t_range_deg: [lo, hi],
+        condition,
+        terms,
+        flags,
+    }
+}
+
+/// A point of a sweep: the abscissa and the predicted σ of each swept term.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// Initial amplitude (deg) or number of shots.
+    pub x: f64,
+    /// `(key, σ)` per swept term.
+    pub sigma: Vec<(String, Option<f64>)>,
+}
+
+/// The plan's outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanResult {
+    /// Tool and version.
+    pub tool: String,
+    /// Facility name.
+    pub facility: String,
+    /// Per planned shot (each copy of `count` once: copies are identical).
+    pub shots: Vec<Prediction>,
+    /// The multiple fit of all planned shots (every copy).
+    pub combined: Prediction,
+    /// Terms swept: damping (`Cmqs`, `Clp`) and nonlinear (α_t power ≥ 2) terms.
+    pub swept_terms: Vec<String>,
+    /// Predicted σ vs the initial amplitude (first planned shot's Mach and spin).
+    pub sweep_alpha0: Vec<SweepPoint>,
+    /// Predicted σ vs the number of shots (planned shots taken in order, cycling).
+    pub sweep_shots: Vec<SweepPoint>,
+}
+
+/// Whether a term is swept: damping or nonlinear.
+pub fn is_swept(k: &TermKey) -> bool {
+    use crate::physics::Coefficient;
+    matches!(k.coefficient, Coefficient::Cmqs | Coefficient::Clp) || k.alpha_power >= 2
+}
+
+/// Evaluate a plan: each shot, the combination, the two sweeps. `progress` is called per
+/// prediction made.
+pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, PlanError> {
+    let file = plan.path.display().to_string();
+    let mut flights = vec![];
+    let mut shots = vec![];
+    for (i, s) in plan.shots.iter().enumerate() {
+        let label = format!("shot {}", i + 1);
+        let f = flight(plan, s, &label).map_err(|message| PlanError::Shot {
+            file: file.clone(),
+            index: i + 1,
+            message,
+        })?;
+        progress(&label);
+        shots.push(predict(plan, &[&f], &label));
+        flights.push((f, s.count));
+    }
+    let all: Vec<&PlannedFlight> = flights
+        .iter()
+        .flat_map(|(f, c)| std::iter::repeat_n(f, *c))
+        .collect();
+    progress("combined");
+    let combined = predict(plan, &all, "combined");
+    let swept: Vec<TermKey> = plan.config.free.iter().copied().filter(is_swept).collect();
+    let pick = |p: &Prediction| -> Vec<(String, Option<f64>)> {
+        swept
+            .iter()
+            .map(|k| {
+                let key = k.key();
+                let s = p.terms.iter().find(|t| t.key == key).and_then(|t| t.sigma_predicted);
+                (key, s)
+            })
+            .collect()
+    };
+    let mut sweep_alpha0 = vec![];
+    if let Some(first) = plan.shots.first() {
+        // A shot given by its full initial state sweeps at that state's Mach and spin.
+        let (mach, p_rad_s) = match &first.initial {
+            Some(i) => {
+                let ctx =
+                    FlightContext::new(&plan.body, &plan.atmosphere, plan.facility.gravity_m_s2);
+                let v = (i.vx_m_s.powi(2) + i.vy_m_s.powi(2) + i.vz_m_s.powi(2)).sqrt();
+                (v / ctx.speed_of_sound_m_s, i.p_rad_s)
+            }
+            None => (first.mach, first.p_rad_s),
+        };
+        for &a in &plan.sweep_alpha0_deg {
+            let s = PlannedShot {
+                mach,
+                p_rad_s,
+                alpha0_deg: a,
+                initial: None,
+                count: 1,
+                ..first.clone()
+            };
+            let label = format!("alpha0 {a} deg");
+            progress(&label);
+            if let Ok(f) = flight(plan, &s, &label) {
+                sweep_alpha0.push(SweepPoint {
+                    x: a,
+                    sigma: pick(&predict(plan, &[&f], &label)),
+                });
+            }
+        }
+    }
+    let mut sweep_shots = vec![];
+    if !all.is_empty() {
+        for k in 1..=plan.max_shots {
+            let set: Vec<&PlannedFlight> = (0..k).map(|i| all[i % all.len()]).collect();
+            progress(&format!("{k} shots"));
+            sweep_shots.push(SweepPoint {
+                x: k as f64,
+                sigma: pick(&predict(plan, &set, &format!("{k} shots"))),
+            });
+        }
+    }
+    Ok(PlanResult {
+        tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
+        facility: plan.facility.name.clone(),
+        shots,
+        combined,
+        swept_terms: swept.iter().map(|k| k.key()).collect(),
+        sweep_alpha0,
+        sweep_shots,
+    })
+}
+
+/// `plan.csv`: one row per prediction and term.
+pub fn plan_csv(r: &PlanResult) -> String {
+    let mut s = String::from("prediction,mach,alpha_t_min_deg,alpha_t_max_deg,term,value,sigma_predicted,identified\n");
+    for p in r.shots.iter().chain(std::iter::once(&r.combined)) {
+        for t in &p.terms {
+            s.push_str(&format!(
+                "{},{:.4},{:.3},{:.3},{},{},{},{}\n",
+                p.label,
+                p.mach,
+                p.alpha_t_range_deg[0],
+                p.alpha_t_range_deg[1],
+                t.key,
+                t.value,
+                t.sigma_predicted.map(|v| format!("{v:.6e}")).unwrap_or_default(),
+                t.identified
+            ));
+        }
+    }
+    s
+}
