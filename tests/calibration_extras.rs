@@ -161,9 +161,8 @@ fn selection_on_capsule_twins() {
             })
             .collect();
         let wall = t0.elapsed().as_secs_f64();
-        let is_true = |c: &Vec<String>| {
-            c.len() == truth.len() && truth.iter().all(|k| c.contains(&k.key()))
-        };
+        let is_true =
+            |c: &Vec<String>| c.len() == truth.len() && truth.iter().all(|k| c.contains(&k.key()));
         let spurious = |c: &Vec<String>| c.iter().any(|k| !truth.iter().any(|t| t.key() == *k));
         let n_true = chosen.iter().filter(|c| is_true(c)).count();
         let n_spur = chosen.iter().filter(|c| spurious(c)).count();

@@ -50,7 +50,9 @@ fn chi2_tail_matches_tables() {
 /// An alternating sequence has ρ₁ = −1 (to O(1/n)) and a large Q; a constant has Q = 0.
 #[test]
 fn ljung_box_closed_forms() {
-    let alt: Vec<f64> = (0..50).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    let alt: Vec<f64> = (0..50)
+        .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
     let (q, rho1) = ljung_box(&alt, 5);
     assert!(rho1 < -0.95, "{rho1}");
     assert!(q > 100.0, "{q}");
@@ -129,7 +131,11 @@ fn monte_carlo_is_deterministic_whatever_the_threads() {
             &shot,
             &config,
             &fit,
-            MonteCarloSettings { n: 4, seed: 5, jobs },
+            MonteCarloSettings {
+                n: 4,
+                seed: 5,
+                jobs,
+            },
             &|| {},
         )
         .unwrap();
@@ -179,14 +185,30 @@ fn selection_finds_the_reference_structure() {
 fn select_config_errors_name_the_field() {
     let dir = tempfile::tempdir().unwrap();
     for (body, expect) in [
-        ("[select]\ncandidates = { Cx = [\"a3\"] }\n", "select.candidates: unknown coefficient 'Cx'"),
-        ("[select]\ncandidates = { Cm = [\"b3\"] }\n", "select.candidates.Cm: 'b3' is not an exponent key"),
-        ("[select]\ncandidates = { Cm = [\"a1\"] }\n", "already in [terms]"),
+        (
+            "[select]\ncandidates = { Cx = [\"a3\"] }\n",
+            "select.candidates: unknown coefficient 'Cx'",
+        ),
+        (
+            "[select]\ncandidates = { Cm = [\"b3\"] }\n",
+            "select.candidates.Cm: 'b3' is not an exponent key",
+        ),
+        (
+            "[select]\ncandidates = { Cm = [\"a1\"] }\n",
+            "already in [terms]",
+        ),
         ("[select]\ncandidates = {}\n", "no candidate term"),
-        ("[select]\ncriterion = \"aic\"\ncandidates = { Cm = [\"a3\"] }\n", "select:"),
+        (
+            "[select]\ncriterion = \"aic\"\ncandidates = { Cm = [\"a3\"] }\n",
+            "select:",
+        ),
     ] {
         let path = dir.path().join("bad.toml");
-        std::fs::write(&path, format!("[terms]\nCm = [\"a1\"]\nCA = [\"a0\"]\n{body}")).unwrap();
+        std::fs::write(
+            &path,
+            format!("[terms]\nCm = [\"a1\"]\nCA = [\"a0\"]\n{body}"),
+        )
+        .unwrap();
         let e = load_config(&path).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains(expect), "{e}");
     }

@@ -60,8 +60,7 @@ fn manifest() -> PathBuf {
 fn reference() -> &'static Reference {
     static R: OnceLock<Reference> = OnceLock::new();
     R.get_or_init(|| {
-        let shot =
-            load_shot(&manifest().join("tests/data/reference/REF-CAP-01.toml")).unwrap();
+        let shot = load_shot(&manifest().join("tests/data/reference/REF-CAP-01.toml")).unwrap();
         let config = FitConfig::load(&manifest().join("tests/data/ref-cap-01.fit.toml")).unwrap();
         let fit = fit_shot(&shot, &config).unwrap();
         let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);

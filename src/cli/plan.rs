@@ -61,7 +61,13 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("plan figure: {e}"))?;
     let pdf = args.out.join("plan.pdf");
     crate::report::plan::write_pdf(&result, &pdf).map_err(|e| anyhow::anyhow!("plan PDF: {e}"))?;
-    println!("wrote {}, {}, {} and {} figures", json.display(), csv.display(), pdf.display(), figs.len());
+    println!(
+        "wrote {}, {}, {} and {} figures",
+        json.display(),
+        csv.display(),
+        pdf.display(),
+        figs.len()
+    );
     Ok(if result.combined.terms.iter().all(|t| t.identified) {
         ExitCode::SUCCESS
     } else {

@@ -125,7 +125,11 @@ pub fn replica(shot: &Shot, fit: &FitResult, seed: u64, k: u64) -> Option<Shot> 
             let (Some(v), Some(res)) = (o.values[i], st.residual[i]) else {
                 continue;
             };
-            let unit = if c.is_angle() { 1f64.to_degrees() } else { 1000.0 };
+            let unit = if c.is_angle() {
+                1f64.to_degrees()
+            } else {
+                1000.0
+            };
             let model = v - res / unit;
             let draw: f64 = StandardNormal.sample(&mut rng);
             let s = noise[i].unwrap_or(o.sigma[i]);

@@ -213,9 +213,9 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
     let select = match select {
         None => None,
         Some(v) => {
-            let f: SelectFile = v
-                .try_into()
-                .map_err(|e: toml::de::Error| err(format!("select: {}", e.to_string().trim_end())))?;
+            let f: SelectFile = v.try_into().map_err(|e: toml::de::Error| {
+                err(format!("select: {}", e.to_string().trim_end()))
+            })?;
             Some(settings_from_file(&f, path, &config)?)
         }
     };
@@ -272,13 +272,13 @@ impl Stepper<'_> {
             self.config.settings.max_iterations,
             self.config.settings.chi2_tolerance,
         );
-        let chi2 = run
-            .lin
-            .as_ref()
-            .map(|l| l.chi2())
-            .unwrap_or(f64::INFINITY);
+        let chi2 = run.lin.as_ref().map(|l| l.chi2()).unwrap_or(f64::INFINITY);
         let fitted = Fitted {
-            values: list.iter().enumerate().map(|(i, k)| (*k, run.p[i])).collect(),
+            values: list
+                .iter()
+                .enumerate()
+                .map(|(i, k)| (*k, run.p[i]))
+                .collect(),
             state: lay.problem.state_params(0, &run.p),
             chi2,
             n_free: lay.problem.n_params(),
@@ -357,8 +357,8 @@ pub fn select_and_fit(
         }
     };
     let mut models = vec![];
-    let record = |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: String| {
-        ModelRecord {
+    let record =
+        |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: String| ModelRecord {
             terms: keys(&order, terms),
             chi2: f.chi2,
             n_free: f.n_free,
@@ -366,8 +366,7 @@ pub fn select_and_fit(
             f: fstat,
             step,
             converged: f.converged,
-        }
-    };
+        };
     models.push(record(&base, &current, None, "start".into()));
     models.push(record(
         &all,
@@ -385,18 +384,19 @@ pub fn select_and_fit(
             if model.contains(c) {
                 continue;
             }
-            if settings.hierarchical
-                && order
-                    .iter()
-                    .any(|j| requires(c, j) && !model.contains(j))
-            {
+            if settings.hierarchical && order.iter().any(|j| requires(c, j) && !model.contains(j)) {
                 continue;
             }
             let mut t = model.clone();
             t.insert(*c);
             let f = st.fit(&t, &current);
             if seen.insert(t.clone()) {
-                models.push(record(&t, &f, partial_f(&current, &f), format!("+{}", c.key())));
+                models.push(record(
+                    &t,
+                    &f,
+                    partial_f(&current, &f),
+                    format!("+{}", c.key()),
+                ));
             }
             if best.as_ref().map(|b| crit(&f) < crit(&b.2)).unwrap_or(true) {
                 best = Some((*c, t, f));
@@ -422,7 +422,12 @@ pub fn select_and_fit(
                 t.remove(c);
                 let f = st.fit(&t, &current);
                 if seen.insert(t.clone()) {
-                    models.push(record(&t, &f, partial_f(&f, &current), format!("−{}", c.key())));
+                    models.push(record(
+                        &t,
+                        &f,
+                        partial_f(&f, &current),
+                        format!("−{}", c.key()),
+                    ));
                 }
                 if crit(&f) < crit(&current)
                     && drop.as_ref().map(|d| crit(&f) < crit(&d.1)).unwrap_or(true)
@@ -440,7 +445,11 @@ pub fn select_and_fit(
         }
     }
     let mut final_cfg = cfg;
-    final_cfg.free = order.iter().copied().filter(|k| model.contains(k)).collect();
+    final_cfg.free = order
+        .iter()
+        .copied()
+        .filter(|k| model.contains(k))
+        .collect();
     let mut fit = fit_shot(shot, &final_cfg)?;
     fit.selection = Some(Selection {
         criterion: settings.criterion.name().into(),

@@ -35,7 +35,7 @@
 
 use super::at_solution::AtSolution;
 use super::problem::ParamKind;
-use super::result::{Flag, FitResult};
+use super::result::{FitResult, Flag};
 use super::uncertainty::covariance;
 use crate::input::Channel;
 use nalgebra::DMatrix;
@@ -114,11 +114,7 @@ fn null_statistics(
     let j = DMatrix::from_fn(m, index.len(), |r, c| full[(r, index[c])]);
     let rows: Vec<Vec<usize>> = tested
         .iter()
-        .map(|c| {
-            (0..m)
-                .filter(|&r| blk.cells[r].channel == *c)
-                .collect()
-        })
+        .map(|c| (0..m).filter(|&r| blk.cells[r].channel == *c).collect())
         .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5EED_0010);
     let mut out = vec![Vec::with_capacity(NULL_REPLICAS); tested.len()];
@@ -157,7 +153,11 @@ pub fn ljung_box(e: &[f64], h: usize) -> (f64, f64) {
     }
     let rho = |k: usize| (0..n - k).map(|i| d[i] * d[i + k]).sum::<f64>() / c0;
     let nf = n as f64;
-    let q = nf * (nf + 2.0) * (1..=h.min(n - 1)).map(|k| rho(k).powi(2) / (nf - k as f64)).sum::<f64>();
+    let q = nf
+        * (nf + 2.0)
+        * (1..=h.min(n - 1))
+            .map(|k| rho(k).powi(2) / (nf - k as f64))
+            .sum::<f64>();
     (q, rho(1))
 }
 
@@ -268,7 +268,11 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
             js[c.time_index][(c.channel.index(), k)] = jac[(row, k)];
         }
     }
-    let dof_scale = if m > n { m as f64 / (m - n) as f64 } else { 1.0 };
+    let dof_scale = if m > n {
+        m as f64 / (m - n) as f64
+    } else {
+        1.0
+    };
     let mut middle = DMatrix::<f64>::zeros(n, n);
     for lag in 0..=lags.min(n_st - 1) {
         // R̂(lag) = (1/N) Σ_i e(i) e(i+lag)ᵀ.

@@ -114,7 +114,10 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
     let text = read_text(path)?;
     let f: PlanFile = toml::from_str(&text).map_err(|e| InputError::toml(path, &text, &e))?;
     let field = |name: &str, m: String| InputError::field(path, name, m);
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let facility = load_facility(&find_facility(&f.facility, dir)?)?;
     if f.shot.is_empty() {
         return Err(field("shot", "expected at least one [[shot]]".into()));
@@ -133,7 +136,10 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
             ));
         }
         if s.count == 0 {
-            return Err(field(&format!("shot[{}].count", i + 1), "expected ≥ 1".into()));
+            return Err(field(
+                &format!("shot[{}].count", i + 1),
+                "expected ≥ 1".into(),
+            ));
         }
     }
     let aero = aero_from_file(&f.aero, f.mach_ref).map_err(|e| field("aero", e))?;
@@ -171,7 +177,9 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         // Replaced by each planned shot's initial state.
         initial: InitialStateFile::from_state(
             0.0,
-            &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            &[
+                0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            ],
         ),
         t_max_s: f.t_max_s.unwrap_or(5.0),
         measure_roll: false,

@@ -225,7 +225,10 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
         .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
         .collect();
     let free = plan.config.free.clone();
-    let truth = |k: &TermKey| plan.aero.term_value(k.coefficient, k.alpha_power, k.mach_power);
+    let truth = |k: &TermKey| {
+        plan.aero
+            .term_value(k.coefficient, k.alpha_power, k.mach_power)
+    };
     let states: Vec<[f64; 12]> = flights.iter().map(|f| f.state).collect();
     let rejected = vec![BTreeSet::new(); flights.len()];
     let lay = layout(
@@ -280,7 +283,11 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                 if let ParamKind::Aero(k) = p.kind {
                     let t = terms.iter_mut().find(|t| t.key == k.key()).expect("term");
                     let s = cov.crb[(i, i)].max(0.0).sqrt();
-                    let weak = cov.weakest.iter().take(3).any(|w| w.0 == i && w.1.abs() > 0.2);
+                    let weak = cov
+                        .weakest
+                        .iter()
+                        .take(3)
+                        .any(|w| w.0 == i && w.1.abs() > 0.2);
                     t.sigma_predicted = (s > 0.0).then_some(s);
                     t.identified = s > 0.0 && s <= t.value.abs() && !(singular && weak);
                     if !t.identified {
@@ -295,9 +302,14 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             }
         }
     }
-    let (lo, hi) = flights.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, f| {
-        (a.0.min(f.alpha_t_range_deg[0]), a.1.max(f.alpha_t_range_deg[1]))
-    });
+    let (lo, hi) = flights
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, f| {
+            (
+                a.0.min(f.alpha_t_range_deg[0]),
+                a.1.max(f.alpha_t_range_deg[1]),
+            )
+        });
     let _ = (STATE_NAMES, free_states);
     Prediction {
         label: label.to_string(),
@@ -372,7 +384,11 @@ pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, Plan
             .iter()
             .map(|k| {
                 let key = k.key();
-                let s = p.terms.iter().find(|t| t.key == key).and_then(|t| t.sigma_predicted);
+                let s = p
+                    .terms
+                    .iter()
+                    .find(|t| t.key == key)
+                    .and_then(|t| t.sigma_predicted);
                 (key, s)
             })
             .collect()
@@ -432,7 +448,9 @@ pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, Plan
 
 /// `plan.csv`: one row per prediction and term.
 pub fn plan_csv(r: &PlanResult) -> String {
-    let mut s = String::from("prediction,mach,alpha_t_min_deg,alpha_t_max_deg,term,value,sigma_predicted,identified\n");
+    let mut s = String::from(
+        "prediction,mach,alpha_t_min_deg,alpha_t_max_deg,term,value,sigma_predicted,identified\n",
+    );
     for p in r.shots.iter().chain(std::iter::once(&r.combined)) {
         for t in &p.terms {
             s.push_str(&format!(
@@ -443,7 +461,9 @@ pub fn plan_csv(r: &PlanResult) -> String {
                 p.alpha_t_range_deg[1],
                 t.key,
                 t.value,
-                t.sigma_predicted.map(|v| format!("{v:.6e}")).unwrap_or_default(),
+                t.sigma_predicted
+                    .map(|v| format!("{v:.6e}"))
+                    .unwrap_or_default(),
                 t.identified
             ));
         }

@@ -88,11 +88,16 @@ fn draw<DB: DrawingBackend>(
     chart
         .draw_series(counts.iter().enumerate().map(|(i, &c)| {
             let x0 = lo + i as f64 * w;
-            Rectangle::new([(x0, 0.0), (x0 + w, c as f64)], style::fill(style::SIGMA_BAR))
+            Rectangle::new(
+                [(x0, 0.0), (x0 + w, c as f64)],
+                style::fill(style::SIGMA_BAR),
+            )
         }))
         .map_err(|e| e.to_string())?
         .label("refits")
-        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], style::fill(style::SIGMA_BAR)));
+        .legend(|(x, y)| {
+            Rectangle::new([(x, y - 6), (x + 16, y + 6)], style::fill(style::SIGMA_BAR))
+        });
     let curve = |s: f64| {
         (0..=200)
             .map(|k| {
@@ -103,7 +108,10 @@ fn draw<DB: DrawingBackend>(
     };
     if let Some(s) = t.sigma {
         chart
-            .draw_series(LineSeries::new(curve(s), style::stroke(style::FIT, style::CURVE_W)))
+            .draw_series(LineSeries::new(
+                curve(s),
+                style::stroke(style::FIT, style::CURVE_W),
+            ))
             .map_err(|e| e.to_string())?
             .label("N(value, σ covariance)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(style::FIT, 2)));
@@ -115,7 +123,9 @@ fn draw<DB: DrawingBackend>(
         ))
         .map_err(|e| e.to_string())?
         .label("N(value, σ_MC)")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(style::ENVELOPE, 2)));
+        .legend(|(x, y)| {
+            PathElement::new([(x, y), (x + 16, y)], style::stroke(style::ENVELOPE, 2))
+        });
     chart
         .draw_series(std::iter::once(PathElement::new(
             [(t.value, 0.0), (t.value, ymax)],
@@ -142,14 +152,12 @@ pub fn write_histograms(fit: &FitResult, dir: &Path) -> Result<Vec<PathBuf>, Str
     let mut out = vec![];
     for t in mc.terms.iter().filter(|t| is_damping(&t.key)) {
         let slug = t.key.replace('.', "-");
-        let path = dir.join(format!(
-            "{}-mc-{slug}.png",
-            super::file_stem(&fit.shot)
-        ));
+        let path = dir.join(format!("{}-mc-{slug}.png", super::file_stem(&fit.shot)));
         {
             let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
             draw(t, mc.n, &root)?;
-            root.present().map_err(|e| format!("{}: {e}", path.display()))?;
+            root.present()
+                .map_err(|e| format!("{}: {e}", path.display()))?;
         }
         out.push(path);
     }

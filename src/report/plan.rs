@@ -61,7 +61,9 @@ fn draw_sweep<DB: DrawingBackend>(
     );
     let (xlo, xhi) = points
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+            (a.0.min(p.x), a.1.max(p.x))
+        });
     if !(xlo < xhi) {
         return Err("a sweep needs at least two points".into());
     }
@@ -93,12 +95,18 @@ fn draw_sweep<DB: DrawingBackend>(
     for (i, (k, pts)) in r.swept_terms.iter().zip(&rel).enumerate() {
         let c = colour(i);
         chart
-            .draw_series(LineSeries::new(pts.clone(), style::stroke(c, style::CURVE_W)))
+            .draw_series(LineSeries::new(
+                pts.clone(),
+                style::stroke(c, style::CURVE_W),
+            ))
             .map_err(|e| e.to_string())?
             .label(k.as_str())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(c, 2)));
         chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, style::POINT_R, style::fill(c))))
+            .draw_series(
+                pts.iter()
+                    .map(|&p| Circle::new(p, style::POINT_R, style::fill(c))),
+            )
             .map_err(|e| e.to_string())?;
     }
     chart
@@ -121,7 +129,8 @@ fn write_png(
 ) -> Result<(), String> {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     draw_sweep(&root, r, points, x_desc, title)?;
-    root.present().map_err(|e| format!("{}: {e}", path.display()))
+    root.present()
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// Write `plan-sweep-alpha0.png` and `plan-sweep-shots.png` into `dir` (each when its sweep has
