@@ -17,8 +17,8 @@ pub mod file;
 
 pub use file::load_plan;
 
-use crate::fit::config::{FitConfig, TermKey, STATE_NAMES};
-use crate::fit::identify::{free_states, layout};
+use crate::fit::config::{FitConfig, TermKey};
+use crate::fit::identify::layout;
 use crate::fit::problem::ParamKind;
 use crate::fit::uncertainty::covariance;
 use crate::input::{Facility, Observation, Shot};
@@ -129,7 +129,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
     let ctx = FlightContext::new(&plan.body, &plan.atmosphere, plan.facility.gravity_m_s2);
     let first_x = plan.facility.stations.first().map(|s| s.x_m).unwrap_or(1.0);
     let initial = match &s.initial {
-        Some(i) => i.clone(),
+        Some(i) => *i,
         None => InitialStateFile {
             t_s: 0.0,
             x_m: first_x - 1.0,
@@ -148,7 +148,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
     };
     let mut spec = plan.template.clone();
     spec.id = label.to_string();
-    spec.initial = initial.clone();
+    spec.initial = initial;
     let syn = simulate_shot(&spec, &plan.facility).map_err(|e| e.to_string())?;
     let sig = syn.sigma;
     let observations: Vec<Observation> = syn
@@ -310,7 +310,6 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                 a.1.max(f.alpha_t_range_deg[1]),
             )
         });
-    let _ = (STATE_NAMES, free_states);
     Prediction {
         label: label.to_string(),
         mach: flights.first().map(|f| f.mach).unwrap_or(f64::NAN),
@@ -412,7 +411,6 @@ pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, Plan
                 alpha0_deg: a,
                 initial: None,
                 count: 1,
-                ..first.clone()
             };
             let label = format!("alpha0 {a} deg");
             progress(&label);

@@ -64,7 +64,7 @@ fn draw_sweep<DB: DrawingBackend>(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
             (a.0.min(p.x), a.1.max(p.x))
         });
-    if !(xlo < xhi) {
+    if xlo.partial_cmp(&xhi) != Some(std::cmp::Ordering::Less) {
         return Err("a sweep needs at least two points".into());
     }
     let mut chart = ChartBuilder::on(area)
