@@ -172,6 +172,9 @@ fn selection_finds_the_reference_structure() {
     );
     assert!(fit.term("Cm.a3").is_some() && fit.term("Cm.a5").is_none());
     assert!(sel.models.len() >= 8);
+    // The block survives a JSON round trip (non-finite values are written as null).
+    let back: FitResult = serde_json::from_str(&serde_json::to_string(&fit).unwrap()).unwrap();
+    assert_eq!(back.selection.as_ref(), Some(sel));
     // PSE ranks the same data; it penalises less (≈ Δχ² 2 per term), so it keeps at least these.
     let pse = SelectSettings::new(select.candidates.clone(), Criterion::Pse);
     let fit = select_and_fit(&cap(), &config, &pse).unwrap();
@@ -212,4 +215,54 @@ fn select_config_errors_name_the_field() {
         let e = load_config(&path).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains(expect), "{e}");
     }
+}
+
+/// `[select]` in a campaign file applies to its group fits: the chosen terms and the table are on
+/// each member of the group result.
+#[test]
+fn campaign_select_applies_to_group_fits() {
+    use rangefit::campaign::file::Campaign;
+    use rangefit::campaign::run::{run_campaign, RunOptions, Silent};
+    let dir = tempfile::tempdir().unwrap();
+    let camp = root().join("ranges/campaign");
+    let path = dir.path().join("sel.campaign.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"select\"\nshots = [\"{0}/shots/C-10.toml\", \"{0}/shots/C-12.toml\"]\nconfig = \"{0}/fit.toml\"\n\
+             [[group]]\nname = \"pair\"\nshots = [\"C-10\", \"C-12\"]\n[select]\ncandidates = {{ Cmqs = [\"a4\"] }}\n",
+            camp.display()
+        ),
+    )
+    .unwrap();
+    let campaign = Campaign::load(&path).unwrap();
+    assert!(campaign.select.is_some());
+    let run = run_campaign(&campaign, RunOptions { jobs: 2 }, &Silent).unwrap();
+    let g = run.groups[0].result.as_ref().expect("group fitted");
+    let sel = g.members[0].selection.as_ref().expect("selection block");
+    assert_eq!(sel.candidates, ["Cmqs.a4"]);
+    assert!(sel.models.len() >= 2);
+    assert_eq!(
+        g.coefficients.iter().filter(|c| !c.fixed).count(),
+        sel.chosen.len()
+    );
+}
+
+/// `rangefit fit --select` without a `[select]` table is a clear error (exit 2 from anyhow).
+#[test]
+fn cli_select_needs_a_select_table() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rangefit"))
+        .args(["fit", "--select", "--config"])
+        .arg(root().join("tests/data/ref-cap-01.fit.toml"))
+        .arg(root().join("tests/data/reference/REF-CAP-01.toml"))
+        .arg("--out")
+        .arg(std::env::temp_dir())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--select needs a fit configuration with a [select] table"),
+        "{err}"
+    );
 }

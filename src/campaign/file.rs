@@ -139,6 +139,9 @@ pub struct CampaignFile {
     /// Database grid.
     #[serde(default)]
     pub database: DatabaseFile,
+    /// Model selection for the group fits (as a fit configuration's `[select]`).
+    #[serde(default)]
+    pub select: Option<crate::fit::select::SelectFile>,
 }
 
 /// A fit configuration with the file it came from (`None`: the built-in default).
@@ -225,6 +228,8 @@ pub struct Campaign {
     pub rules: Vec<GroupRule>,
     /// Database grid.
     pub database: DatabaseFile,
+    /// Model selection applied to the group fits (`[select]`), if any.
+    pub select: Option<crate::fit::select::SelectSettings>,
 }
 
 impl Campaign {
@@ -380,7 +385,12 @@ impl Campaign {
                 ));
             }
         }
+        let select = match &file.select {
+            None => None,
+            Some(f) => Some(crate::fit::select::settings_from_file(f, path, None)?),
+        };
         Ok(Campaign {
+            select,
             name: file.name,
             description: file.description,
             path: path.to_path_buf(),

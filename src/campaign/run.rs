@@ -388,7 +388,7 @@ pub fn run_campaign(
         planned
             .into_par_iter()
             .map(|g| {
-                let rec = fit_planned(g, &by_id);
+                let rec = fit_planned(g, &by_id, campaign.select.as_ref());
                 observer.group_finished(&rec);
                 rec
             })
@@ -445,7 +445,11 @@ fn rule_groups(k: usize, rule: &GroupRule, records: &[ShotRecord]) -> Vec<Planne
 }
 
 /// Fit one group (or say why not).
-fn fit_planned(g: PlannedGroup, by_id: &BTreeMap<&str, &ShotRecord>) -> GroupRecord {
+fn fit_planned(
+    g: PlannedGroup,
+    by_id: &BTreeMap<&str, &ShotRecord>,
+    select: Option<&crate::fit::select::SelectSettings>,
+) -> GroupRecord {
     let mut rec = GroupRecord {
         name: g.name,
         origin: g.origin,
@@ -478,7 +482,14 @@ fn fit_planned(g: PlannedGroup, by_id: &BTreeMap<&str, &ShotRecord>) -> GroupRec
     }
     let shots: Vec<&Shot> = members.iter().map(|(s, _)| *s).collect();
     let starts: Vec<Option<FitResult>> = members.into_iter().map(|(_, f)| f).collect();
-    match fit_group(&rec.name, &shots, &g.config.config, &starts) {
+    let fitted = match select {
+        // `[select]` of the campaign: model selection over the group's joint problem.
+        Some(sel) => {
+            crate::fit::select::select_group(&rec.name, &shots, &g.config.config, &starts, sel)
+        }
+        None => fit_group(&rec.name, &shots, &g.config.config, &starts),
+    };
+    match fitted {
         Ok(r) => {
             rec.outcome = if r.status.is_success() {
                 Outcome::Converged

@@ -39,6 +39,12 @@ pub struct MonteCarloSettings {
     pub jobs: usize,
 }
 
+/// Read a number written as `null` (serde_json writes NaN so, e.g. the σ of fewer than two
+/// converged refits) back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Option::<f64>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
+}
+
 /// One term of the Monte Carlo block.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloTerm {
@@ -47,10 +53,13 @@ pub struct MonteCarloTerm {
     /// Fitted value (the truth of the replicas).
     pub value: f64,
     /// Mean over the converged refits.
+    #[serde(deserialize_with = "nan_if_null")]
     pub mean: f64,
     /// `mean − value`.
+    #[serde(deserialize_with = "nan_if_null")]
     pub bias: f64,
     /// Standard deviation over the converged refits.
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma_mc: f64,
     /// The fit's covariance σ (χ²_ν-scaled), for comparison.
     pub sigma: Option<f64>,

@@ -116,12 +116,12 @@ fn requires(k: &TermKey, lower: &TermKey) -> bool {
 pub struct ModelRecord {
     /// Free terms of the model.
     pub terms: Vec<String>,
-    /// χ² at the stated σ's.
-    pub chi2: f64,
+    /// χ² at the stated σ's (`None` when the model could not be simulated).
+    pub chi2: Option<f64>,
     /// Free parameters (terms + state).
     pub n_free: usize,
-    /// The criterion's value.
-    pub criterion_value: f64,
+    /// The criterion's value (`None` when the model's fit did not converge: never chosen).
+    pub criterion_value: Option<f64>,
     /// Partial F of the term by which it differs from the model it was reached from.
     pub f: Option<f64>,
     /// How it was reached (`start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
@@ -150,7 +150,7 @@ pub struct Selection {
 pub fn settings_from_file(
     f: &SelectFile,
     path: &Path,
-    config: &FitConfig,
+    config: Option<&FitConfig>,
 ) -> Result<SelectSettings, ConfigError> {
     let err = |m: String| ConfigError {
         path: path.to_path_buf(),
@@ -174,7 +174,7 @@ pub fn settings_from_file(
                 alpha_power: a,
                 mach_power: m,
             };
-            if config.free.contains(&k) || config.fixed.iter().any(|f| f.0 == k) {
+            if config.is_some_and(|c| c.free.contains(&k) || c.fixed.iter().any(|f| f.0 == k)) {
                 return Err(err(format!(
                     "select.candidates.{coef}: '{e}' is already in [terms] or [fixed]; candidates are terms that may be added"
                 )));
@@ -216,7 +216,7 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
             let f: SelectFile = v.try_into().map_err(|e: toml::de::Error| {
                 err(format!("select: {}", e.to_string().trim_end()))
             })?;
-            Some(settings_from_file(&f, path, &config)?)
+            Some(settings_from_file(&f, path, Some(&config))?)
         }
     };
     Ok((config, select))
@@ -226,7 +226,7 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
 #[derive(Debug, Clone)]
 struct Fitted {
     values: BTreeMap<TermKey, f64>,
-    state: [f64; 12],
+    states: Vec<[f64; 12]>,
     chi2: f64,
     n_free: usize,
     m: usize,
@@ -234,11 +234,11 @@ struct Fitted {
 }
 
 struct Stepper<'a> {
-    shot: &'a Shot,
+    shots: Vec<&'a Shot>,
     config: FitConfig,
-    ctx: FlightContext,
+    ctxs: Vec<FlightContext>,
     mach_ref: f64,
-    rejected: BTreeSet<(usize, crate::input::Channel)>,
+    rejected: Vec<BTreeSet<(usize, crate::input::Channel)>>,
     order: Vec<TermKey>,
     cache: BTreeMap<BTreeSet<TermKey>, Fitted>,
 }
@@ -256,15 +256,15 @@ impl Stepper<'_> {
             .filter(|k| terms.contains(k))
             .collect();
         let lay = layout(
-            &[self.shot],
-            &[self.ctx],
+            &self.shots,
+            &self.ctxs,
             &self.config,
             self.mach_ref,
             &list,
             &[],
             &|k| from.values.get(k).copied().unwrap_or(0.0),
-            &[from.state],
-            std::slice::from_ref(&self.rejected),
+            &from.states,
+            &self.rejected,
         );
         let run = solve(
             &lay.problem,
@@ -279,7 +279,9 @@ impl Stepper<'_> {
                 .enumerate()
                 .map(|(i, k)| (*k, run.p[i]))
                 .collect(),
-            state: lay.problem.state_params(0, &run.p),
+            states: (0..self.shots.len())
+                .map(|b| lay.problem.state_params(b, &run.p))
+                .collect(),
             chi2,
             n_free: lay.problem.n_params(),
             m: lay.problem.n_residuals(),
@@ -305,41 +307,15 @@ fn partial_f(small: &Fitted, large: &Fitted) -> Option<f64> {
         .then(|| (small.chi2 - large.chi2) / dn as f64 / (large.chi2 / dof as f64))
 }
 
-/// Select the model structure of `shot` from `config`'s `[terms]` plus `settings.candidates`,
-/// then fit the chosen model from the automatic start. The result carries the `selection` block.
-pub fn select_and_fit(
-    shot: &Shot,
+/// Run the stepwise search from `start` (the fitted base model). Returns the chosen terms (in
+/// `order`) and every model evaluated.
+fn stepwise(
+    st: &mut Stepper,
     config: &FitConfig,
     settings: &SelectSettings,
-) -> Result<FitResult, FitError> {
-    let base_fit = fit_shot(shot, config)?;
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
-    let mut cfg = config.clone();
-    cfg.mach_ref = Some(base_fit.mach_ref);
-    let mut order = config.free.clone();
-    order.extend(settings.candidates.iter().copied());
-    let mut st = Stepper {
-        shot,
-        config: cfg.clone(),
-        ctx,
-        mach_ref: base_fit.mach_ref,
-        rejected: rejected_cells(&base_fit),
-        order: order.clone(),
-        cache: BTreeMap::new(),
-    };
-    let start = Fitted {
-        values: base_fit
-            .coefficients
-            .iter()
-            .filter(|c| !c.fixed)
-            .filter_map(|c| Some((TermKey::parse(&c.key)?, c.value)))
-            .collect(),
-        state: state_of(&base_fit),
-        chi2: 0.0,
-        n_free: 0,
-        m: 0,
-        converged: true,
-    };
+    start: Fitted,
+) -> (Vec<TermKey>, Vec<ModelRecord>) {
+    let order = st.order.clone();
     let base: BTreeSet<TermKey> = config.free.iter().copied().collect();
     let mut current = st.fit(&base, &start);
     // PSE needs the error variance of the largest model.
@@ -360,9 +336,9 @@ pub fn select_and_fit(
     let record =
         |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: String| ModelRecord {
             terms: keys(&order, terms),
-            chi2: f.chi2,
+            chi2: f.chi2.is_finite().then_some(f.chi2),
             n_free: f.n_free,
-            criterion_value: crit(f),
+            criterion_value: Some(crit(f)).filter(|v| v.is_finite()),
             f: fstat,
             step,
             converged: f.converged,
@@ -379,7 +355,7 @@ pub fn select_and_fit(
     // Each step adds a term, or removes one that entered earlier; a model is never revisited, so
     // the loop ends (at most 2^candidates models).
     loop {
-        let mut best: Option<(TermKey, BTreeSet<TermKey>, Fitted)> = None;
+        let mut best: Option<(BTreeSet<TermKey>, Fitted)> = None;
         for c in &settings.candidates {
             if model.contains(c) {
                 continue;
@@ -398,11 +374,11 @@ pub fn select_and_fit(
                     format!("+{}", c.key()),
                 ));
             }
-            if best.as_ref().map(|b| crit(&f) < crit(&b.2)).unwrap_or(true) {
-                best = Some((*c, t, f));
+            if best.as_ref().map(|b| crit(&f) < crit(&b.1)).unwrap_or(true) {
+                best = Some((t, f));
             }
         }
-        let Some((_, t, f)) = best else { break };
+        let Some((t, f)) = best else { break };
         if crit(&f) >= crit(&current) {
             break;
         }
@@ -444,19 +420,124 @@ pub fn select_and_fit(
             }
         }
     }
-    let mut final_cfg = cfg;
-    final_cfg.free = order
-        .iter()
-        .copied()
-        .filter(|k| model.contains(k))
-        .collect();
-    let mut fit = fit_shot(shot, &final_cfg)?;
-    fit.selection = Some(Selection {
+    (
+        order
+            .iter()
+            .copied()
+            .filter(|k| model.contains(k))
+            .collect(),
+        models,
+    )
+}
+
+/// The search order: the configuration's free terms, then the candidates not among them.
+fn search_order(config: &FitConfig, settings: &SelectSettings) -> Vec<TermKey> {
+    let mut order = config.free.clone();
+    for c in &settings.candidates {
+        if !order.contains(c) {
+            order.push(*c);
+        }
+    }
+    order
+}
+
+fn selection_block(
+    settings: &SelectSettings,
+    chosen: &[TermKey],
+    models: Vec<ModelRecord>,
+) -> Selection {
+    Selection {
         criterion: settings.criterion.name().into(),
         hierarchical: settings.hierarchical,
-        chosen: final_cfg.free.iter().map(|k| k.key()).collect(),
+        chosen: chosen.iter().map(|k| k.key()).collect(),
         candidates: settings.candidates.iter().map(|k| k.key()).collect(),
         models,
-    });
+    }
+}
+
+/// Select the model structure of `shot` from `config`'s `[terms]` plus `settings.candidates`,
+/// then fit the chosen model from the automatic start. The result carries the `selection` block.
+pub fn select_and_fit(
+    shot: &Shot,
+    config: &FitConfig,
+    settings: &SelectSettings,
+) -> Result<FitResult, FitError> {
+    let base_fit = fit_shot(shot, config)?;
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let mut cfg = config.clone();
+    cfg.mach_ref = Some(base_fit.mach_ref);
+    let mut st = Stepper {
+        shots: vec![shot],
+        config: cfg.clone(),
+        ctxs: vec![ctx],
+        mach_ref: base_fit.mach_ref,
+        rejected: vec![rejected_cells(&base_fit)],
+        order: search_order(config, settings),
+        cache: BTreeMap::new(),
+    };
+    let start = fitted_of(&base_fit.coefficients, vec![state_of(&base_fit)]);
+    let (chosen, models) = stepwise(&mut st, config, settings, start);
+    let mut final_cfg = cfg;
+    final_cfg.free = chosen.clone();
+    let mut fit = fit_shot(shot, &final_cfg)?;
+    fit.selection = Some(selection_block(settings, &chosen, models));
     Ok(fit)
+}
+
+fn fitted_of(
+    coefficients: &[super::result::CoefficientEstimate],
+    states: Vec<[f64; 12]>,
+) -> Fitted {
+    Fitted {
+        values: coefficients
+            .iter()
+            .filter(|c| !c.fixed)
+            .filter_map(|c| Some((TermKey::parse(&c.key)?, c.value)))
+            .collect(),
+        states,
+        chi2: 0.0,
+        n_free: 0,
+        m: 0,
+        converged: true,
+    }
+}
+
+/// Model selection for a multiple fit (a campaign group): the same search over the joint problem
+/// of `shots` (shared terms, own states), then the chosen model fitted with
+/// [`fit_group`](super::multi::fit_group). The `selection` block is put on every member's result.
+pub fn select_group(
+    name: &str,
+    shots: &[&Shot],
+    config: &FitConfig,
+    singles: &[Option<FitResult>],
+    settings: &SelectSettings,
+) -> Result<super::multi::GroupFitResult, FitError> {
+    let base = super::multi::fit_group(name, shots, config, singles)?;
+    let mut cfg = config.clone();
+    cfg.mach_ref = Some(base.mach_ref);
+    let mut st = Stepper {
+        shots: shots.to_vec(),
+        config: cfg.clone(),
+        ctxs: shots
+            .iter()
+            .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
+            .collect(),
+        mach_ref: base.mach_ref,
+        rejected: vec![BTreeSet::new(); shots.len()],
+        order: search_order(config, settings),
+        cache: BTreeMap::new(),
+    };
+    let start = fitted_of(
+        &base.coefficients,
+        base.members.iter().map(state_of).collect(),
+    );
+    let (chosen, models) = stepwise(&mut st, config, settings, start);
+    let mut final_cfg = cfg;
+    final_cfg.free = chosen.clone();
+    let mut group = super::multi::fit_group(name, shots, &final_cfg, singles)?;
+    let sel = selection_block(settings, &chosen, models);
+    for m in &mut group.members {
+        m.selection = Some(sel.clone());
+    }
+    Ok(group)
 }

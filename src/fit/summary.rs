@@ -183,9 +183,9 @@ fn extra_sections(s: &mut String, f: &FitResult) {
                 s,
                 "  {:<16} {:>10.2} {:>4} {:>14} {:>9}   {}{}",
                 m.step,
-                m.chi2,
+                m.chi2.unwrap_or(f64::NAN),
                 m.n_free,
-                fmt_sig(m.criterion_value),
+                m.criterion_value.map(fmt_sig).unwrap_or_else(|| "—".into()),
                 m.f.map(|v| format!("{v:.2}")).unwrap_or_else(|| "—".into()),
                 if extra.is_empty() {
                     "—".to_string()
