@@ -6,7 +6,8 @@
 //!
 //! The pipeline is the module list: [`input`] (files → domain types) → [`physics`] (atmosphere,
 //! aerodynamic model, equations of motion) → [`simulate`] (integrator, station crossings, synthetic
-//! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit) → [`analysis`] (envelopes) →
+//! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit, selection, Monte Carlo,
+//! whiteness) → [`plan`] (test planning) → [`analysis`] (envelopes) →
 //! [`report`] (plots, PDF) → [`campaign`].
 //!
 //! ## Conventions (in full: `docs/conventions.md`)
