@@ -6,10 +6,11 @@
 //!
 //! The pipeline is the module list: [`input`] (files → domain types) → [`physics`] (atmosphere,
 //! aerodynamic model, equations of motion) → [`simulate`] (integrator, station crossings, synthetic
-//! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit) → [`analysis`] (envelopes) →
-//! [`report`] (the presentation kit [`report::kit`] and the shot report on it) → [`campaign`] (batch
-//! runs, the aerodynamic database, the campaign report on the same kit). [`numeric`] and
-//! [`output`] (the one atomic file writer) serve every stage.
+//! shots) → [`fit`] (problem, start, solver, uncertainty, multiple fit, selection, Monte Carlo,
+//! whiteness) → [`plan`] (test planning) → [`analysis`] (envelopes, the coefficient evaluator,
+//! dynamic stability) → [`report`] (the presentation kit [`report::kit`] and the shot report on
+//! it) → [`campaign`] (batch runs, the aerodynamic database, the campaign report on the same kit).
+//! [`numeric`] and [`output`] (the one atomic file writer) serve every stage.
 //!
 //! ## Conventions (in full: `docs/conventions.md`)
 //!
@@ -34,5 +35,6 @@ pub mod input;
 pub mod numeric;
 pub mod output;
 pub mod physics;
+pub mod plan;
 pub mod report;
 pub mod simulate;

@@ -31,6 +31,7 @@ fn est(c: Coefficient, a: u32, m: u32, v: f64, s: Option<f64>) -> CoefficientEst
         ci95: None,
         fixed: s.is_none(),
         at_bound: false,
+        sigma_colored: None,
     }
 }
 

@@ -51,6 +51,7 @@ fn truth_model(path: &Path, fitted: &StabilityModel) -> StabilityModel {
                 ci95: None,
                 fixed: true,
                 at_bound: false,
+                sigma_colored: None,
             })
         })
         .collect();

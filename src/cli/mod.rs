@@ -7,6 +7,7 @@ use std::process::ExitCode;
 pub mod campaign;
 pub mod check;
 pub mod fit;
+pub mod plan;
 pub mod report;
 pub mod simulate;
 pub mod stability;
@@ -31,6 +32,8 @@ pub enum Command {
     Fit(fit::FitArgs),
     /// Write the report (PNG figures + PDF) of a fit already made.
     Report(report::ReportArgs),
+    /// Predict the σ of every term for planned shots (test planning) before firing them.
+    Plan(plan::PlanArgs),
     /// Fit every shot of a campaign in parallel, then its groups; write summaries and a report.
     Campaign(campaign::CampaignArgs),
     /// Dynamic stability of a fit: effective damping, ξ, growth, limit cycles (JSON, CSV, figures).
@@ -46,5 +49,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Report(a) => report::run(a),
         Command::Campaign(a) => campaign::run(a),
         Command::Stability(a) => stability::run(a),
+        Command::Plan(a) => plan::run(a),
     }
 }

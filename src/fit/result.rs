@@ -56,6 +56,10 @@ pub struct CoefficientEstimate {
     pub fixed: bool,
     /// Estimate on a bound (left out of the covariance).
     pub at_bound: bool,
+    /// 1-σ corrected for coloured (autocorrelated) residuals (Morelli & Klein, AIAA 95-3499;
+    /// [`crate::fit::whiteness`]); absent in results written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_colored: Option<f64>,
 }
 
 /// One initial-state parameter of the result (at `InitialStateEstimate::t_s`).
@@ -180,6 +184,8 @@ pub enum FlagKind {
     HeldState,
     /// The reduced χ² is far from 1.
     Chi2,
+    /// The residuals are not white (correlated along the stations): σ's are optimistic.
+    ColoredResiduals,
     /// A kind this version does not know (read from a newer file).
     #[serde(other)]
     Other,
@@ -197,6 +203,7 @@ impl FlagKind {
             FlagKind::NotConverged => "not_converged",
             FlagKind::HeldState => "held_state",
             FlagKind::Chi2 => "chi2",
+            FlagKind::ColoredResiduals => "colored_residuals",
             FlagKind::Other => "other",
         }
     }
@@ -377,6 +384,15 @@ pub struct FitResult {
     /// Linear-theory stability at the mean Mach number (absent in files of older versions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stability: Option<Stability>,
+    /// Residual whiteness test per channel ([`crate::fit::whiteness`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub whiteness: Option<crate::fit::whiteness::Whiteness>,
+    /// Model-structure selection that chose this fit's terms ([`crate::fit::select`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selection: Option<crate::fit::select::Selection>,
+    /// Monte Carlo (parametric bootstrap) σ's ([`crate::fit::monte_carlo`]); optional.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub monte_carlo: Option<crate::fit::monte_carlo::MonteCarlo>,
 }
 
 impl FitResult {

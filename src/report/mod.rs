@@ -17,6 +17,8 @@
 pub mod data;
 pub mod figures;
 pub mod kit;
+pub mod monte_carlo;
+pub mod plan;
 pub mod sections;
 pub mod stability;
 
