@@ -68,7 +68,10 @@ fn whiteness_flags_a_too_simple_model() {
     let good = fit_annotated(&shot, &cap_config());
     let w = good.whiteness.as_ref().unwrap();
     assert!(w.white, "{w:?}");
-    assert!(!good.flags.iter().any(|f| f.kind == rangefit::fit::FlagKind::ColoredResiduals));
+    assert!(!good
+        .flags
+        .iter()
+        .any(|f| f.kind == rangefit::fit::FlagKind::ColoredResiduals));
     assert!(good.coefficients.iter().all(|c| c.sigma_colored.is_some()));
 
     let simple = fit_annotated(&shot, &FitConfig::default());

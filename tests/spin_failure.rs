@@ -47,7 +47,10 @@ p_rad_s = -10783.0
         fit.message
     );
     assert!(fit.message.contains("start candidate"), "{}", fit.message);
-    assert!(fit.flags.iter().any(|f| f.kind == rangefit::fit::FlagKind::NotConverged));
+    assert!(fit
+        .flags
+        .iter()
+        .any(|f| f.kind == rangefit::fit::FlagKind::NotConverged));
 }
 
 #[test]

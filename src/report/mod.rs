@@ -69,7 +69,11 @@ pub fn report_pages(d: &ReportData, made: [u16; 6]) -> Result<Vec<String>, Repor
         doc.push_page(kit::figure_page(fig, i + 1, d)?);
     }
     // The dynamic-stability section and its figures (issue 13).
-    stability::shot_stability_section(&mut doc, d, ShotFigure::ALL.len() + 1)?;
+    let next = stability::shot_stability_section(&mut doc, d, ShotFigure::ALL.len() + 1)?;
+    // The Monte Carlo histograms of the damping terms, when the fit has a Monte Carlo block.
+    for (i, h) in monte_carlo::histograms(d.fit).iter().enumerate() {
+        doc.push_page(kit::figure_page(h, next + i, &())?);
+    }
     sections::back_pages(&mut doc, d);
     Ok(doc.finish(&date_string(made)))
 }

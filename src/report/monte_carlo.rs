@@ -5,6 +5,8 @@
 //! Drawn with the house style ([`super::style`]): blue = the covariance (model) Gaussian, black =
 //! the refits (the "measurement" of the scatter), orange = the σ_MC Gaussian.
 
+use super::kit::axes::{Area, Backend, DrawError, Drawn};
+use super::kit::{Figure, Placement};
 use super::style;
 use crate::fit::monte_carlo::MonteCarloTerm;
 use crate::fit::FitResult;
@@ -141,6 +143,62 @@ fn draw<DB: DrawingBackend>(
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// One damping term's histogram as a figure of the presentation kit (for the shot PDF).
+#[derive(Debug, Clone, Copy)]
+pub struct Histogram<'a> {
+    /// The term's Monte Carlo summary and refit estimates.
+    pub term: &'a MonteCarloTerm,
+    /// Replicas run (converged or not).
+    pub n_total: usize,
+}
+
+impl Figure<()> for Histogram<'_> {
+    fn slug(&self) -> &'static str {
+        "monte-carlo"
+    }
+    fn title(&self) -> &'static str {
+        "Monte Carlo refits against the covariance \u{3c3}"
+    }
+    fn caption(&self, _: &()) -> String {
+        let t = self.term;
+        format!(
+            "{}: {} converged refits of {} parametric-bootstrap replicas (grey bars), the fitted \
+             value, the Gaussian of the covariance \u{3c3} = {} (blue) and of \u{3c3}_MC = {} \
+             (orange); bias {}.",
+            t.key,
+            t.samples.len(),
+            self.n_total,
+            t.sigma
+                .map_or("\u{2014}".into(), crate::report::kit::format::format_number),
+            crate::report::kit::format::format_number(t.sigma_mc),
+            crate::report::kit::format::format_number(t.bias)
+        )
+    }
+    fn size_px(&self, _: &()) -> (u32, u32) {
+        SIZE
+    }
+    fn placement(&self) -> Placement {
+        Placement::Direct { keep_aspect: true }
+    }
+    fn draw_content<DB: Backend>(&self, _: &(), area: &Area<DB>) -> Drawn {
+        draw(self.term, self.n_total, area).map_err(DrawError)
+    }
+}
+
+/// The histogram figures of `fit`'s damping terms (none without a Monte Carlo block).
+pub fn histograms(fit: &FitResult) -> Vec<Histogram<'_>> {
+    fit.monte_carlo.as_ref().map_or(vec![], |mc| {
+        mc.terms
+            .iter()
+            .filter(|t| is_damping(&t.key) && t.samples.len() >= 2)
+            .map(|term| Histogram {
+                term,
+                n_total: mc.n,
+            })
+            .collect()
+    })
 }
 
 /// Write `<stem>-mc-<term>.png` into `dir` for every damping term of `fit`'s Monte Carlo block

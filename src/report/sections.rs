@@ -2,7 +2,9 @@
 
 use super::data::{self, ReportData};
 use super::kit::document::{Document, BODY, HEADING, MARGIN_X, SMALL};
-use super::kit::format::{date_string, format_estimate, format_number, optional_unit, range_to};
+use super::kit::format::{
+    date_string, format_estimate, format_number, optional_unit, range_to, significant,
+};
 use super::kit::table::{Cell, Column};
 use super::kit::Align;
 use crate::input::Channel;
@@ -21,6 +23,8 @@ pub fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     coefficient_section(doc, d);
     initial_state_section(doc, d);
     statistics_section(doc, d);
+    linear_theory_section(doc, d);
+    uncertainty_checks_section(doc, d);
     flags_section(doc, d);
 }
 
@@ -385,6 +389,167 @@ fn statistics_section(doc: &mut Document, d: &ReportData) {
         ],
         VALUE_X,
     );
+}
+
+/// `value ± σ` of a linear-theory quantity, or a dash.
+fn value_sigma(v: &Option<crate::fit::result::ValueSigma>) -> String {
+    match v {
+        Some(vs) => {
+            let (a, b) = format_estimate(vs.value, vs.sigma);
+            if b.is_empty() {
+                a
+            } else {
+                format!("{a} \u{b1} {b}")
+            }
+        }
+        None => "\u{2014}".into(),
+    }
+}
+
+/// The linear-theory stability block of the fit (`stability` in the JSON): gyroscopic and dynamic
+/// stability factors and the arms for a spinning body, the planar damping otherwise.
+fn linear_theory_section(doc: &mut Document, d: &ReportData) {
+    let Some(st) = &d.fit.stability else {
+        return;
+    };
+    doc.ensure(HEADING * 2.5 + BODY * 1.4 * 7.0);
+    doc.heading("Linear-theory stability");
+    doc.paragraph(
+        &format!(
+            "At the mean Mach number {:.3} (V = {:.1} m/s, spin {:.1} rad/s), from the fitted \
+             coefficients with delta-method 1\u{3c3} (McCoy, Modern Exterior Ballistics, ch. 10). \
+             {}",
+            st.mach, st.speed_m_s, st.spin_rad_s, st.message
+        ),
+        BODY,
+        true,
+    );
+    let rows: Vec<(&str, String)> = if st.spinning {
+        vec![
+            ("gyroscopic S_g", value_sigma(&st.gyroscopic_sg)),
+            ("dynamic S_d", value_sigma(&st.dynamic_sd)),
+            (
+                "1/S_g < S_d (2 \u{2212} S_d)",
+                match st.condition_met {
+                    Some(true) => "met".into(),
+                    Some(false) => "NOT met".into(),
+                    None => "\u{2014}".into(),
+                },
+            ),
+            (
+                "fast arm: rad/m, 1/m",
+                format!(
+                    "{}, {}",
+                    value_sigma(&st.fast_frequency_rad_m),
+                    value_sigma(&st.fast_damping_per_m)
+                ),
+            ),
+            (
+                "slow arm: rad/m, 1/m",
+                format!(
+                    "{}, {}",
+                    value_sigma(&st.slow_frequency_rad_m),
+                    value_sigma(&st.slow_damping_per_m)
+                ),
+            ),
+            (
+                "per calibre: fast, slow",
+                format!(
+                    "{}, {}",
+                    value_sigma(&st.fast_damping_per_calibre),
+                    value_sigma(&st.slow_damping_per_calibre)
+                ),
+            ),
+        ]
+    } else {
+        vec![
+            (
+                "pitch frequency (rad/m)",
+                value_sigma(&st.planar_frequency_rad_m),
+            ),
+            (
+                "damping exponent (1/m)",
+                value_sigma(&st.planar_damping_per_m),
+            ),
+            ("per calibre", value_sigma(&st.planar_damping_per_calibre)),
+        ]
+    };
+    doc.key_values(&rows, VALUE_X);
+}
+
+/// Three significant digits, the precision a σ or a bias deserves.
+fn sig3(v: f64) -> String {
+    significant(v, 3, "").trim_end().to_string()
+}
+
+/// The checks of the σ's when they were run: residual whiteness with the coloured-residual σ, and
+/// the Monte Carlo σ beside the covariance σ.
+fn uncertainty_checks_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    if fit.whiteness.is_none() && fit.monte_carlo.is_none() {
+        return;
+    }
+    // Heading, up to five lines of text and the table stay together on one page.
+    let n_rows = fit.coefficients.iter().filter(|c| !c.fixed).count() + 1;
+    doc.ensure(HEADING * 2.5 + BODY * 1.4 * 5.0 + Document::table_height(n_rows, SMALL));
+    doc.heading("Checks of the uncertainties");
+    if let Some(w) = &fit.whiteness {
+        doc.paragraph(
+            &format!(
+                "Residual whiteness ({}, level {} per channel): {}.",
+                w.test,
+                format_number(w.alpha_channel),
+                if w.white {
+                    "white in every channel"
+                } else {
+                    "NOT white: the covariance \u{3c3}'s are optimistic, quote \u{3c3} coloured"
+                }
+            ),
+            BODY,
+            false,
+        );
+    }
+    if let Some(mc) = &fit.monte_carlo {
+        doc.paragraph(
+            &format!(
+                "Monte Carlo (parametric bootstrap): {} of {} refits converged (seed {}).",
+                mc.converged, mc.n, mc.seed
+            ),
+            BODY,
+            false,
+        );
+    }
+    let x = |f: f64| MARGIN_X + f;
+    let cols = [
+        Column::new("term", x(0.0), Align::Left),
+        Column::new("value", x(260.0), Align::Right),
+        Column::new("\u{3c3}", x(380.0), Align::Right),
+        Column::new("\u{3c3} coloured", x(520.0), Align::Right),
+        Column::new("\u{3c3} Monte Carlo", x(680.0), Align::Right),
+        Column::new("MC bias", x(820.0), Align::Right),
+    ];
+    let rows: Vec<Vec<Cell>> = fit
+        .coefficients
+        .iter()
+        .filter(|c| !c.fixed)
+        .map(|c| {
+            let mc = fit
+                .monte_carlo
+                .as_ref()
+                .and_then(|m| m.terms.iter().find(|t| t.key == c.key));
+            let (v, s) = format_estimate(c.value, c.sigma);
+            vec![
+                c.key.clone().into(),
+                v.into(),
+                s.into(),
+                c.sigma_colored.map_or(String::new(), sig3).into(),
+                mc.map_or(String::new(), |t| sig3(t.sigma_mc)).into(),
+                mc.map_or(String::new(), |t| sig3(t.bias)).into(),
+            ]
+        })
+        .collect();
+    doc.space(6.0);
+    doc.table(&cols, &rows, SMALL);
 }
 
 /// The flags of the fit.
