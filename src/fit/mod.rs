@@ -1,5 +1,6 @@
 //! Identification: the problem, the automatic start, the solver, the uncertainty, multiple fits.
 
+pub mod assemble;
 pub mod at_solution;
 pub mod config;
 pub mod identify;

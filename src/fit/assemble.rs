@@ -1,0 +1,450 @@
+//! Assembling a [`FitResult`] from a solved problem: the covariance and its σ's, intervals and
+//! correlation, terms at a bound, near-singular directions, the flags with their remedies, and the
+//! per-station residuals. Split from [`super::identify`], which runs the stages of a fit.
+
+use super::config::{FitConfig, StateParam, STATE_NAMES};
+use super::identify::outlier_threshold;
+use super::problem::{outputs, FitProblem, ParamKind};
+use super::result::*;
+use super::solver::{LmOutcome, LmRun, NO_PROGRESS_ITERATIONS};
+use super::uncertainty::{covariance, t_quantile_975, Covariance};
+use crate::input::{Channel, Shot};
+use crate::physics::eom::flow_angles;
+use crate::physics::frames::wrap_pi;
+use crate::physics::FlightContext;
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo) -> FitResult {
+    let _ = ctx;
+    FitResult {
+        tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
+        shot: shot.id.clone(),
+        shot_file: shot.path.display().to_string(),
+        facility: shot.facility.name.clone(),
+        status: FitStatus::SimulationFailed,
+        message: String::new(),
+        iterations: 0,
+        mach_ref,
+        chi2: f64::NAN,
+        n_residuals: 0,
+        n_free: 0,
+        dof: 0,
+        reduced_chi2: f64::NAN,
+        coefficients: vec![],
+        initial_state: InitialStateEstimate {
+            t_s: shot.observations.first().map(|o| o.t_s).unwrap_or(0.0),
+            values: vec![],
+        },
+        residual_rms: ResidualRms::default(),
+        correlation: Correlation::default(),
+        flags: vec![],
+        mach_range: [f64::NAN; 2],
+        reynolds_range: [f64::NAN; 2],
+        alpha_t_range_deg: [f64::NAN; 2],
+        stations: vec![],
+        rejected: vec![],
+        start,
+        history: vec![],
+        body: shot.body,
+        atmosphere: shot.atmosphere,
+        gravity_m_s2: shot.facility.gravity_m_s2,
+        elapsed_s: 0.0,
+        stability: None,
+        whiteness: None,
+        selection: None,
+        monte_carlo: None,
+    }
+}
+
+pub(super) fn failed_result(
+    shot: &Shot,
+    _config: &FitConfig,
+    mach_ref: f64,
+    ctx: &FlightContext,
+    start: StartInfo,
+    why: &str,
+    t0: Instant,
+) -> FitResult {
+    let mut r = base_result(shot, mach_ref, ctx, start);
+    r.message = why.to_string();
+    r.flags.push(Flag {
+        kind: FlagKind::NotConverged,
+        message: why.to_string(),
+    });
+    r.elapsed_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// Unit conversion of a state parameter for the result (rad → deg for angles).
+pub fn state_to_result_unit(i: usize, v: f64) -> f64 {
+    StateParam::ALL[i].from_si(v)
+}
+
+/// Relative closeness to a bound that counts as "at the bound".
+const AT_BOUND_REL: f64 = 1e-7;
+
+fn at_bound(v: f64, lo: f64, hi: f64) -> bool {
+    let near = |b: f64| b.is_finite() && (v - b).abs() <= AT_BOUND_REL * (1.0 + b.abs());
+    near(lo) || near(hi)
+}
+
+#[allow(clippy::too_many_arguments)]
+/// Assemble the result of block `block` of a solved problem (the whole fit when single).
+pub(crate) fn assemble(
+    shot: &Shot,
+    config: &FitConfig,
+    problem: &FitProblem,
+    run: &LmRun,
+    iterations: usize,
+    history: Vec<IterationRecord>,
+    start: StartInfo,
+    rejected: &BTreeSet<(usize, Channel)>,
+    ctx: &FlightContext,
+    t0: Instant,
+    block: usize,
+) -> FitResult {
+    let mut r = base_result(shot, problem.mach_ref, ctx, start);
+    r.iterations = iterations;
+    r.history = history;
+    let p = &run.p;
+    let exact = FitProblem {
+        jacobian_tolerance: None,
+        ..problem.clone()
+    };
+    let Some(lin) = exact.linearise(p).ok() else {
+        r.message = "the model could not be simulated at the solution".into();
+        r.elapsed_s = t0.elapsed().as_secs_f64();
+        return r;
+    };
+    let n = problem.n_params();
+    let m = lin.r.len();
+    r.chi2 = lin.chi2();
+    r.n_residuals = m;
+    r.n_free = n;
+    r.dof = m.saturating_sub(n);
+    r.reduced_chi2 = if r.dof > 0 {
+        r.chi2 / r.dof as f64
+    } else {
+        f64::NAN
+    };
+    let (h, _) = lin.normal_equations(n);
+    let bound: Vec<bool> = problem
+        .params
+        .iter()
+        .zip(p)
+        .map(|(q, v)| at_bound(*v, q.lower, q.upper))
+        .collect();
+    let index: Vec<usize> = (0..n).filter(|i| !bound[*i]).collect();
+    let cov = covariance(
+        &h,
+        &index,
+        if r.reduced_chi2.is_finite() {
+            r.reduced_chi2
+        } else {
+            1.0
+        },
+    );
+    let t975 = t_quantile_975(r.dof);
+    let pos = |i: usize| cov.index.iter().position(|&k| k == i);
+    let sig = |i: usize, crb: bool| {
+        pos(i).map(|k| {
+            if crb {
+                cov.crb[(k, k)].max(0.0).sqrt()
+            } else {
+                cov.scaled[(k, k)].max(0.0).sqrt()
+            }
+        })
+    };
+
+    // Coefficients: free terms then held ones.
+    for (k, idx, held) in &problem.aero_terms {
+        let (value, sigma, crb, fixed, atb) = match idx {
+            Some(i) => (p[*i], sig(*i, false), sig(*i, true), false, bound[*i]),
+            None => (*held, None, None, true, false),
+        };
+        r.coefficients.push(CoefficientEstimate {
+            name: format!(
+                "{}{}",
+                k.coefficient,
+                crate::physics::aero::exponent_key(k.alpha_power, k.mach_power)
+            ),
+            key: k.key(),
+            coefficient: k.coefficient,
+            alpha_power: k.alpha_power,
+            mach_power: k.mach_power,
+            value,
+            sigma,
+            sigma_crb: crb,
+            ci95: sigma.map(|s| [value - t975 * s, value + t975 * s]),
+            fixed,
+            at_bound: atb,
+            sigma_colored: None,
+        });
+        if atb {
+            r.flags.push(Flag {
+                kind: FlagKind::AtBound,
+                message: format!(
+                    "{} = {value:.6} is at a bound; left out of the covariance",
+                    k.key()
+                ),
+            });
+        }
+    }
+    let s_all = problem.state_params(block, p);
+    let blk = &problem.blocks[block];
+    for i in 0..12 {
+        let (sigma, fixed) = match blk.state_param[i] {
+            Some(j) => (sig(j, false).map(|s| state_to_result_unit(i, s)), false),
+            None => (None, true),
+        };
+        r.initial_state.values.push(StateEstimate {
+            name: STATE_NAMES[i].into(),
+            value: state_to_result_unit(i, s_all[i]),
+            sigma,
+            fixed,
+        });
+    }
+    if blk.state_param[6].is_none() && blk.state_param[9].is_none() {
+        r.flags.push(Flag {
+            kind: FlagKind::HeldState,
+            message: format!(
+                "roll not measured: roll angle held at {:.3} deg and spin at {:.3} rad/s (set [initial] roll_deg/p_rad_s, or settings.fit_roll = true)",
+                s_all[6].to_degrees(),
+                s_all[9]
+            ),
+        });
+    }
+    // Correlation of the aero terms and this block's own state.
+    let full = cov.correlation();
+    let keep: Vec<usize> = (0..cov.index.len())
+        .filter(|&k| match problem.params[cov.index[k]].kind {
+            ParamKind::Aero(_) => true,
+            ParamKind::State { block: b, .. } => b == block,
+        })
+        .collect();
+    let corr = nalgebra::DMatrix::from_fn(keep.len(), keep.len(), |i, j| full[(keep[i], keep[j])]);
+    r.correlation = Correlation {
+        names: keep
+            .iter()
+            .map(|&k| problem.params[cov.index[k]].name.clone())
+            .collect(),
+        matrix: (0..corr.nrows())
+            .map(|i| (0..corr.ncols()).map(|j| corr[(i, j)]).collect())
+            .collect(),
+    };
+    let thr = config.settings.correlation_threshold;
+    for a in 0..corr.nrows() {
+        for b in (a + 1)..corr.ncols() {
+            if corr[(a, b)].abs() > thr {
+                let (na, nb) = (&r.correlation.names[a], &r.correlation.names[b]);
+                r.flags.push(Flag {
+                    kind: FlagKind::HighCorrelation,
+                    message: format!(
+                        "{na} and {nb} are correlated at ρ = {:+.3}: the data barely separate them; fix one (e.g. [fixed] from another shot) or fit several shots together (campaign group)",
+                        corr[(a, b)]
+                    ),
+                });
+            }
+        }
+    }
+    report_singular(&mut r, &cov, problem);
+
+    // Residuals per station and ranges.
+    let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
+    fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
+    r.stability = super::stability::stability_block(problem, p, &cov, block, &r);
+    r.status = match run.outcome {
+        LmOutcome::Converged if cov.singular => FitStatus::Singular,
+        LmOutcome::Converged => FitStatus::Converged,
+        LmOutcome::MaxIterations => FitStatus::MaxIterations,
+        LmOutcome::Stalled => FitStatus::Stalled,
+        LmOutcome::SimulationFailed => FitStatus::SimulationFailed,
+        LmOutcome::NoProgress => FitStatus::NoProgress,
+        LmOutcome::TimeLimit => FitStatus::TimeLimit,
+    };
+    r.message = match r.status {
+        FitStatus::Converged => format!("converged in {iterations} iterations"),
+        FitStatus::Singular => "converged, but the information matrix is singular: some parameters are not determined by these data".into(),
+        FitStatus::MaxIterations => format!("stopped at the iteration limit ({}) before convergence", config.settings.max_iterations),
+        FitStatus::Stalled => "stalled: no step lowers χ² further, but the convergence test was not met".into(),
+        FitStatus::SimulationFailed => "the model could not be simulated".into(),
+        FitStatus::NoProgress => format!(
+            "stopped: χ² fell by less than {:.0e} relative over {NO_PROGRESS_ITERATIONS} iterations while χ²_ν = {:.2} (far above the noise): a wrong basin",
+            super::solver::NO_PROGRESS_RELATIVE,
+            r.reduced_chi2
+        ),
+        FitStatus::TimeLimit => format!(
+            "stopped at the time limit ({} s, settings.time_limit_s) before convergence",
+            config.settings.time_limit_s
+        ),
+    };
+    if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
+        // Say which start (and so which arm pair / frequency) the failed fit came from.
+        if let Some(c) = r.start.candidates.get(r.start.winner) {
+            r.message = format!(
+                "{}; from start candidate {} of {} ({}; χ² after the staged fit {})",
+                r.message,
+                r.start.winner + 1,
+                r.start.candidates.len(),
+                c.label,
+                c.chi2_stage1
+                    .map(|v| format!("{v:.1}"))
+                    .unwrap_or_else(|| "—".into())
+            );
+        }
+        r.flags.push(Flag {
+            kind: FlagKind::NotConverged,
+            message: r.message.clone(),
+        });
+    }
+    if r.reduced_chi2.is_finite() && r.dof > 10 {
+        // χ²_ν beyond 1 ± 4·sqrt(2/ν) (4σ of its sampling distribution) means the stated σ's or the
+        // model do not describe the data.
+        let band = 4.0 * (2.0 / r.dof as f64).sqrt();
+        if (r.reduced_chi2 - 1.0).abs() > band {
+            r.flags.push(Flag {
+                kind: FlagKind::Chi2,
+                message: format!(
+                    "reduced χ² = {:.3} is outside 1 ± {band:.2}: the stated σ's or the model do not match the data; the scaled σ's account for it",
+                    r.reduced_chi2
+                ),
+            });
+        }
+    }
+    r.elapsed_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// Flag a (near-)singular information matrix, naming the weakest combination.
+pub fn report_singular(r: &mut FitResult, cov: &Covariance, problem: &FitProblem) {
+    // Condition above 1e10 (eigenvalue ratio): σ's are dominated by one poorly determined direction.
+    if cov.singular || cov.condition > 1e10 {
+        let names: Vec<String> = cov
+            .weakest
+            .iter()
+            .take(3)
+            .filter(|w| w.1.abs() > 0.2)
+            .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
+            .collect();
+        r.flags.push(Flag {
+            kind: FlagKind::NearSingular,
+            message: format!(
+                "information matrix condition {:.2e}: the weakest direction is {}; fix one of these terms or fit several shots together",
+                cov.condition,
+                names.join(", ")
+            ),
+        });
+    }
+}
+
+/// Fill per-station residuals, RMS and ranges of block `b` of `problem` at `p`.
+pub fn fill_stations(
+    r: &mut FitResult,
+    shot: &Shot,
+    problem: &FitProblem,
+    p: &[f64],
+    b: usize,
+    rejected: &BTreeSet<(usize, Channel)>,
+    outlier_sigma: f64,
+) {
+    let Ok((states, _)) = problem.simulate_block(b, p) else {
+        return;
+    };
+    let ctx = problem.blocks[b].ctx;
+    let mut sums = [0.0f64; 6];
+    let mut counts = [0usize; 6];
+    let (mut mach, mut re, mut al) = (
+        [f64::INFINITY, f64::NEG_INFINITY],
+        [f64::INFINITY, f64::NEG_INFINITY],
+        [f64::INFINITY, f64::NEG_INFINITY],
+    );
+    for (i, (o, y)) in shot.observations.iter().zip(&states).enumerate() {
+        let out = outputs(y);
+        let fa = flow_angles(y, &ctx);
+        let mut st = StationResidual {
+            station: o.station.clone(),
+            t_s: o.t_s,
+            x_model_m: y[0],
+            residual: [None; 6],
+            normalized: [None; 6],
+            sigma: [0.0; 6],
+            flagged: vec![],
+            rejected: vec![],
+            alpha_t_deg: fa.alpha_t_rad.to_degrees(),
+            mach: fa.mach,
+        };
+        for c in Channel::ALL {
+            let k = c.index();
+            let unit = if c.is_angle() {
+                180.0 / std::f64::consts::PI
+            } else {
+                1000.0
+            };
+            st.sigma[k] = o.sigma[k] * unit;
+            if let Some(v) = o.get(c) {
+                let model = match c {
+                    Channel::X => out[0],
+                    Channel::Y => out[1],
+                    Channel::Z => out[2],
+                    Channel::Pitch => out[3],
+                    Channel::Yaw => out[4],
+                    Channel::Roll => out[5],
+                };
+                let d = if c.is_angle() {
+                    wrap_pi(v - model)
+                } else {
+                    v - model
+                };
+                let z = d / o.sigma[k];
+                st.residual[k] = Some(d * unit);
+                st.normalized[k] = Some(z);
+                if rejected.contains(&(i, c)) {
+                    st.rejected.push(c.column().to_string());
+                    r.rejected.push(format!("{}:{}", o.station, c.column()));
+                } else {
+                    sums[k] += (d * unit).powi(2);
+                    counts[k] += 1;
+                    if z.abs() > outlier_sigma {
+                        st.flagged.push(c.column().to_string());
+                    }
+                }
+            }
+        }
+        if !st.flagged.is_empty() {
+            r.flags.push(Flag {
+                kind: FlagKind::Outlier,
+                message: format!(
+                    "station {} (line {}): {} beyond {outlier_sigma:.1}σ",
+                    o.station,
+                    o.line,
+                    st.flagged.join(", ")
+                ),
+            });
+        }
+        mach = [mach[0].min(fa.mach), mach[1].max(fa.mach)];
+        let rey = ctx.reynolds(fa.speed_m_s);
+        re = [re[0].min(rey), re[1].max(rey)];
+        let a = fa.alpha_t_rad.to_degrees();
+        al = [al[0].min(a), al[1].max(a)];
+        r.stations.push(st);
+    }
+    if !r.rejected.is_empty() {
+        r.flags.push(Flag {
+            kind: FlagKind::Rejected,
+            message: format!("left out as outliers: {}", r.rejected.join(", ")),
+        });
+    }
+    let rms = |k: usize| (counts[k] > 0).then(|| (sums[k] / counts[k] as f64).sqrt());
+    r.residual_rms = ResidualRms {
+        x_mm: rms(0),
+        y_mm: rms(1),
+        z_mm: rms(2),
+        pitch_deg: rms(3),
+        yaw_deg: rms(4),
+        roll_deg: rms(5),
+    };
+    r.mach_range = mach;
+    r.reynolds_range = re;
+    r.alpha_t_range_deg = al;
+}

@@ -1,0 +1,148 @@
+//! Effective damping and ξ vs oscillation amplitude, one curve per Mach number with its 1σ band
+//! (the Damping and Xi figures).
+
+use super::*;
+use crate::analysis::stability::StabilityModel;
+use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
+use crate::report::style::{self, fill, stroke};
+use plotters::style::RGBColor;
+
+/// Effective damping (`xi = false`) or ξ (`xi = true`) vs amplitude, one curve per Mach.
+pub(super) fn amplitude_figure<DB: DrawingBackend>(
+    d: &StabilityData,
+    area: &Area<DB>,
+    title: &str,
+    xi: bool,
+) -> Result<(), DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    let m: &StabilityModel = &d.source.model;
+    let a_max = d.amplitude_max_deg();
+    let grid: Vec<f64> = (0..CURVE_POINTS)
+        .map(|i| a_max * i as f64 / (CURVE_POINTS - 1) as f64)
+        .collect();
+    let curves: Vec<MachCurve> = d
+        .result
+        .machs
+        .iter()
+        .map(|&mach| {
+            let pts = grid
+                .iter()
+                .map(|&a| {
+                    let e = if xi {
+                        m.xi(a.to_radians(), mach)
+                    } else {
+                        m.cmqs_planar(a.to_radians(), mach)
+                    };
+                    (a, e.value, e.sigma.unwrap_or(0.0))
+                })
+                .collect();
+            (mach, pts)
+        })
+        .collect();
+    let mut keys: Vec<(RGBColor, String, bool)> = curves
+        .iter()
+        .enumerate()
+        .map(|(i, (mach, _))| (colour(i), format!("M = {mach:.2}"), false))
+        .collect();
+    let compare = !xi && !d.compare.is_empty();
+    if compare {
+        keys.push((style::MEASURED, "compared table".into(), true));
+    }
+    let body = strip(area, title, &keys)?;
+    let mut ys: Vec<f64> = curves
+        .iter()
+        .flat_map(|(_, p)| p.iter().flat_map(|&(_, v, s)| [v - s, v + s]))
+        .collect();
+    if compare {
+        ys.extend(d.compare.iter().flat_map(|c| {
+            let s = c.cmqs_sigma.unwrap_or(0.0);
+            [c.cmqs - s, c.cmqs + s]
+        }));
+    }
+    if xi {
+        ys.push(0.0);
+    }
+    let yr = padded(extent(ys), 0.08);
+    let y_label = if xi { "\u{3be}" } else { "C_mqs,eff" };
+    let mut chart = panel(
+        &body,
+        "",
+        0.0..a_max,
+        yr.clone(),
+        "oscillation amplitude A (deg)",
+        y_label,
+    )?;
+    for (i, (_, p)) in curves.iter().enumerate() {
+        let mut band: Vec<(f64, f64)> = p.iter().map(|&(a, v, s)| (a, v + s)).collect();
+        band.extend(p.iter().rev().map(|&(a, v, s)| (a, v - s)));
+        chart.draw_series(std::iter::once(Polygon::new(band, fill(tint(colour(i))))))?;
+    }
+    chart.draw_series(LineSeries::new(
+        [(0.0, 0.0), (a_max, 0.0)],
+        stroke(style::INK, 1),
+    ))?;
+    for (i, (mach, p)) in curves.iter().enumerate() {
+        let c = colour(i);
+        let inside: Vec<(f64, f64)> = p
+            .iter()
+            .filter(|q| !d.source.extrapolated(q.0, *mach))
+            .map(|q| (q.0, q.1))
+            .collect();
+        let outside: Vec<(f64, f64)> = p
+            .iter()
+            .filter(|q| d.source.extrapolated(q.0, *mach) || q.0 >= d.source.alpha_t_range_deg[1])
+            .map(|q| (q.0, q.1))
+            .collect();
+        if outside.len() >= 2 {
+            chart.draw_series(DashedLineSeries::new(
+                outside,
+                10,
+                7,
+                stroke(c, style::CURVE_W),
+            ))?;
+        }
+        if inside.len() >= 2 {
+            chart.draw_series(LineSeries::new(inside, stroke(c, style::CURVE_W + 1)))?;
+        }
+    }
+    if xi {
+        for lc in &d.result.limit_cycles {
+            let Some(i) = d.result.machs.iter().position(|m| *m == lc.mach) else {
+                continue;
+            };
+            let c = colour(i);
+            let p = (lc.amplitude_deg, 0.0);
+            if lc.stable {
+                chart.draw_series(std::iter::once(Circle::new(p, 8, fill(c))))?;
+            } else {
+                chart.draw_series(std::iter::once(Circle::new(p, 8, stroke(c, 3))))?;
+            }
+        }
+    }
+    if compare {
+        for r in d.compare {
+            let i = d
+                .result
+                .machs
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - r.mach).abs().total_cmp(&(b.1 - r.mach).abs()))
+                .map_or(0, |(i, _)| i);
+            let c = colour(i);
+            if let Some(s) = r.cmqs_sigma {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(r.amplitude_deg, r.cmqs - s), (r.amplitude_deg, r.cmqs + s)],
+                    stroke(style::SIGMA_BAR, 2),
+                )))?;
+            }
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((r.amplitude_deg, r.cmqs))
+                    + Rectangle::new([(-7, -7), (7, 7)], fill(c))
+                    + Rectangle::new([(-7, -7), (7, 7)], stroke(style::INK, 1)),
+            ))?;
+        }
+    }
+    Ok(())
+}
