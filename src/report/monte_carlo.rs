@@ -204,19 +204,11 @@ pub fn histograms(fit: &FitResult) -> Vec<Histogram<'_>> {
 /// Write `<stem>-mc-<term>.png` into `dir` for every damping term of `fit`'s Monte Carlo block
 /// (none when it has no block). Returns the files written.
 pub fn write_histograms(fit: &FitResult, dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let Some(mc) = &fit.monte_carlo else {
-        return Ok(vec![]);
-    };
     let mut out = vec![];
-    for t in mc.terms.iter().filter(|t| is_damping(&t.key)) {
-        let slug = t.key.replace('.', "-");
+    for h in histograms(fit) {
+        let slug = h.term.key.replace('.', "-");
         let path = dir.join(format!("{}-mc-{slug}.png", super::file_stem(&fit.shot)));
-        {
-            let root = BitMapBackend::new(&path, SIZE).into_drawing_area();
-            draw(t, mc.n, &root)?;
-            root.present()
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-        }
+        super::kit::write_png(&h, &(), &path).map_err(|e| e.to_string())?;
         out.push(path);
     }
     Ok(out)

@@ -128,10 +128,15 @@ fn write_png(
     x_desc: &str,
     title: &str,
 ) -> Result<(), String> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    draw_sweep(&root, r, points, x_desc, title)?;
-    root.present()
-        .map_err(|e| format!("{}: {e}", path.display()))
+    let (w, h) = SIZE;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        draw_sweep(&root, r, points, x_desc, title)?;
+        root.present()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    super::kit::write_rgb_png(path, &buf, w, h).map_err(|e| e.to_string())
 }
 
 /// Write `plan-sweep-alpha0.png` and `plan-sweep-shots.png` into `dir` (each when its sweep has

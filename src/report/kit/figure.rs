@@ -123,18 +123,27 @@ pub fn write_png<D: ?Sized, F: Figure<D>>(
     d: &D,
     path: &Path,
 ) -> Result<PixelStats, ReportError> {
-    use image::ImageEncoder as _;
     let (buf, w, h) = render_rgb(fig, d)?;
     let stats = PixelStats::of_rgb(&buf, w, h);
+    write_rgb_png(path, &buf, w, h).map_err(|e| match e {
+        ReportError::Draw { message, .. } => draw_error(fig.slug(), message),
+        other => other,
+    })?;
+    Ok(stats)
+}
+
+/// Encode an RGB buffer `w × h` as PNG and write it to `path` atomically
+/// ([`crate::output::write_atomic`]): the one way every PNG of every report reaches the disk.
+pub fn write_rgb_png(path: &Path, buf: &[u8], w: u32, h: u32) -> Result<(), ReportError> {
+    use image::ImageEncoder as _;
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&buf, w, h, image::ColorType::Rgb8)
-        .map_err(|e| draw_error(fig.slug(), format!("{}: {e}", path.display())))?;
+        .write_image(buf, w, h, image::ColorType::Rgb8)
+        .map_err(|e| draw_error("png", format!("{}: {e}", path.display())))?;
     crate::output::write_atomic(path, &png).map_err(|source| ReportError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    Ok(stats)
+    })
 }
 
 /// Space below a directly drawn figure for its caption, page units.

@@ -25,7 +25,9 @@ pub mod text;
 
 pub use axes::{Area, Backend, Chart, DrawError, Drawn};
 pub use document::{Align, Document};
-pub use figure::{figure_page, render_rgb, write_png, Figure, PixelStats, Placement};
+pub use figure::{
+    figure_page, render_rgb, write_png, write_rgb_png, Figure, PixelStats, Placement,
+};
 pub use table::{Cell, Column};
 
 use std::path::{Path, PathBuf};
