@@ -318,21 +318,13 @@ pub(crate) fn assemble(
 
 /// Flag a (near-)singular information matrix, naming the weakest combination.
 pub fn report_singular(r: &mut FitResult, cov: &Covariance, problem: &FitProblem) {
-    // Condition above 1e10 (eigenvalue ratio): σ's are dominated by one poorly determined direction.
-    if cov.singular || cov.condition > 1e10 {
-        let names: Vec<String> = cov
-            .weakest
-            .iter()
-            .take(3)
-            .filter(|w| w.1.abs() > 0.2)
-            .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
-            .collect();
+    if cov.near_singular() {
+        let names = cov.weakest_direction(|i| problem.params[i].name.clone());
         r.flags.push(Flag {
             kind: FlagKind::NearSingular,
             message: format!(
                 "information matrix condition {:.2e}: the weakest direction is {}; fix one of these terms or fit several shots together",
-                cov.condition,
-                names.join(", ")
+                cov.condition, names
             ),
         });
     }

@@ -31,7 +31,31 @@ pub struct Covariance {
     pub weakest: Vec<(usize, f64)>,
 }
 
+/// Condition number of the information matrix beyond which the σ's are dominated by one poorly
+/// determined direction and the matrix is reported as near singular (the fit's flag, the plan's).
+pub const CONDITION_LIMIT: f64 = 1e10;
+
+/// Components of the weakest direction smaller than this are not named (they do not take part).
+const WEAKEST_COMPONENT_MIN: f64 = 0.2;
+
 impl Covariance {
+    /// Whether the information matrix is singular or near it ([`CONDITION_LIMIT`]).
+    pub fn near_singular(&self) -> bool {
+        self.singular || self.condition > CONDITION_LIMIT
+    }
+
+    /// The weakest direction in words: up to three parameters (named by `name` from a parameter
+    /// index) with their components, e.g. `Cmqs.a0 (+0.71), Cmqs.a2 (-0.70)`.
+    pub fn weakest_direction(&self, name: impl Fn(usize) -> String) -> String {
+        self.weakest
+            .iter()
+            .take(3)
+            .filter(|w| w.1.abs() > WEAKEST_COMPONENT_MIN)
+            .map(|w| format!("{} ({:+.2})", name(w.0), w.1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Correlation matrix.
     pub fn correlation(&self) -> DMatrix<f64> {
         let n = self.index.len();

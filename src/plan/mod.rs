@@ -31,9 +31,9 @@ pub use file::{PlanFile, PlannedShot};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
-/// Condition number of the scaled information matrix above which the plan flags a near-singular
-/// direction (the fit's threshold, [`crate::fit::identify::report_singular`]).
-pub const CONDITION_LIMIT: f64 = 1e10;
+/// The plan flags a near-singular direction at the fit's threshold
+/// ([`crate::fit::identify::report_singular`]).
+pub use crate::fit::uncertainty::CONDITION_LIMIT;
 
 /// Why a plan cannot be evaluated.
 #[derive(Debug, thiserror::Error)]
@@ -264,19 +264,12 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             let (h, _) = lin.normal_equations(n);
             let cov = covariance(&h, &(0..n).collect::<Vec<_>>(), 1.0);
             condition = cov.condition;
-            let singular = cov.singular || cov.condition > CONDITION_LIMIT;
+            let singular = cov.near_singular();
             if singular {
-                let names: Vec<String> = cov
-                    .weakest
-                    .iter()
-                    .take(3)
-                    .filter(|w| w.1.abs() > 0.2)
-                    .map(|w| format!("{} ({:+.2})", problem.params[w.0].name, w.1))
-                    .collect();
                 flags.push(format!(
                     "near-singular information matrix (condition {:.2e}): weakest direction {}",
                     cov.condition,
-                    names.join(", ")
+                    cov.weakest_direction(|i| problem.params[i].name.clone())
                 ));
             }
             for (i, p) in problem.params.iter().enumerate() {

@@ -110,14 +110,7 @@ fn draw_sweep<DB: DrawingBackend>(
             )
             .map_err(|e| e.to_string())?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(style::PAPER)
-        .border_style(style::GRID_BOLD)
-        .label_font(style::font(style::TICK_PX))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
+    crate::report::kit::axes::series_legend(&mut chart)?;
     Ok(())
 }
 

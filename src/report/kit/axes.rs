@@ -115,6 +115,23 @@ pub fn panel<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
+/// The legend of a chart's labelled series, upper right, in the house style (opaque paper, light
+/// border, tick-size text).
+pub fn series_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .background_style(style::PAPER)
+        .border_style(style::GRID_BOLD)
+        .label_font(font(style::TICK_PX))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
