@@ -6,6 +6,9 @@
 //! capsule's aerodynamics and facility; `EX-FIN-01.toml`, the finner) with `seed = k`, written and
 //! read back as a user's shot and fitted from scratch.
 
+mod common;
+use common::{root, terms_config_text};
+
 use rangefit::fit::at_solution::at_solution;
 use rangefit::fit::config::{FitConfigFile, TermKey};
 use rangefit::fit::monte_carlo::{monte_carlo, MonteCarloSettings};
@@ -13,12 +16,11 @@ use rangefit::fit::select::{select_and_fit, Criterion, SelectSettings};
 use rangefit::fit::whiteness::annotate;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::{load_shot, Shot};
-use rangefit::physics::aero::exponent_key;
 use rangefit::simulate::synth::{
     load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec,
 };
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Seeds per calibration (the issue asks for ≥ 40).
 const DEFAULT_SEEDS: u64 = 40;
@@ -30,10 +32,6 @@ const TRUE_MIN: f64 = 0.80;
 const SPURIOUS_MAX: f64 = 0.20;
 /// Monte Carlo σ within ±25 % of the covariance σ (issue 10).
 const MC_BAND: (f64, f64) = (0.75, 1.25);
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn seeds() -> u64 {
     std::env::var("RANGEFIT_CAL_SEEDS")
@@ -59,15 +57,7 @@ fn twin_shot(base: &SimulationSpec, seed: u64, dir: &Path) -> Shot {
 
 /// A fit configuration freeing exactly the spec's terms (keys only), plus `extra`.
 fn true_config(spec: &SimulationSpec, extra: &str) -> FitConfig {
-    let mut text = format!("mach_ref = {}\n[terms]\n", spec.mach_ref);
-    for (coef, list) in &spec.aero {
-        let keys: Vec<String> = list
-            .iter()
-            .map(|[_, a, m]| format!("\"{}\"", exponent_key(*a as u32, *m as u32)))
-            .collect();
-        text.push_str(&format!("{coef} = [{}]\n", keys.join(", ")));
-    }
-    text.push_str(extra);
+    let text = terms_config_text(spec) + extra;
     let file: FitConfigFile = toml::from_str(&text).unwrap();
     FitConfig::from_file(file, Path::new("<calibration config>")).unwrap()
 }

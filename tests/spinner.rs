@@ -13,6 +13,9 @@
 //!
 //! Long runs: `cargo test --release --test spinner -- --ignored --nocapture`.
 
+mod common;
+use common::{initial_state_lines, root};
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rangefit::fit::config::FitConfigFile;
@@ -26,11 +29,7 @@ use rangefit::simulate::synth::{resolve_facility, simulate_shot, write_shot, Sim
 use rangefit::simulate::{propagate, IntegratorSettings};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use std::path::Path;
 
 /// Shell mass, kg, and calibre, m.
 const MASS_KG: f64 = 0.35;
@@ -154,22 +153,7 @@ fn config_for(spec: &SimulationSpec, roll: bool, initial: Option<&InitialStateFi
     text.push_str("[initial]\n");
     match initial {
         Some(s) => {
-            for (name, v) in [
-                ("x_m", s.x_m),
-                ("y_m", s.y_m),
-                ("z_m", s.z_m),
-                ("vx_m_s", s.vx_m_s),
-                ("vy_m_s", s.vy_m_s),
-                ("vz_m_s", s.vz_m_s),
-                ("roll_deg", s.roll_deg),
-                ("pitch_deg", s.pitch_deg),
-                ("yaw_deg", s.yaw_deg),
-                ("p_rad_s", s.p_rad_s),
-                ("q_rad_s", s.q_rad_s),
-                ("r_rad_s", s.r_rad_s),
-            ] {
-                text.push_str(&format!("{name} = {v:e}\n"));
-            }
+            text.push_str(&initial_state_lines(s));
         }
         None if !roll => text.push_str(&format!("p_rad_s = {:e}\n", spec.initial.p_rad_s)),
         None => {}

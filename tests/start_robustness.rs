@@ -17,7 +17,7 @@
 //! longer. `--nocapture` prints the per-shot table.
 
 mod common;
-use common::{root, terms_config_text};
+use common::{initial_state_lines, root, terms_config_text};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -71,22 +71,7 @@ fn config_for(spec: &SimulationSpec, initial: Option<&InitialStateFile>) -> FitC
     let mut text = terms_config_text(spec);
     if let Some(s) = initial {
         text.push_str("[initial]\n");
-        for (name, v) in [
-            ("x_m", s.x_m),
-            ("y_m", s.y_m),
-            ("z_m", s.z_m),
-            ("vx_m_s", s.vx_m_s),
-            ("vy_m_s", s.vy_m_s),
-            ("vz_m_s", s.vz_m_s),
-            ("roll_deg", s.roll_deg),
-            ("pitch_deg", s.pitch_deg),
-            ("yaw_deg", s.yaw_deg),
-            ("p_rad_s", s.p_rad_s),
-            ("q_rad_s", s.q_rad_s),
-            ("r_rad_s", s.r_rad_s),
-        ] {
-            text.push_str(&format!("{name} = {v:e}\n"));
-        }
+        text.push_str(&initial_state_lines(s));
     }
     let file: FitConfigFile = toml::from_str(&text).unwrap();
     FitConfig::from_file(file, Path::new("<robustness config>")).unwrap()

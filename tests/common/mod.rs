@@ -39,3 +39,26 @@ pub fn terms_config_text(spec: &SimulationSpec) -> String {
     }
     text
 }
+
+/// The lines of a fit configuration's `[initial]` table (without its header) holding every state
+/// value of `s` (`x_m = …` … `r_rad_s = …`).
+pub fn initial_state_lines(s: &rangefit::simulate::spec::InitialStateFile) -> String {
+    let mut text = String::new();
+    for (name, v) in [
+        ("x_m", s.x_m),
+        ("y_m", s.y_m),
+        ("z_m", s.z_m),
+        ("vx_m_s", s.vx_m_s),
+        ("vy_m_s", s.vy_m_s),
+        ("vz_m_s", s.vz_m_s),
+        ("roll_deg", s.roll_deg),
+        ("pitch_deg", s.pitch_deg),
+        ("yaw_deg", s.yaw_deg),
+        ("p_rad_s", s.p_rad_s),
+        ("q_rad_s", s.q_rad_s),
+        ("r_rad_s", s.r_rad_s),
+    ] {
+        text.push_str(&format!("{name} = {v:e}\n"));
+    }
+    text
+}
