@@ -276,12 +276,26 @@ impl FitProblem {
 
     /// Weighted residuals at `p` and the step records of the accurate simulation, from which
     /// [`FitProblem::linearise_at`] builds the Jacobian without simulating again.
+    ///
+    /// The blocks (shots of a group) are simulated in parallel on the current rayon pool and
+    /// joined in block order, so the result does not depend on the thread count; a failure is
+    /// that of the first failing block.
     pub fn evaluate(&self, p: &[f64]) -> Result<Evaluation, SimError> {
+        use rayon::prelude::*;
+        let per_block: Vec<Result<(Vec<f64>, StepRecord), SimError>> = (0..self.blocks.len())
+            .into_par_iter()
+            .map(|b| {
+                let (states, record) = self.simulate_block(b, p)?;
+                let mut r = Vec::with_capacity(self.blocks[b].cells.len());
+                self.block_residuals(b, &states, &mut r);
+                Ok((r, record))
+            })
+            .collect();
         let mut r = Vec::with_capacity(self.n_residuals());
         let mut records = Vec::with_capacity(self.blocks.len());
-        for b in 0..self.blocks.len() {
-            let (states, record) = self.simulate_block(b, p)?;
-            self.block_residuals(b, &states, &mut r);
+        for blk in per_block {
+            let (rb, record) = blk?;
+            r.extend(rb);
             records.push(record);
         }
         Ok(Evaluation { r, records })
@@ -302,32 +316,47 @@ impl FitProblem {
 
     /// The linearisation at `p` from its [`Evaluation`] (the residuals are kept, the Jacobian is
     /// added): the solver evaluates a trial point once and only differentiates it if accepted.
+    /// Blocks are differentiated in parallel (and each block's passes too), joined in order.
     pub fn linearise_at(&self, p: &[f64], e: Evaluation) -> Result<Linearisation, SimError> {
-        let mut blocks = Vec::with_capacity(self.blocks.len());
-        for (b, accurate) in e.records.into_iter().enumerate() {
-            let record = match self.jacobian_tolerance {
-                Some(tol) => {
-                    let blk = &self.blocks[b];
-                    let aero = self.aero(p);
-                    let y0 = state_from_params(&self.state_params(b, p));
-                    let coarse = IntegratorSettings {
-                        tolerance: tol,
-                        ..self.integrator
-                    };
-                    propagate(&blk.ctx, &aero, blk.times_s[0], y0, &blk.times_s, coarse)?.record
-                }
-                None => accurate,
-            };
-            let cols = self.block_columns(b);
-            let j = self.block_jacobian(b, p, &cols, &record);
-            if j.iter().any(|v| !v.is_finite()) {
-                return Err(SimError::NonFinite {
-                    t_s: self.blocks[b].times_s[0],
-                });
-            }
-            blocks.push((cols, j));
-        }
+        use rayon::prelude::*;
+        let per_block: Vec<Result<_, SimError>> = e
+            .records
+            .into_par_iter()
+            .enumerate()
+            .map(|(b, accurate)| self.linearise_block(b, p, accurate))
+            .collect();
+        let blocks = per_block.into_iter().collect::<Result<Vec<_>, _>>()?;
         Ok(Linearisation { r: e.r, blocks })
+    }
+
+    /// Columns and Jacobian of block `b` at `p`, from the step record of its accurate simulation.
+    fn linearise_block(
+        &self,
+        b: usize,
+        p: &[f64],
+        accurate: StepRecord,
+    ) -> Result<(Vec<usize>, DMatrix<f64>), SimError> {
+        let record = match self.jacobian_tolerance {
+            Some(tol) => {
+                let blk = &self.blocks[b];
+                let aero = self.aero(p);
+                let y0 = state_from_params(&self.state_params(b, p));
+                let coarse = IntegratorSettings {
+                    tolerance: tol,
+                    ..self.integrator
+                };
+                propagate(&blk.ctx, &aero, blk.times_s[0], y0, &blk.times_s, coarse)?.record
+            }
+            None => accurate,
+        };
+        let cols = self.block_columns(b);
+        let j = self.block_jacobian(b, p, &cols, &record);
+        if j.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite {
+                t_s: self.blocks[b].times_s[0],
+            });
+        }
+        Ok((cols, j))
     }
 
     /// Jacobian of block `b` over columns `cols`, replaying `record` with dual numbers in passes of
