@@ -21,8 +21,15 @@ use std::time::Instant;
 /// argmin iteration state of the LM solver.
 pub type LmState = IterState<Vec<f64>, (), (), (), (), f64>;
 
-/// Starting damping λ relative to the Marquardt scaling.
-const LAMBDA_START: f64 = 1e-3;
+/// Starting damping λ relative to the Marquardt scaling diag(JᵀJ). The fits start near their
+/// minimum (the epicyclic start, the staged linear fit, a group's single fits), where the least
+/// determined directions of a correlated problem have eigenvalues of 1e-5 of the diagonal or
+/// less: the textbook 1e-3 damps them by over 90 % and, falling by 3× per accepted step, costs a
+/// handful of crawling iterations (the bundled campaign: 336 accepted steps at 1e-3, 246 at 1e-5,
+/// the same minima). Starting too low is cheap: a rejected trial is one simulation, while an
+/// accepted step also costs a Jacobian (about 4× as much), and ν doubles the damping until a
+/// step is accepted.
+const LAMBDA_START: f64 = 1e-5;
 /// Damping beyond which no useful step exists: the solver has stalled.
 const LAMBDA_MAX: f64 = 1e16;
 /// Floor of the Marquardt scaling relative to its largest entry (keeps D positive definite when a
