@@ -3,6 +3,7 @@
 pub mod assemble;
 pub mod at_solution;
 pub mod config;
+pub mod group_start;
 pub mod identify;
 pub mod mach_trend;
 pub mod monte_carlo;

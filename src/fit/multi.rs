@@ -11,7 +11,7 @@
 
 use super::assemble::{assemble_member, Solved};
 use super::config::{FitConfig, StateParam, TermKey};
-use super::identify::{fit_shot, layout, FitError};
+use super::identify::{fit_shot, layout, FitError, Layout};
 use super::result::*;
 use super::solver::solve;
 use crate::input::Shot;
@@ -25,6 +25,10 @@ use std::time::Instant;
 /// first refitted under the held shared start: 2 means the shared start adds more misfit than
 /// the members' own fits have, i.e. it does not describe them.
 pub const GROUP_STAGE_RATIO: f64 = 2.0;
+
+/// A start of the joint fit: its name, the shared terms (in the order of the free terms) and the
+/// members' states (SI).
+type StartCandidate = (&'static str, Vec<f64>, Vec<[f64; 12]>);
 
 /// The result of a multiple fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -143,33 +147,85 @@ pub fn fit_group(
         })
         .collect();
     let rejected: Vec<BTreeSet<_>> = vec![BTreeSet::new(); shots.len()];
+    // The shared terms held at a start, the members' states at theirs: the problem of stage 1
+    // below, and the χ² by which the starts are compared.
+    let held_at = |terms: &dyn Fn(&TermKey) -> f64, states: &[[f64; 12]]| {
+        let mut held = layout(
+            shots,
+            &ctxs,
+            config,
+            mach_ref,
+            &[],
+            &[],
+            terms,
+            states,
+            &rejected,
+        );
+        held.problem
+            .aero_terms
+            .extend(config.free.iter().map(|k| (*k, None, terms(k))));
+        let chi2 = held
+            .problem
+            .residuals(&held.p0)
+            .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+            .unwrap_or(f64::INFINITY);
+        (held, chi2)
+    };
+    // Start candidates: the inverse-variance mean with the single-fit states, and the
+    // information-weighted mean with the states conditioned on it (module `group_start`), with
+    // and without that shift. The smallest χ² wins; ties keep the first.
+    let info = super::group_start::information_start(&starts, &config.free, mach_ref);
+    let mut candidates: Vec<StartCandidate> = vec![(
+        "inverse-variance mean",
+        config.free.iter().map(&aero_start).collect(),
+        state_start.clone(),
+    )];
+    if let Some(info) = info {
+        let conditioned = info
+            .states
+            .iter()
+            .map(|x| {
+                let mut v = [0.0; 12];
+                for (i, p) in StateParam::ALL.into_iter().enumerate() {
+                    v[i] = p.to_si(x[i]);
+                }
+                v
+            })
+            .collect();
+        candidates.push((
+            "information-weighted mean, states conditioned on it",
+            info.terms.clone(),
+            conditioned,
+        ));
+        candidates.push(("information-weighted mean", info.terms, state_start.clone()));
+    }
+    let term_fn = |values: &[f64]| {
+        let values = values.to_vec();
+        move |k: &TermKey| match config.free.iter().position(|f| f == k) {
+            Some(i) => values[i],
+            None => aero_start(k),
+        }
+    };
+    let mut best: Option<(usize, Layout, f64)> = None;
+    for (c, (_, terms, states)) in candidates.iter().enumerate() {
+        let (held, chi2) = held_at(&term_fn(terms), states);
+        if best.as_ref().is_none_or(|b| chi2 < b.2) {
+            best = Some((c, held, chi2));
+        }
+    }
+    let Some((chosen, held, start_chi2)) = best else {
+        unreachable!("there is always the first candidate")
+    };
+    let (start_name, start_terms, state_start) = candidates.swap_remove(chosen);
+    let aero_start = term_fn(&start_terms);
     // Stage 1: each member's state alone under the shared start (the shared terms held). Members
     // whose single fits disagree with the shared model (a Mach trend the model lacks, say) must
     // first re-phase their own motion; with everything free at once that is a long crawl along a
     // curved valley, while with the terms held the problem splits into small independent ones.
-    let mut held = layout(
-        shots,
-        &ctxs,
-        config,
-        mach_ref,
-        &[],
-        &[],
-        &aero_start,
-        &state_start,
-        &rejected,
-    );
-    held.problem
-        .aero_terms
-        .extend(config.free.iter().map(|k| (*k, None, aero_start(k))));
     // Only when the shared start does not describe the members: its χ² beyond
     // GROUP_STAGE_RATIO × their single fits' (a consistent group starts near its minimum, and
     // the stage would only cost iterations).
     let single_chi2: f64 = starts.iter().map(|s| s.chi2).sum();
-    let start_chi2 = held
-        .problem
-        .residuals(&held.p0)
-        .map(|r| r.iter().map(|v| v * v).sum::<f64>())
-        .unwrap_or(f64::INFINITY);
     let state_start: Vec<[f64; 12]> = if start_chi2 > GROUP_STAGE_RATIO * single_chi2 {
         let staged = solve(
             &held.problem,
@@ -206,7 +262,7 @@ pub fn fit_group(
     );
     let start = StartInfo {
         method: format!(
-            "multiple fit of {} shots started from their single fits (shared terms: inverse-variance mean)",
+            "multiple fit of {} shots started from their single fits (shared terms: {start_name})",
             shots.len()
         ),
         candidates: vec![],
