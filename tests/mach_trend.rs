@@ -186,14 +186,22 @@ fn no_mach_trend_flag_on_the_capsule_campaign() {
             g.name,
             g.flags
         );
+        // The right model: the members' single fits agree on the shared terms.
+        let c = g.consistency.expect("every member has a covariance");
+        assert!(!c.inconsistent(), "group {}: {c:?}", g.name);
     }
 }
 
 /// A group whose model is too simple must still converge to its (poor) minimum (issue 12, item 3).
-/// The two narrower mismatches (2 shots each) converge at the default budget with a large χ²_ν. The widest bin, M1.0–2.0 (3 shots, single-fit C_mα
-/// −53 to −28 across it), is a long crawl: the members must re-phase many cycles of their motion under
-/// one C_mα; it needs ≈ 300 iterations ([`widest_mismatch_converges_with_a_larger_budget`]) and
-/// ends at the default 100 as `max_iterations`, flagged `mach_trend` with the remedy.
+/// The two narrower mismatches (2 shots each) converge at the default budget with a large χ²_ν.
+/// The widest bin, M1.0–2.0 (3 shots, single-fit C_mα −53 to −28 across it), has no one poor
+/// minimum to converge to: one pitch frequency cannot follow three, and the joint problem is a
+/// field of shallow local minima among which the fit crawls (from five starts it stopped at five
+/// different ones, C_mα −39 to −53). It ends at the default 100 iterations as `max_iterations`,
+/// flagged `mach_trend` with the remedy, and its `not_converged` flag names the cause: the
+/// members' single fits are inconsistent (`consistency`, z ≫ 5). Every mismatch group is
+/// inconsistent by that test; the capsule campaign's groups are not
+/// ([`no_mach_trend_flag_on_the_capsule_campaign`]).
 #[test]
 fn mismatched_groups_converge() {
     let dir = tempfile::tempdir().unwrap();
@@ -221,13 +229,30 @@ fn mismatched_groups_converge() {
             g.name,
             g.flags
         );
+        let c = g.consistency.expect("every member has a covariance");
+        println!(
+            "    {}: consistency χ² {:.1} on {} dof, z {:.1}",
+            g.name, c.chi2, c.dof, c.z
+        );
+        assert!(c.inconsistent(), "group {}: {c:?}", g.name);
+        if g.status != FitStatus::Converged {
+            let f = g
+                .flags
+                .iter()
+                .find(|f| f.kind == FlagKind::NotConverged)
+                .expect("a not_converged flag");
+            assert!(f.message.contains("disagree"), "{}", f.message);
+        }
     }
 }
 
-/// The widest mismatch converges given the iterations (≈ 300; 1.9 s on 2 idle cores).
+/// Given ten times the iterations the widest mismatch still finds no minimum, but its crawl is
+/// recognised and stopped (`no_progress`, after ≈ 250 iterations and 2 s on 2 idle cores) rather
+/// than run to the limit; before the damping change of this release (λ₀ 1e-3) it happened to
+/// converge after ≈ 300 iterations at another of its poor minima.
 #[test]
-#[ignore = "long: ~300 iterations of a 3-shot group"]
-fn widest_mismatch_converges_with_a_larger_budget() {
+#[ignore = "long: a 3-shot group crawls ~250 iterations"]
+fn widest_mismatch_crawl_is_stopped_with_a_larger_budget() {
     let dir = tempfile::tempdir().unwrap();
     make_campaign(dir.path());
     let fit = std::fs::read_to_string(dir.path().join("fit.toml")).unwrap();
@@ -238,11 +263,11 @@ fn widest_mismatch_converges_with_a_larger_budget() {
     .unwrap();
     let (run, wall) = run(&dir.path().join("basic-finner.campaign.toml"));
     for g in groups(&run, wall) {
-        assert_eq!(
-            g.status,
-            FitStatus::Converged,
-            "group {}: {}",
+        assert!(
+            matches!(g.status, FitStatus::Converged | FitStatus::NoProgress),
+            "group {}: {:?} {}",
             g.name,
+            g.status,
             g.message
         );
     }

@@ -35,6 +35,42 @@ pub struct InformationStart {
     pub terms: Vec<f64>,
     /// x_i* per member, file units (m, m/s, deg, rad/s).
     pub states: Vec<[f64; 12]>,
+    /// How well the members' single fits agree on the shared terms.
+    pub consistency: Consistency,
+}
+
+/// The members' agreement on the shared terms before the group is fitted:
+/// χ² = Σ_i (θ_i − θ*)ᵀ C_i⁻¹ (θ_i − θ*) on k·(n − 1) degrees of freedom (k terms, n members),
+/// χ²-distributed when one set of terms describes every member and the σ's are right (the
+/// consistency test of combined independent estimates, e.g. Brandt, *Data Analysis*, 4th ed.,
+/// Springer 2014, §9.2).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Consistency {
+    /// The χ² of the single-fit estimates about θ*.
+    pub chi2: f64,
+    /// Its degrees of freedom, k·(n − 1).
+    pub dof: usize,
+    /// The χ² as a standard normal deviate (Wilson–Hilferty cube-root transformation, Wilson &
+    /// Hilferty, *PNAS* 17, 1931): beyond [`INCONSISTENT_Z`] the members disagree.
+    pub z: f64,
+}
+
+/// Wilson–Hilferty z beyond which the members' single fits disagree: 5 is a one-sided p of 3e-7,
+/// far beyond the test's own approximation error and the scatter of a consistent group.
+pub const INCONSISTENT_Z: f64 = 5.0;
+
+impl Consistency {
+    fn new(chi2: f64, dof: usize) -> Self {
+        let nu = dof.max(1) as f64;
+        let a = 2.0 / (9.0 * nu);
+        let z = ((chi2.max(0.0) / nu).cbrt() - (1.0 - a)) / a.sqrt();
+        Consistency { chi2, dof, z }
+    }
+
+    /// Whether the members disagree beyond [`INCONSISTENT_Z`].
+    pub fn inconsistent(&self) -> bool {
+        self.dof > 0 && self.z > INCONSISTENT_Z
+    }
 }
 
 /// One member's estimate of the shared terms, with what conditioning its state needs.
@@ -153,6 +189,12 @@ fn combine(infos: &[MemberInfo]) -> Option<InformationStart> {
     if terms.iter().any(|v| !v.is_finite()) {
         return None;
     }
+    let mut chi2 = 0.0;
+    for m in infos {
+        let d = &m.theta - &terms;
+        chi2 += d.dot(&m.c_tt.clone().cholesky()?.solve(&d));
+    }
+    let consistency = Consistency::new(chi2, k * (infos.len() - 1));
     let mut states = Vec::with_capacity(infos.len());
     for m in infos {
         let gain = m
@@ -173,6 +215,7 @@ fn combine(infos: &[MemberInfo]) -> Option<InformationStart> {
     Some(InformationStart {
         terms: terms.iter().copied().collect(),
         states,
+        consistency,
     })
 }
 
@@ -210,6 +253,23 @@ mod tests {
         assert!((s.states[1][0] - xb).abs() < 1e-12);
         // States not fitted stay where they were.
         assert_eq!(s.states[0][1], 0.0);
+        // χ² = (1 − 1.2)²/1 + (2 − 1.2)²/4 = 0.2 on 1 dof: consistent.
+        assert!((s.consistency.chi2 - 0.2).abs() < 1e-12);
+        assert_eq!(s.consistency.dof, 1);
+        assert!(!s.consistency.inconsistent());
+        // Ten σ apart: inconsistent.
+        let far = combine(&[
+            member(0.0, 1.0, 0.0, 1.0, 0.0),
+            member(10.0, 1.0, 0.0, 1.0, 0.0),
+        ]);
+        assert!(far.expect("a start").consistency.inconsistent());
+    }
+
+    #[test]
+    fn wilson_hilferty_matches_known_quantiles() {
+        // χ²(10) upper 5 % point 18.307 → z ≈ 1.645; χ²(100) median 99.33 → z ≈ 0.
+        assert!((Consistency::new(18.307, 10).z - 1.645).abs() < 0.01);
+        assert!(Consistency::new(99.334, 100).z.abs() < 0.01);
     }
 
     #[test]

@@ -11,6 +11,7 @@
 
 use super::assemble::{assemble_member, Solved};
 use super::config::{FitConfig, StateParam, TermKey};
+use super::group_start::Consistency;
 use super::identify::{fit_shot, layout, FitError, Layout};
 use super::result::*;
 use super::solver::solve;
@@ -71,6 +72,10 @@ pub struct GroupFitResult {
     pub reynolds_range: [f64; 2],
     /// Per shot: its state, residuals and ranges under the shared terms.
     pub members: Vec<FitResult>,
+    /// How well the members' single fits agreed on the shared terms before the group was fitted
+    /// (absent when a member's fit gave no covariance of them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consistency: Option<Consistency>,
     /// Wall time, s.
     pub elapsed_s: f64,
 }
@@ -175,6 +180,7 @@ pub fn fit_group(
     // information-weighted mean with the states conditioned on it (module `group_start`), with
     // and without that shift. The smallest χ² wins; ties keep the first.
     let info = super::group_start::information_start(&starts, &config.free, mach_ref);
+    let consistency = info.as_ref().map(|i| i.consistency);
     let mut candidates: Vec<StartCandidate> = vec![(
         "inverse-variance mean",
         config.free.iter().map(&aero_start).collect(),
@@ -336,9 +342,18 @@ pub fn fit_group(
     // Members that disagree with the shared model in a trend with Mach (module `mach_trend`).
     flags.extend(super::mach_trend::mach_trend_flag(&starts, &first));
     if !matches!(first.status, FitStatus::Converged) {
+        // Members that disagree beyond their σ's give the joint problem many poor local minima
+        // (e.g. one pitch frequency for shots whose frequencies differ): say so, it is the cause.
+        let why = match consistency {
+            Some(c) if c.inconsistent() => format!(
+                "; the members' single fits disagree on the shared terms (consistency χ² = {:.1} on {} dof, z = {:.1}): no one set of these terms describes them all, and the joint fit crawls among poor minima; free the missing terms or split the group",
+                c.chi2, c.dof, c.z
+            ),
+            _ => String::new(),
+        };
         flags.push(Flag {
             kind: FlagKind::NotConverged,
-            message: first.message.clone(),
+            message: format!("{}{why}", first.message),
         });
     }
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
@@ -369,6 +384,7 @@ pub fn fit_group(
         alpha_t_range_deg: range(&|m| m.alpha_t_range_deg),
         reynolds_range: range(&|m| m.reynolds_range),
         members,
+        consistency,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
 }
