@@ -11,5 +11,5 @@ pub mod scalar;
 pub use aero::{AeroModel, Coefficient, Term};
 pub use atmosphere::{AirProperties, Atmosphere, Gas};
 pub use body::BodyProperties;
-pub use eom::{FlightContext, StateVector, STATE_LEN};
+pub use eom::{FlightContext, Formulation, StateVector, STATE_LEN};
 pub use scalar::Scalar;

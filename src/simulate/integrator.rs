@@ -4,10 +4,31 @@
 //! Hairer, Nørsett & Wanner, *Solving ODEs I*, 2nd ed., §II.4 (eq. 4.11, 4.13). The f64 run chooses
 //! the steps adaptively and records them; the same steps replayed with dual numbers give the exact
 //! derivative of the discretised model (the fit Jacobian). Outputs are hit exactly by clamping steps.
+//!
+//! Two internal forms of the equations of motion ([`Formulation`]): the body-frame 13-state of
+//! [`derivative`], and for an axisymmetric body the non-rolling-frame 14-state of
+//! [`derivative_nonrolling`], whose attitude and transverse rates do not turn with the spin, so that
+//! a spinner's steps are set by its epicyclic arms instead of its roll rate. Inputs and outputs are
+//! body-frame states in both: the start state is converted to the non-rolling form (φ = 0) and each
+//! output state back, with generic conversions that dual numbers pass through like the steps.
 
-use crate::physics::eom::{derivative, FlightContext, StateVector, STATE_LEN};
+use crate::physics::eom::{
+    body_from_nonrolling, derivative, derivative_nonrolling, nonrolling_from_body, FlightContext,
+    Formulation, StateVector, NONROLLING_ROLL_INDEX, NONROLLING_STATE_LEN, STATE_LEN,
+};
 use crate::physics::scalar::Scalar;
 use crate::physics::AeroModel;
+
+/// Which internal form of the equations of motion to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FormulationChoice {
+    /// [`FlightContext::formulation`]: the non-rolling frame for an axisymmetric body, the body
+    /// frame otherwise.
+    #[default]
+    Automatic,
+    /// The body frame whatever the body (for comparisons).
+    Body,
+}
 
 /// Integrator settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,6 +41,18 @@ pub struct IntegratorSettings {
     pub max_step_s: f64,
     /// Most steps before giving up.
     pub max_steps: usize,
+    /// Internal form of the equations of motion (default: automatic).
+    pub formulation: FormulationChoice,
+}
+
+impl IntegratorSettings {
+    /// The formulation these settings use for a body in `ctx`.
+    pub fn formulation_for(&self, ctx: &FlightContext) -> Formulation {
+        match self.formulation {
+            FormulationChoice::Automatic => ctx.formulation(),
+            FormulationChoice::Body => Formulation::Body,
+        }
+    }
 }
 
 impl Default for IntegratorSettings {
@@ -28,6 +61,7 @@ impl Default for IntegratorSettings {
             tolerance: 1e-10,
             max_step_s: 0.01,
             max_steps: 500_000,
+            formulation: FormulationChoice::Automatic,
         }
     }
 }
@@ -101,19 +135,97 @@ const E7: f64 = -1.0 / 40.0;
 // The C_i are implicit in an autonomous system; kept for the dense output and documentation.
 const _: [f64; 4] = [C2, C3, C4, C5];
 
+/// Error-norm scale of the roll angle φ of the non-rolling state, as a multiple of the tolerance
+/// and absolute only: φ grows without bound for a spinner (10⁴ rad/s × 0.03 s = 300 rad), so a
+/// relative target would loosen its control with the flight. A roll error δφ moves the body
+/// quaternion by |δq| = |δφ|/2, so an absolute target of 2·tol rad on φ matches the quaternion
+/// components' target of tol (1 + |q_i|) ≈ tol in quaternion units: the roll is held to the same
+/// accuracy, in radians, as in the body formulation.
+const ROLL_ERROR_SCALE: f64 = 2.0;
+
+/// One internal form of the equations of motion: its right-hand side, its error scales and its
+/// conversions from and to the body-frame state.
+trait Equations<const N: usize>: Copy {
+    /// The formulation, recorded with the steps.
+    const FORMULATION: Formulation;
+    /// `dy/dt`.
+    fn rhs<T: Scalar>(&self, y: &[T; N], aero: &AeroModel<T>) -> [T; N];
+    /// The internal state of a body-frame state (at the start).
+    fn from_body<T: Scalar>(y: &StateVector<T>) -> [T; N];
+    /// The body-frame state of an internal state (at an output).
+    fn to_body<T: Scalar>(z: &[T; N]) -> StateVector<T>;
+    /// Error scale of component `i` whose values before and after a step are `a`, `b`.
+    #[inline(always)]
+    fn scale(_i: usize, tol: f64, a: f64, b: f64) -> f64 {
+        tol + tol * a.abs().max(b.abs())
+    }
+}
+
+/// The body-frame equations, [`derivative`].
+#[derive(Clone, Copy)]
+struct BodyEquations<'a>(&'a FlightContext);
+
+impl Equations<STATE_LEN> for BodyEquations<'_> {
+    const FORMULATION: Formulation = Formulation::Body;
+    #[inline(always)]
+    fn rhs<T: Scalar>(&self, y: &StateVector<T>, aero: &AeroModel<T>) -> StateVector<T> {
+        derivative(y, self.0, aero)
+    }
+    #[inline(always)]
+    fn from_body<T: Scalar>(y: &StateVector<T>) -> StateVector<T> {
+        *y
+    }
+    #[inline(always)]
+    fn to_body<T: Scalar>(z: &StateVector<T>) -> StateVector<T> {
+        *z
+    }
+}
+
+/// The non-rolling-frame equations, [`derivative_nonrolling`] (axisymmetric bodies).
+#[derive(Clone, Copy)]
+struct NonRollingEquations<'a>(&'a FlightContext);
+
+impl Equations<NONROLLING_STATE_LEN> for NonRollingEquations<'_> {
+    const FORMULATION: Formulation = Formulation::NonRolling;
+    #[inline(always)]
+    fn rhs<T: Scalar>(
+        &self,
+        y: &[T; NONROLLING_STATE_LEN],
+        aero: &AeroModel<T>,
+    ) -> [T; NONROLLING_STATE_LEN] {
+        derivative_nonrolling(y, self.0, aero)
+    }
+    #[inline(always)]
+    fn from_body<T: Scalar>(y: &StateVector<T>) -> [T; NONROLLING_STATE_LEN] {
+        nonrolling_from_body(y)
+    }
+    #[inline(always)]
+    fn to_body<T: Scalar>(z: &[T; NONROLLING_STATE_LEN]) -> StateVector<T> {
+        body_from_nonrolling(z)
+    }
+    #[inline(always)]
+    fn scale(i: usize, tol: f64, a: f64, b: f64) -> f64 {
+        if i == NONROLLING_ROLL_INDEX {
+            ROLL_ERROR_SCALE * tol
+        } else {
+            tol + tol * a.abs().max(b.abs())
+        }
+    }
+}
+
 #[inline(always)]
-fn axpy<T: Scalar>(y: &StateVector<T>, h: f64, terms: &[(f64, &StateVector<T>)]) -> StateVector<T> {
+fn axpy<T: Scalar, const N: usize>(y: &[T; N], h: f64, terms: &[(f64, &[T; N])]) -> [T; N] {
     let mut o = *y;
     for (a, k) in terms {
         let ah = a * h;
-        for i in 0..STATE_LEN {
+        for i in 0..N {
             o[i] += k[i] * ah;
         }
     }
     o
 }
 
-/// One Dormand–Prince step of size `h` from `y` whose derivative is `k1`.
+/// One Dormand–Prince step of size `h` from the body-frame state `y` whose derivative is `k1`.
 /// Returns `(y_new, k7 = f(y_new), error estimate vector)`.
 #[inline]
 pub fn dp5_step<T: Scalar>(
@@ -123,7 +235,19 @@ pub fn dp5_step<T: Scalar>(
     ctx: &FlightContext,
     aero: &AeroModel<T>,
 ) -> (StateVector<T>, StateVector<T>, StateVector<T>) {
-    let f = |s: &StateVector<T>| derivative(s, ctx, aero);
+    step_in(BodyEquations(ctx), y, k1, h, aero)
+}
+
+/// One Dormand–Prince step of the equations `eq`.
+#[inline]
+fn step_in<E: Equations<N>, T: Scalar, const N: usize>(
+    eq: E,
+    y: &[T; N],
+    k1: &[T; N],
+    h: f64,
+    aero: &AeroModel<T>,
+) -> ([T; N], [T; N], [T; N]) {
+    let f = |s: &[T; N]| eq.rhs(s, aero);
     let k2 = f(&axpy(y, h, &[(A21, k1)]));
     let k3 = f(&axpy(y, h, &[(A31, k1), (A32, &k2)]));
     let k4 = f(&axpy(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
@@ -143,7 +267,7 @@ pub fn dp5_step<T: Scalar>(
         &[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)],
     );
     let k7 = f(&y_new);
-    let zero = axpy(&[T::from(0.0); STATE_LEN], 0.0, &[]);
+    let zero = axpy(&[T::from(0.0); N], 0.0, &[]);
     let err = axpy(
         &zero,
         h,
@@ -159,11 +283,14 @@ pub fn dp5_step<T: Scalar>(
     (y_new, k7, err)
 }
 
-/// The recorded step sequence of a run: for each output, the steps taken since the previous one.
+/// The recorded step sequence of a run: for each output, the steps taken since the previous one,
+/// and the formulation they were taken in (a replay integrates the same one).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepRecord {
     /// `steps[i]` are the step sizes (s) leading from output `i − 1` (or the start) to output `i`.
     pub steps: Vec<Vec<f64>>,
+    /// The internal form of the equations the steps were chosen for.
+    pub formulation: Formulation,
 }
 
 impl StepRecord {
@@ -178,56 +305,56 @@ impl StepRecord {
     }
 }
 
-fn error_norm(
-    y: &StateVector<f64>,
-    y_new: &StateVector<f64>,
-    e: &StateVector<f64>,
+fn error_norm<E: Equations<N>, const N: usize>(
+    y: &[f64; N],
+    y_new: &[f64; N],
+    e: &[f64; N],
     tol: f64,
 ) -> f64 {
     let mut s = 0.0;
-    for i in 0..STATE_LEN {
-        let sc = tol + tol * y[i].abs().max(y_new[i].abs());
+    for i in 0..N {
+        let sc = E::scale(i, tol, y[i], y_new[i]);
         let r = e[i] / sc;
         s += r * r;
     }
-    (s / STATE_LEN as f64).sqrt()
+    (s / N as f64).sqrt()
 }
 
-fn finite(y: &StateVector<f64>) -> bool {
+fn finite<const N: usize>(y: &[f64; N]) -> bool {
     y.iter().all(|v| v.is_finite())
 }
 
 /// Adaptive integrator state, shared by [`propagate`] and [`crossings`].
-struct Stepper<'a> {
-    ctx: &'a FlightContext,
+struct Stepper<'a, E, const N: usize> {
+    eq: E,
     aero: &'a AeroModel<f64>,
     settings: IntegratorSettings,
     t: f64,
-    y: StateVector<f64>,
-    k1: StateVector<f64>,
+    y: [f64; N],
+    k1: [f64; N],
     h: f64,
     n_steps: usize,
 }
 
-impl<'a> Stepper<'a> {
+impl<'a, E: Equations<N>, const N: usize> Stepper<'a, E, N> {
     fn new(
-        ctx: &'a FlightContext,
+        eq: E,
         aero: &'a AeroModel<f64>,
         t0: f64,
-        y0: StateVector<f64>,
+        y0: [f64; N],
         settings: IntegratorSettings,
     ) -> Result<Self, SimError> {
         if !finite(&y0) {
             return Err(SimError::NonFinite { t_s: t0 });
         }
-        let k1 = derivative(&y0, ctx, aero);
+        let k1 = eq.rhs(&y0, aero);
         if !finite(&k1) {
             return Err(SimError::NonFinite { t_s: t0 });
         }
         // Starting step (Hairer et al. §II.4): h ≈ 0.01 ‖y‖/‖f‖ bounded by max_step.
         let (mut ny, mut nf) = (0.0, 0.0);
-        for i in 0..STATE_LEN {
-            let sc = settings.tolerance * (1.0 + y0[i].abs());
+        for i in 0..N {
+            let sc = E::scale(i, settings.tolerance, y0[i], y0[i]);
             ny += (y0[i] / sc).powi(2);
             nf += (k1[i] / sc).powi(2);
         }
@@ -238,7 +365,7 @@ impl<'a> Stepper<'a> {
         };
         let h = h0.clamp(1e-9, settings.max_step_s).min(1e-3);
         Ok(Stepper {
-            ctx,
+            eq,
             aero,
             settings,
             t: t0,
@@ -250,7 +377,8 @@ impl<'a> Stepper<'a> {
     }
 
     /// Take one accepted step no longer than `h_max`; returns (h taken, y_old, k1_old).
-    fn step(&mut self, h_max: f64) -> Result<(f64, StateVector<f64>, StateVector<f64>), SimError> {
+    #[allow(clippy::type_complexity)]
+    fn step(&mut self, h_max: f64) -> Result<(f64, [f64; N], [f64; N]), SimError> {
         let tol = self.settings.tolerance;
         loop {
             if self.n_steps >= self.settings.max_steps {
@@ -263,10 +391,10 @@ impl<'a> Stepper<'a> {
             if h <= 1e-14 * self.t.abs().max(1e-3) {
                 return Err(SimError::StepUnderflow { t_s: self.t });
             }
-            let (y_new, k7, e) = dp5_step(&self.y, &self.k1, h, self.ctx, self.aero);
+            let (y_new, k7, e) = step_in(self.eq, &self.y, &self.k1, h, self.aero);
             self.n_steps += 1;
             let err = if finite(&y_new) && finite(&k7) {
-                error_norm(&self.y, &y_new, &e, tol)
+                error_norm::<E, N>(&self.y, &y_new, &e, tol)
             } else {
                 f64::INFINITY
             };
@@ -308,7 +436,8 @@ pub struct Propagation {
     pub record: StepRecord,
 }
 
-/// Integrate from `(t0, y0)` to each of `out_times_s` (non-decreasing, ≥ t0), adaptively.
+/// Integrate from `(t0, y0)` to each of `out_times_s` (non-decreasing, ≥ t0), adaptively, in the
+/// formulation [`IntegratorSettings::formulation_for`] the body; `y0` and the states are body-frame.
 pub fn propagate(
     ctx: &FlightContext,
     aero: &AeroModel<f64>,
@@ -317,10 +446,34 @@ pub fn propagate(
     out_times_s: &[f64],
     settings: IntegratorSettings,
 ) -> Result<Propagation, SimError> {
-    let mut st = Stepper::new(ctx, aero, t0_s, y0, settings)?;
+    match settings.formulation_for(ctx) {
+        Formulation::Body => {
+            propagate_in(BodyEquations(ctx), aero, t0_s, y0, out_times_s, settings)
+        }
+        Formulation::NonRolling => propagate_in(
+            NonRollingEquations(ctx),
+            aero,
+            t0_s,
+            y0,
+            out_times_s,
+            settings,
+        ),
+    }
+}
+
+fn propagate_in<E: Equations<N>, const N: usize>(
+    eq: E,
+    aero: &AeroModel<f64>,
+    t0_s: f64,
+    y0: StateVector<f64>,
+    out_times_s: &[f64],
+    settings: IntegratorSettings,
+) -> Result<Propagation, SimError> {
+    let mut st = Stepper::new(eq, aero, t0_s, E::from_body(&y0), settings)?;
     let mut states = Vec::with_capacity(out_times_s.len());
     let mut record = StepRecord {
         steps: Vec::with_capacity(out_times_s.len()),
+        formulation: E::FORMULATION,
     };
     let mut prev = t0_s;
     for &t_out in out_times_s {
@@ -343,29 +496,43 @@ pub fn propagate(
                 break;
             }
         }
-        states.push(st.y);
+        states.push(E::to_body(&st.y));
         record.steps.push(seg);
     }
     Ok(Propagation { states, record })
 }
 
-/// Replay a recorded step sequence in any scalar type (e.g. dual numbers for the Jacobian).
+/// Replay a recorded step sequence in any scalar type (e.g. dual numbers for the Jacobian), in the
+/// record's formulation, from and to body-frame states. `ctx` must be the context of the run that
+/// recorded the steps.
 pub fn replay<T: Scalar>(
     ctx: &FlightContext,
     aero: &AeroModel<T>,
     y0: StateVector<T>,
     record: &StepRecord,
 ) -> Vec<StateVector<T>> {
-    let mut y = y0;
-    let mut k1 = derivative(&y, ctx, aero);
+    match record.formulation {
+        Formulation::Body => replay_in(BodyEquations(ctx), aero, y0, record),
+        Formulation::NonRolling => replay_in(NonRollingEquations(ctx), aero, y0, record),
+    }
+}
+
+fn replay_in<E: Equations<N>, T: Scalar, const N: usize>(
+    eq: E,
+    aero: &AeroModel<T>,
+    y0: StateVector<T>,
+    record: &StepRecord,
+) -> Vec<StateVector<T>> {
+    let mut y = E::from_body(&y0);
+    let mut k1 = eq.rhs(&y, aero);
     let mut out = Vec::with_capacity(record.steps.len());
     for seg in &record.steps {
         for &h in seg {
-            let (y_new, k7, _) = dp5_step(&y, &k1, h, ctx, aero);
+            let (y_new, k7, _) = step_in(eq, &y, &k1, h, aero);
             y = y_new;
             k1 = k7;
         }
-        out.push(y);
+        out.push(E::to_body(&y));
     }
     out
 }
@@ -398,7 +565,38 @@ pub fn crossings(
     t_max_s: f64,
     settings: IntegratorSettings,
 ) -> Result<Vec<(f64, StateVector<f64>)>, SimError> {
-    let mut st = Stepper::new(ctx, aero, t0_s, y0, settings)?;
+    match settings.formulation_for(ctx) {
+        Formulation::Body => crossings_in(
+            BodyEquations(ctx),
+            aero,
+            t0_s,
+            y0,
+            x_targets_m,
+            t_max_s,
+            settings,
+        ),
+        Formulation::NonRolling => crossings_in(
+            NonRollingEquations(ctx),
+            aero,
+            t0_s,
+            y0,
+            x_targets_m,
+            t_max_s,
+            settings,
+        ),
+    }
+}
+
+fn crossings_in<E: Equations<N>, const N: usize>(
+    eq: E,
+    aero: &AeroModel<f64>,
+    t0_s: f64,
+    y0: StateVector<f64>,
+    x_targets_m: &[f64],
+    t_max_s: f64,
+    settings: IntegratorSettings,
+) -> Result<Vec<(f64, StateVector<f64>)>, SimError> {
+    let mut st = Stepper::new(eq, aero, t0_s, E::from_body(&y0), settings)?;
     let mut out = Vec::with_capacity(x_targets_m.len());
     let mut next = 0;
     while next < x_targets_m.len() && x_targets_m[next] <= y0[0] {
@@ -438,7 +636,7 @@ pub fn crossings(
             let mut ys = y_old;
             for _ in 0..8 {
                 ys = if dt > 0.0 {
-                    dp5_step(&y_old, &k_old, dt, ctx, aero).0
+                    step_in(eq, &y_old, &k_old, dt, aero).0
                 } else {
                     y_old
                 };
@@ -448,7 +646,7 @@ pub fn crossings(
                 }
                 dt -= dx / ys[3];
             }
-            out.push((t_before + dt, ys));
+            out.push((t_before + dt, E::to_body(&ys)));
             next += 1;
         }
     }

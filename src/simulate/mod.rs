@@ -13,5 +13,6 @@ pub mod validate;
 pub mod write;
 
 pub use integrator::{
-    crossings, propagate, replay, IntegratorSettings, Propagation, SimError, StepRecord,
+    crossings, propagate, replay, FormulationChoice, IntegratorSettings, Propagation, SimError,
+    StepRecord,
 };
