@@ -144,3 +144,8 @@ fn val_reference_model_capsule() {
 fn val_reference_model_finner() {
     check("REF-FIN-01");
 }
+
+#[test]
+fn val_reference_model_shell() {
+    check("REF-SHL-01");
+}
