@@ -1,10 +1,10 @@
 //! Benchmarks of the model on the reference capsule REF-CAP-01: one right-hand-side evaluation (f64
-//! and dual), one trajectory over its 48 stations (f64 at several tolerances), and its dual replay
+//! and dual, body and non-rolling frame), one trajectory over its 48 stations (f64 at several tolerances), and its dual replay
 //! (the cost of a fit Jacobian with 8 parameters).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use num_dual::DualSVec64;
-use rangefit::physics::eom::derivative;
+use rangefit::physics::eom::{derivative, derivative_nonrolling, nonrolling_from_body};
 use rangefit::physics::{AeroModel, Atmosphere, BodyProperties, FlightContext, StateVector};
 use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use rangefit::simulate::{propagate, replay, IntegratorSettings};
@@ -92,6 +92,14 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("rhs_dual8", |b| {
         b.iter(|| derivative(black_box(&y0_d), &ctx, black_box(&aero_d)))
+    });
+    let z0 = nonrolling_from_body(&y0);
+    let z0_d = nonrolling_from_body(&y0_d);
+    c.bench_function("rhs_nonrolling_f64", |b| {
+        b.iter(|| derivative_nonrolling(black_box(&z0), &ctx, black_box(&aero)))
+    });
+    c.bench_function("rhs_nonrolling_dual8", |b| {
+        b.iter(|| derivative_nonrolling(black_box(&z0_d), &ctx, black_box(&aero_d)))
     });
 
     for (name, tolerance) in [
