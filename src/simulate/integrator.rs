@@ -377,7 +377,6 @@ impl<'a, E: Equations<N>, const N: usize> Stepper<'a, E, N> {
     }
 
     /// Take one accepted step no longer than `h_max`; returns (h taken, y_old, k1_old).
-    #[allow(clippy::type_complexity)]
     fn step(&mut self, h_max: f64) -> Result<(f64, [f64; N], [f64; N]), SimError> {
         let tol = self.settings.tolerance;
         loop {
