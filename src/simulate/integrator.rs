@@ -436,7 +436,8 @@ pub struct Propagation {
 }
 
 /// Integrate from `(t0, y0)` to each of `out_times_s` (non-decreasing, ≥ t0), adaptively, in the
-/// formulation [`IntegratorSettings::formulation_for`] the body; `y0` and the states are body-frame.
+/// formulation [`IntegratorSettings::formulation_for`] gives for the body; `y0` and the states are
+/// body-frame.
 pub fn propagate(
     ctx: &FlightContext,
     aero: &AeroModel<f64>,
