@@ -1,7 +1,9 @@
 //! Sensible failure: a spinner fitted with a wrong, held spin cannot describe its data. The fit
-//! must end early — at the (poor) minimum of the wrong model, flagged as not describing the data,
-//! or stopped with a status that says why and names the start it came from — never by running out
-//! its iteration budget.
+//! must end early — at a (poor) minimum of the wrong model, flagged by its χ²_ν, or stopped with a
+//! status that says why and names the start it came from — never by running out its iteration
+//! budget. (The wrong model's best minimum found so far is χ²_ν 1.71: a statically stable C_mα of
+//! the opposite sign whose slow arm mimics the measured one; earlier solver paths ended at a
+//! minimum of χ²_ν 47.7. Either is beyond the χ² band of the noise and flagged.)
 
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig, FitStatus, FlagKind};
@@ -47,13 +49,16 @@ p_rad_s = -10783.0
         fit.iterations,
         fit.message
     );
-    assert!(fit.reduced_chi2 > 3.0, "χ²_ν = {}", fit.reduced_chi2);
     match fit.status {
-        // The wrong model's own minimum: converged, and flagged as not describing the data.
+        // A minimum of the wrong model: converged, and flagged by its χ²_ν (beyond the band of the
+        // noise; "does not describe the data" beyond χ²_ν 3).
         FitStatus::Converged => assert!(
             fit.flags.iter().any(|f| f.kind == FlagKind::Chi2
-                && f.message.contains("the model does not describe the data")),
-            "{:?}",
+                && (f.message.contains("the model does not describe the data")
+                    || f.message
+                        .contains("the stated σ's or the model do not match the data"))),
+            "χ²_ν {}: {:?}",
+            fit.reduced_chi2,
             fit.flags
         ),
         _ => {
