@@ -476,12 +476,20 @@ pub fn run_campaign(
         initial.extend(rule_groups_now(&mut lock()));
     }
     let groups_out: Mutex<BTreeMap<usize, GroupRecord>> = Mutex::new(BTreeMap::new());
+    // Every fit runs inside one pool of `jobs` threads, so the data parallelism inside a fit (the
+    // Jacobian's passes, a group's members) shares the same `jobs` cores instead of starting the
+    // global pool beside the workers: `--jobs 1` is one thread, `--jobs 2` two.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("rangefit-fit-{i}"))
+        .build()
+        .map_err(|e| RunError::Pool {
+            jobs,
+            message: e.to_string(),
+        })?;
     let t1 = Instant::now();
-    run_tasks(
-        jobs,
-        "rangefit-campaign",
-        initial,
-        |task, queue| match task {
+    run_tasks(jobs, "rangefit-campaign", initial, |task, queue| {
+        pool.install(|| match task {
             Task::Shot(i) => {
                 let taken = inputs[i]
                     .lock()
@@ -529,8 +537,8 @@ pub fn run_campaign(
                         .map_or((start, end), |(a, b)| (a.min(start), b.max(end))),
                 );
             }
-        },
-    )
+        })
+    })
     .map_err(pool_error)?;
     let p = progress
         .into_inner()
