@@ -1,5 +1,7 @@
 //! Benchmark of one full fit: the reference capsule REF-CAP-01 from its shot file with the eight free
-//! terms of `tests/data/ref-cap-01.fit.toml` (18 free parameters with the initial state), plus one
+//! terms of `tests/data/ref-cap-01.fit.toml` (18 free parameters with the initial state), the finner
+//! and the shell references with theirs, the wrong-spin shell (a model that cannot describe its
+//! data), plus one
 //! linearisation (residuals + dual Jacobian, as the solver iterates) and one residual evaluation at
 //! the automatic start point. The shot and configuration are loaded once, outside the timing.
 
@@ -51,6 +53,18 @@ fn bench_fit(c: &mut Criterion) {
     g.bench_function("fit_shot REF-CAP-01 (8 terms)", |b| {
         b.iter(|| fit_shot(black_box(&shot), black_box(&config)).unwrap())
     });
+    // The other two references with their truths' terms: the finner (slow roll, roll measured)
+    // and the spin-stabilised shell (10 783 rad/s; the non-rolling frame sets its steps).
+    for (id, cfg) in [
+        ("REF-FIN-01", "ref-fin-01.fit.toml"),
+        ("REF-SHL-01", "ref-shl-01.fit.toml"),
+    ] {
+        let other = load_shot(&root.join(format!("tests/data/reference/{id}.toml"))).unwrap();
+        let other_cfg = FitConfig::load(&root.join("tests/data").join(cfg)).unwrap();
+        g.bench_function(format!("fit_shot {id}"), |b| {
+            b.iter(|| fit_shot(black_box(&other), black_box(&other_cfg)).unwrap())
+        });
+    }
     g.finish();
 
     // A fit that cannot describe its data: the spinner REF-SHL-01 with its spin held at the
