@@ -3,12 +3,13 @@
 //! station times agree to the global error that tolerance implies; the step counts show why the
 //! non-rolling frame exists (a spinner's steps no longer follow its roll rate).
 
+mod common;
+use common::truth::{load_truth, Truth};
 use rangefit::physics::eom::{body_from_nonrolling, nonrolling_from_body};
 use rangefit::physics::frames::{euler_from_quat, quat_from_euler, wrap_pi};
 use rangefit::physics::{Atmosphere, BodyProperties, FlightContext, Formulation, StateVector};
-use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
+use rangefit::simulate::spec::aero_from_file;
 use rangefit::simulate::{crossings, propagate, FormulationChoice, IntegratorSettings};
-use serde::Deserialize;
 
 /// Position agreement of the two formulations over a reference flight (≤ 300 m): each carries the
 /// integrator's global error at tolerance 1e-10, ~1e-7 m against the independent reference
@@ -21,62 +22,6 @@ const ANGLE_AGREEMENT_RAD: f64 = 1e-6;
 /// Agreement of the body rates (p, q, r) relative to the largest rate of the flight, as the
 /// angles. Measured: 1.3e-10, 2.9e-10, 1.7e-11.
 const RATE_AGREEMENT_REL: f64 = 1e-6;
-
-#[derive(Deserialize)]
-struct Model {
-    mass_kg: f64,
-    diameter_m: f64,
-    ixx_kg_m2: f64,
-    iyy_kg_m2: f64,
-    izz_kg_m2: Option<f64>,
-}
-#[derive(Deserialize)]
-struct Atm {
-    pressure_pa: f64,
-    temperature_k: f64,
-}
-#[derive(Deserialize)]
-struct Station {
-    x_m: f64,
-}
-#[derive(Deserialize)]
-struct Case {
-    model: Model,
-    atmosphere: Atm,
-    aero: AeroTermsFile,
-    mach_ref: f64,
-    initial: InitialStateFile,
-    stations: Vec<Station>,
-    t_max_s: f64,
-}
-#[derive(Deserialize)]
-struct Row {
-    t_s: f64,
-}
-#[derive(Deserialize)]
-struct Truth {
-    case: Case,
-    rows: Vec<Row>,
-}
-
-fn load(id: &str) -> (BodyProperties, Truth) {
-    let path = format!(
-        "{}/tests/data/reference/{id}.truth.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let truth: Truth = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let m = &truth.case.model;
-    let body = BodyProperties {
-        mass_kg: m.mass_kg,
-        diameter_m: m.diameter_m,
-        ixx_kg_m2: m.ixx_kg_m2,
-        iyy_kg_m2: m.iyy_kg_m2,
-        izz_kg_m2: m.izz_kg_m2.unwrap_or(m.iyy_kg_m2),
-        products_kg_m2: [0.0; 3],
-        xcg_m: None,
-    };
-    (body, truth)
-}
 
 /// Max differences (position m, angle rad, rate relative to the largest rate) between two
 /// body-frame trajectories.
@@ -126,7 +71,7 @@ fn compare(body: &BodyProperties, truth: &Truth) -> ((f64, f64, f64), usize, usi
 #[test]
 fn regress_nonrolling_matches_body_frame_on_reference_truths() {
     for id in ["REF-CAP-01", "REF-FIN-01", "REF-SHL-01"] {
-        let (body, truth) = load(id);
+        let (body, truth) = load_truth(id);
         let ((dp, da, dr), n_auto, n_body, form) = compare(&body, &truth);
         println!(
             "{id}: non-rolling {n_auto} steps, body frame {n_body} steps; max |Δpos| = {dp:.2e} m, \
@@ -147,7 +92,7 @@ fn regress_nonrolling_matches_body_frame_on_reference_truths() {
 
 #[test]
 fn regress_nonrolling_crossings_match_body_frame() {
-    let (body, truth) = load("REF-SHL-01");
+    let (body, truth) = load_truth("REF-SHL-01");
     let c = &truth.case;
     let atm = Atmosphere::dry_air(c.atmosphere.pressure_pa, c.atmosphere.temperature_k);
     let ctx = FlightContext::new(&body, &atm, 9.80665);
@@ -182,7 +127,7 @@ fn regress_nonrolling_crossings_match_body_frame() {
 
 #[test]
 fn regress_asymmetric_bodies_stay_in_the_body_frame() {
-    let (body, truth) = load("REF-SHL-01");
+    let (body, truth) = load_truth("REF-SHL-01");
     let with_products = BodyProperties {
         products_kg_m2: [1e-7, -2e-7, 5e-8],
         ..body

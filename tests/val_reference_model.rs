@@ -2,10 +2,11 @@
 //! rtol = atol = 1e-12). Simulating each reference `case` must reproduce its noise-free rows.
 
 use rangefit::physics::frames::{euler_from_quat, wrap_pi};
-use rangefit::physics::{Atmosphere, BodyProperties, FlightContext};
-use rangefit::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
+mod common;
+use common::truth::load_truth;
+use rangefit::physics::{Atmosphere, FlightContext};
+use rangefit::simulate::spec::aero_from_file;
 use rangefit::simulate::{crossings, propagate, IntegratorSettings};
-use serde::Deserialize;
 
 /// Position agreement required by the foundation issue: 1e-5 m (noise is 5e-4 m).
 const POSITION_TOL_M: f64 = 1e-5;
@@ -14,68 +15,9 @@ const ANGLE_TOL_DEG: f64 = 1e-4;
 /// Station crossing times: 1e-5 m at ~900 m/s is ~1e-8 s.
 const TIME_TOL_S: f64 = 1e-8;
 
-#[derive(Deserialize)]
-struct Model {
-    mass_kg: f64,
-    diameter_m: f64,
-    ixx_kg_m2: f64,
-    iyy_kg_m2: f64,
-    izz_kg_m2: Option<f64>,
-}
-#[derive(Deserialize)]
-struct Atm {
-    pressure_pa: f64,
-    temperature_k: f64,
-}
-#[derive(Deserialize)]
-struct Station {
-    x_m: f64,
-}
-#[derive(Deserialize)]
-struct Case {
-    model: Model,
-    atmosphere: Atm,
-    aero: AeroTermsFile,
-    mach_ref: f64,
-    initial: InitialStateFile,
-    stations: Vec<Station>,
-    t_max_s: f64,
-}
-#[derive(Deserialize)]
-struct Row {
-    t_s: f64,
-    x_m: f64,
-    y_m: f64,
-    z_m: f64,
-    pitch_deg: f64,
-    yaw_deg: f64,
-    roll_deg: f64,
-    mach: f64,
-}
-#[derive(Deserialize)]
-struct Truth {
-    case: Case,
-    rows: Vec<Row>,
-    rho: f64,
-    speed_of_sound: f64,
-}
-
 fn check(id: &str) {
-    let path = format!(
-        "{}/tests/data/reference/{id}.truth.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let truth: Truth = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let (body, truth) = load_truth(id);
     let c = &truth.case;
-    let body = BodyProperties {
-        mass_kg: c.model.mass_kg,
-        diameter_m: c.model.diameter_m,
-        ixx_kg_m2: c.model.ixx_kg_m2,
-        iyy_kg_m2: c.model.iyy_kg_m2,
-        izz_kg_m2: c.model.izz_kg_m2.unwrap_or(c.model.iyy_kg_m2),
-        products_kg_m2: [0.0; 3],
-        xcg_m: None,
-    };
     let atm = Atmosphere::dry_air(c.atmosphere.pressure_pa, c.atmosphere.temperature_k);
     let ctx = FlightContext::new(&body, &atm, 9.80665);
     assert!((ctx.density_kg_m3 - truth.rho).abs() < 1e-12 * truth.rho);

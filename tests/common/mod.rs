@@ -2,6 +2,8 @@
 //! (Each test binary uses only some of them, hence `dead_code` is allowed here.)
 #![allow(dead_code)]
 
+pub mod truth;
+
 use rangefit::simulate::synth::{
     load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec, Written,
 };
