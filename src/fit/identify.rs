@@ -422,12 +422,16 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             }
         }
     }
-    let start_info = |winner: usize| {
-        StartInfo {
-        method: "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".into(),
+    // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
+    let method = if starts.iter().any(|sp| sp.gyroscopic) {
+        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
+    } else {
+        "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
+    };
+    let start_info = |winner: usize| StartInfo {
+        method: method.into(),
         candidates: candidates.clone(),
         winner,
-    }
     };
     let Some((winner, _, p1, prob1)) = best else {
         return Ok(failed_result(

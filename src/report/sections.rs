@@ -370,10 +370,16 @@ fn statistics_section(doc: &mut Document, d: &ReportData) {
                     format!(
                         "{}{}",
                         fit.start.method,
-                        w.map_or(String::new(), |c| if c.label.contains("wavelength") {
-                            format!("; chosen: {}", c.label)
-                        } else {
-                            format!("; chosen: {} (wavelength {:.2} m)", c.label, c.wavelength_m)
+                        // A label that names its wavelength or its arms needs no wavelength.
+                        w.map_or(String::new(), |c| {
+                            if c.label.contains("wavelength") || c.label.contains(" arm ") {
+                                format!("; chosen: {}", c.label)
+                            } else {
+                                format!(
+                                    "; chosen: {} (wavelength {:.2} m)",
+                                    c.label, c.wavelength_m
+                                )
+                            }
                         })
                     )
                 },
