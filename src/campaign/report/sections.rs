@@ -229,15 +229,30 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
         // Keep a group's heading, note and table on one page.
         doc.ensure(
             HEADING * 3.0
-                + 3.0 * BODY * 1.45
+                + 4.0 * BODY * 1.45
                 + (r.coefficients.len() + 2) as f64 * SMALL * 1.45
                 + 20.0,
         );
         doc.heading(&format!("Group {}: shared terms", g.name));
+        // The members' agreement before the joint fit (fit::group_start::Consistency).
+        let consistency = r.consistency.map_or(String::new(), |c| {
+            format!(
+                " Members' single fits about their information-weighted mean: \u{3c7}\u{b2} = {:.1} \
+                 on {} dof (z = {:.1}): {}.",
+                c.chi2,
+                c.dof,
+                c.z,
+                if c.inconsistent() {
+                    "inconsistent, no one set of these terms describes them all"
+                } else {
+                    "consistent"
+                }
+            )
+        });
         doc.paragraph(
             &format!(
                 "{} shots ({}), Mach {:.2} to {:.2}, \u{3b1}_t {:.1} to {:.1} deg, M_ref = {}, \
-                 {:?}, {} iterations.",
+                 {:?}, {} iterations.{consistency}",
                 r.shots.len(),
                 r.shots.join(", "),
                 r.mach_range[0],
