@@ -145,6 +145,8 @@ mod tests {
             alpha_t_rad: a,
             alpha_rad: 0.0,
             beta_rad: 0.0,
+            alpha_fp_rad: 0.0,
+            beta_fp_rad: 0.0,
         }
     }
 

@@ -41,12 +41,50 @@ pub struct FlightSample {
     pub alpha_rad: f64,
     /// Sideslip β, rad.
     pub beta_rad: f64,
+    /// Angle of attack in the fixed plane (non-rolling frame), rad: see [`fixed_plane_angles`].
+    pub alpha_fp_rad: f64,
+    /// Sideslip in the fixed plane (non-rolling frame), rad.
+    pub beta_fp_rad: f64,
 }
+
+/// Angle of attack and sideslip `(α̃, β̃)` in the fixed plane: the frame whose x axis is the body
+/// axis and whose y axis stays horizontal, `ỹ = Ẑ × x̂ / |Ẑ × x̂|`, `z̃ = x̂ × ỹ` (Murphy's
+/// fixed-plane coordinates, *Free Flight Motion of Symmetric Missiles*, BRL Report 1216, 1963).
+/// They do not turn with the roll, so a spinning body's yaw-plane trace shows its epicyclic arms
+/// rather than the roll; for an unrolled body they are its α and β (`ỹ` is then the body y axis).
+/// `q` is the body-to-range quaternion, `v_r_m_s` the range-frame velocity. For a body axis within
+/// [`VERTICAL_AXIS_TOL`] of the vertical the horizontal is undefined and the body's own y axis is
+/// used.
+pub fn fixed_plane_angles(q: &[f64; 4], v_r_m_s: &[f64; 3]) -> (f64, f64) {
+    let m = crate::physics::frames::dcm(&crate::physics::frames::normalize(*q));
+    let x = [m[0][0], m[1][0], m[2][0]];
+    let h = (x[0] * x[0] + x[1] * x[1]).sqrt();
+    let y = if h > VERTICAL_AXIS_TOL {
+        [-x[1] / h, x[0] / h, 0.0]
+    } else {
+        [m[0][1], m[1][1], m[2][1]]
+    };
+    let z = [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ];
+    let dot = |a: &[f64; 3]| a[0] * v_r_m_s[0] + a[1] * v_r_m_s[1] + a[2] * v_r_m_s[2];
+    let (u, v, w) = (dot(&x), dot(&y), dot(&z));
+    let speed = (u * u + v * v + w * w).sqrt().max(f64::MIN_POSITIVE);
+    (w.atan2(u), (v / speed).clamp(-1.0, 1.0).asin())
+}
+
+/// Horizontal length of the unit body axis below which it counts as vertical (the fixed plane's
+/// horizontal axis is undefined): 1e-9, far from any ballistic-range attitude.
+pub const VERTICAL_AXIS_TOL: f64 = 1e-9;
 
 impl FlightSample {
     /// The sample of state `y` at time `t_s`.
     pub fn of_state(t_s: f64, y: &StateVector<f64>, ctx: &FlightContext) -> Self {
         let f = flow_angles(y, ctx);
+        let (alpha_fp_rad, beta_fp_rad) =
+            fixed_plane_angles(&[y[6], y[7], y[8], y[9]], &[y[3], y[4], y[5]]);
         FlightSample {
             t_s,
             position_m: [y[0], y[1], y[2]],
@@ -56,6 +94,8 @@ impl FlightSample {
             alpha_t_rad: f.alpha_t_rad,
             alpha_rad: f.alpha_rad,
             beta_rad: f.beta_rad,
+            alpha_fp_rad,
+            beta_fp_rad,
         }
     }
 }
@@ -125,10 +165,43 @@ pub fn measured_flow_angles(
     Some(flow_angles(&y, ctx))
 }
 
+/// Fixed-plane angles `(α̃, β̃)` of a station's measured attitude with the model velocity
+/// ([`fixed_plane_angles`]: roll does not enter); `None` when pitch or yaw was not measured.
+pub fn measured_fixed_plane_angles(
+    obs: &Observation,
+    model: &StateVector<f64>,
+) -> Option<(f64, f64)> {
+    let q = quat_from_euler(0.0, obs.get(Channel::Pitch)?, obs.get(Channel::Yaw)?);
+    Some(fixed_plane_angles(&q, &[model[3], model[4], model[5]]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::physics::{Atmosphere, BodyProperties};
+
+    #[test]
+    fn fixed_plane_angles_ignore_roll_and_match_body_angles_unrolled() {
+        let v = [900.0, 3.0, -5.0];
+        for (pitch, yaw) in [(0.02, -0.01), (-0.05, 0.03), (0.3, 1.2)] {
+            let q0 = quat_from_euler(0.0, pitch, yaw);
+            let (a0, b0) = fixed_plane_angles(&q0, &v);
+            // Unrolled: the body's own α and β.
+            let mut y = [0.0; 13];
+            y[3..6].copy_from_slice(&v);
+            y[6..10].copy_from_slice(&q0);
+            let f = flow_angles(&y, &ctx());
+            assert!((a0 - f.alpha_rad).abs() < 1e-12 && (b0 - f.beta_rad).abs() < 1e-12);
+            // Any roll: the same fixed-plane angles, while the body's α, β turn.
+            for roll in [0.7, 2.0, -2.9] {
+                let (a, b) = fixed_plane_angles(&quat_from_euler(roll, pitch, yaw), &v);
+                assert!(
+                    (a - a0).abs() < 1e-12 && (b - b0).abs() < 1e-12,
+                    "roll {roll}"
+                );
+            }
+        }
+    }
 
     fn ctx() -> FlightContext {
         let body = BodyProperties {

@@ -6,7 +6,8 @@ use super::ReportError;
 use crate::analysis::coefficients::FittedCoefficients;
 use crate::analysis::envelope::{envelope, Envelope};
 use crate::analysis::{
-    measured_flow_angles, sample_flight, time_grid, FlightSample, SampledFlight,
+    measured_fixed_plane_angles, measured_flow_angles, sample_flight, time_grid, FlightSample,
+    SampledFlight,
 };
 use crate::fit::result::StationResidual;
 use crate::fit::FitResult;
@@ -36,6 +37,8 @@ pub struct StationPoint<'a> {
     pub model: FlightSample,
     /// Flow angles of the measured attitude with the fitted velocity (`None` without pitch/yaw).
     pub measured_flow: Option<FlowAngles<f64>>,
+    /// Fixed-plane `(α̃, β̃)` of the measured attitude with the fitted velocity, rad.
+    pub measured_fixed_plane: Option<(f64, f64)>,
     /// Downrange position for plotting, m: measured X, else the model's.
     pub x_m: f64,
 }
@@ -140,6 +143,7 @@ impl<'a> ReportData<'a> {
                     residual,
                     model,
                     measured_flow: measured_flow_angles(o, &at_stations.states[i], &ctx),
+                    measured_fixed_plane: measured_fixed_plane_angles(o, &at_stations.states[i]),
                     x_m: o.get(Channel::X).unwrap_or(model.position_m[0]),
                 }
             })

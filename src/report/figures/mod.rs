@@ -98,9 +98,10 @@ impl Figure<ReportData<'_>> for ShotFigure {
                 d.envelope.peaks.len(),
                 d.envelope.troughs.len()
             ),
-            ShotFigure::YawPlane => "Pitch-plane angle of attack \u{3b1} = atan2(w, u) against \
-                sideslip \u{3b2} = asin(v/V), equal scales; measured points use the measured \
-                attitude with the fitted velocity."
+            ShotFigure::YawPlane => "Angle of attack \u{3b1} = atan2(w, u) against sideslip \
+                \u{3b2} = asin(v/V) in the fixed plane (axes: the body axis and the horizontal, \
+                not turning with the roll, so a spinning body shows its epicyclic arms), equal \
+                scales; measured points use the measured pitch and yaw with the fitted velocity."
                 .into(),
             ShotFigure::Swerve => {
                 "Range-frame Y (right looking downrange) and Z (down) of the centre \

@@ -1,4 +1,6 @@
-//! The yaw-plane trace: α against β on equal scales.
+//! The yaw-plane trace: α̃ against β̃ in the fixed plane (non-rolling frame: the body axis and the
+//! horizontal, [`crate::analysis::fixed_plane_angles`]) on equal scales, so a spinning body shows
+//! its epicyclic arms rather than its roll.
 
 use crate::report::data::ReportData;
 use crate::report::kit::axes::{extent, panel, Area, Backend, Drawn};
@@ -21,15 +23,12 @@ pub(super) fn yaw_plane<DB: Backend>(d: &ReportData, area: &Area<DB>, title: &st
         .dense
         .samples
         .iter()
-        .map(|s| (s.beta_rad * deg, s.alpha_rad * deg))
+        .map(|s| (s.beta_fp_rad * deg, s.alpha_fp_rad * deg))
         .collect();
     let meas: Vec<(f64, f64)> = d
         .stations
         .iter()
-        .filter_map(|s| {
-            s.measured_flow
-                .map(|f| (f.beta_rad * deg, f.alpha_rad * deg))
-        })
+        .filter_map(|s| s.measured_fixed_plane.map(|(a, b)| (b * deg, a * deg)))
         .collect();
     let ex = extent(curve.iter().chain(&meas).map(|p| p.0)).unwrap_or((-1.0, 1.0));
     let ey = extent(curve.iter().chain(&meas).map(|p| p.1)).unwrap_or((-1.0, 1.0));
@@ -46,8 +45,8 @@ pub(super) fn yaw_plane<DB: Backend>(d: &ReportData, area: &Area<DB>, title: &st
         "",
         xr,
         yr,
-        "sideslip \u{3b2} (deg)",
-        "angle of attack \u{3b1} (deg)",
+        "sideslip \u{3b2}, fixed plane (deg)",
+        "angle of attack \u{3b1}, fixed plane (deg)",
     )?;
     chart.draw_series(LineSeries::new(curve, stroke(style::FIT, style::CURVE_W)))?;
     chart.draw_series(
@@ -55,7 +54,7 @@ pub(super) fn yaw_plane<DB: Backend>(d: &ReportData, area: &Area<DB>, title: &st
             .map(|&p| Circle::new(p, style::POINT_R, fill(style::MEASURED))),
     )?;
     if let Some(s) = d.stations.first() {
-        let p = (s.model.beta_rad * deg, s.model.alpha_rad * deg);
+        let p = (s.model.beta_fp_rad * deg, s.model.alpha_fp_rad * deg);
         chart.draw_series(std::iter::once(Circle::new(
             p,
             10,
