@@ -287,3 +287,30 @@ shots = ["C-01", "X-99"]
         2
     );
 }
+
+/// `whiteness = true` gives every single fit the whiteness test and the colour-corrected σ's, as
+/// `rangefit fit` does; without it (the default) the campaign skips them.
+#[test]
+fn campaign_whiteness_is_opt_in() {
+    let dir = tempfile::tempdir().unwrap();
+    make_shots(dir.path(), &["C-01", "C-03"]);
+    for (on, key) in [(true, "whiteness = true\n"), (false, "")] {
+        let path = write_campaign(
+            dir.path(),
+            &format!("name = \"w\"\nshots = [\"shots/*.toml\"]\nconfig = \"fit.toml\"\n{key}"),
+        );
+        let c = Campaign::load(&path).unwrap();
+        let run = run_campaign(&c, RunOptions { jobs: 2 }, &Silent).unwrap();
+        assert!(run.all_succeeded(), "{:?}", run.failures());
+        for r in &run.shots {
+            let f = r.converged_fit().unwrap();
+            assert_eq!(f.whiteness.is_some(), on, "{}: whiteness {on}", f.shot);
+            assert_eq!(
+                f.coefficients.iter().all(|c| c.sigma_colored.is_some()),
+                on,
+                "{}",
+                f.shot
+            );
+        }
+    }
+}

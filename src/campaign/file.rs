@@ -142,6 +142,10 @@ pub struct CampaignFile {
     /// Model selection for the group fits (as a fit configuration's `[select]`).
     #[serde(default)]
     pub select: Option<crate::fit::select::SelectFile>,
+    /// Run the whiteness test (and the colour-corrected σ's) on every single fit, as
+    /// `rangefit fit` does; off by default: it costs about a quarter of a capsule fit per shot.
+    #[serde(default)]
+    pub whiteness: bool,
 }
 
 /// A fit configuration with the file it came from (`None`: the built-in default).
@@ -230,6 +234,8 @@ pub struct Campaign {
     pub database: DatabaseFile,
     /// Model selection applied to the group fits (`[select]`), if any.
     pub select: Option<crate::fit::select::SelectSettings>,
+    /// Whether every single fit gets the whiteness test (`fit::whiteness`).
+    pub whiteness: bool,
 }
 
 impl Campaign {
@@ -400,6 +406,7 @@ impl Campaign {
             groups,
             rules,
             database: db,
+            whiteness: file.whiteness,
         })
     }
 

@@ -590,7 +590,14 @@ fn fit_record(rec: &mut ShotRecord, campaign: &Campaign) {
     };
     let cfg = &campaign.config_for(&shot.id).config;
     match fit_shot(shot, cfg) {
-        Ok(fit) => {
+        Ok(mut fit) => {
+            // The whiteness test and the colour-corrected σ's, as `rangefit fit` gives them.
+            if campaign.whiteness {
+                let used = crate::fit::at_solution::chosen_config(cfg, &fit);
+                if let Some(sol) = crate::fit::at_solution::at_solution(shot, &used, &fit) {
+                    crate::fit::whiteness::annotate(&mut fit, &sol);
+                }
+            }
             rec.outcome = if fit.status.is_success() {
                 Outcome::Converged
             } else {

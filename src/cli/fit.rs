@@ -1,7 +1,7 @@
 //! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]
 //! [--select [--criterion bic|pse]] [--monte-carlo N [--seed S] [--jobs J]]`
 
-use crate::fit::at_solution::at_solution;
+use crate::fit::at_solution::{at_solution, chosen_config};
 use crate::fit::monte_carlo::{monte_carlo, MonteCarloSettings};
 use crate::fit::select::{load_config, select_and_fit, Criterion};
 use crate::fit::summary::{residual_csv, summary_text};
@@ -121,15 +121,7 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
             }
         };
         // The chosen model's configuration (selection changes the free terms).
-        let mut used = config.clone();
-        if let Some(sel) = &fit.selection {
-            used.free = sel
-                .chosen
-                .iter()
-                .filter_map(|k| crate::fit::config::TermKey::parse(k))
-                .collect();
-            used.mach_ref = Some(fit.mach_ref);
-        }
+        let used = chosen_config(&config, &fit);
         if let Some(sol) = at_solution(&shot, &used, &fit) {
             annotate(&mut fit, &sol);
         }

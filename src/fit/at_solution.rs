@@ -64,6 +64,21 @@ pub fn free_terms(fit: &FitResult) -> Vec<TermKey> {
         .collect()
 }
 
+/// The configuration that produced `fit`: `config` itself, or with the free terms of the model
+/// that model selection chose (`fit.selection`) at the fit's reference Mach.
+pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
+    let mut used = config.clone();
+    if let Some(sel) = &fit.selection {
+        used.free = sel
+            .chosen
+            .iter()
+            .filter_map(|k| TermKey::parse(k))
+            .collect();
+        used.mach_ref = Some(fit.mach_ref);
+    }
+    used
+}
+
 /// Rebuild the single-shot problem of `fit` (made of `shot` with `config`) and linearise it at
 /// the solution with the accurate integrator. `None` when the model cannot be simulated there.
 pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<AtSolution> {
