@@ -24,6 +24,7 @@ use crate::input::{load_shot, Shot};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::atomic::AtomicUsize;
 use std::sync::{Mutex, OnceLock, PoisonError};
 use std::time::Instant;
 
@@ -487,9 +488,50 @@ pub fn run_campaign(
             jobs,
             message: e.to_string(),
         })?;
+    // While enough single fits remain to keep the other workers busy, a task gains nothing from
+    // parallelism inside it and loses to work stealing (a fit waits for a Jacobian pass that a
+    // busy neighbour stole: each single fit took 20 % longer on 2 jobs than on 1); such a task
+    // runs on its worker's own one-thread pool. The tail (the last shots, and the groups after
+    // them) uses the shared pool, where a group's members and passes spread over idle threads.
+    let unstarted = AtomicUsize::new(n_fits);
+    let solo_pools: Vec<rayon::ThreadPool> = (0..jobs)
+        .map(|i| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(move |_| format!("rangefit-solo-{i}"))
+                .build()
+        })
+        .collect::<Result<_, _>>()
+        .map_err(|e| RunError::Pool {
+            jobs,
+            message: e.to_string(),
+        })?;
+    let next_worker = AtomicUsize::new(0);
+    thread_local! {
+        static WORKER: std::cell::Cell<Option<usize>> = const { std::cell::Cell::new(None) };
+    }
     let t1 = Instant::now();
     run_tasks(jobs, "rangefit-campaign", initial, |task, queue| {
-        pool.install(|| match task {
+        use std::sync::atomic::Ordering::Relaxed;
+        // Single fits not yet started besides this task.
+        let others = match task {
+            Task::Shot(_) => unstarted.fetch_sub(1, Relaxed).saturating_sub(1),
+            Task::Group(..) => unstarted.load(Relaxed),
+        };
+        let me = WORKER.with(|w| match w.get() {
+            Some(i) => i,
+            None => {
+                let i = next_worker.fetch_add(1, Relaxed) % jobs;
+                w.set(Some(i));
+                i
+            }
+        });
+        let on = if others + 1 >= jobs {
+            &solo_pools[me]
+        } else {
+            &pool
+        };
+        on.install(|| match task {
             Task::Shot(i) => {
                 let taken = inputs[i]
                     .lock()
