@@ -238,7 +238,7 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
         let consistency = r.consistency.map_or(String::new(), |c| {
             format!(
                 " Members' single fits about their information-weighted mean: \u{3c7}\u{b2} = {:.1} \
-                 on {} dof (z = {:.1}): {}.",
+                 on {} dof (z\u{a0}=\u{a0}{:.1}): {}.",
                 c.chi2,
                 c.dof,
                 c.z,

@@ -134,11 +134,11 @@ impl SvgPage {
     }
 }
 
-/// Break text into lines of at most `max_chars` characters at spaces.
+/// Break text into lines of at most `max_chars` characters at spaces (not no-break spaces).
 pub fn wrap(text: &str, max_chars: usize) -> Vec<String> {
     let mut lines = Vec::new();
     let mut line = String::new();
-    for word in text.split_whitespace() {
+    for word in super::text::words(text) {
         if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > max_chars {
             lines.push(std::mem::take(&mut line));
         }
@@ -358,6 +358,12 @@ mod tests {
     #[test]
     fn wrapping_keeps_words() {
         assert_eq!(wrap("aa bb cc", 5), vec!["aa bb", "cc"]);
+        // A no-break space joins its neighbours into one word.
+        assert_eq!(wrap("aa b\u{a0}c", 4), vec!["aa", "b\u{a0}c"]);
+        assert_eq!(
+            super::super::text::wrap_to_width("aa b\u{a0}c", 1e9, 12.0, false),
+            vec!["aa b\u{a0}c"]
+        );
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 }

@@ -43,13 +43,20 @@ pub fn text_width(s: &str, px: f64, bold: bool) -> f64 {
     units * px / upem
 }
 
-/// Break `text` into lines no wider than `width` at `px`: at spaces, and inside a word only
-/// where the word alone is wider than `width`.
+/// The words of `text` for line breaking: split at white space except the no-break space
+/// U+00A0, which keeps `z = 1.5` (written with it) on one line.
+pub fn words(text: &str) -> impl Iterator<Item = &str> {
+    text.split(|c: char| c.is_whitespace() && c != '\u{a0}')
+        .filter(|w| !w.is_empty())
+}
+
+/// Break `text` into lines no wider than `width` at `px`: at spaces (not no-break spaces), and
+/// inside a word only where the word alone is wider than `width`.
 pub fn wrap_to_width(text: &str, width: f64, px: f64, bold: bool) -> Vec<String> {
     let fits = |s: &str| text_width(s, px, bold) <= width;
     let mut lines = Vec::new();
     let mut line = String::new();
-    for word in text.split_whitespace() {
+    for word in words(text) {
         let joined = if line.is_empty() {
             word.to_string()
         } else {
