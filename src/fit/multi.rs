@@ -12,7 +12,7 @@
 use super::assemble::{assemble_member, Solved};
 use super::config::{FitConfig, StateParam, TermKey};
 use super::group_start::Consistency;
-use super::identify::{fit_shot, layout, FitError, Layout};
+use super::identify::{fit_shot, layout, FitError};
 use super::result::*;
 use super::solver::solve;
 use crate::input::Shot;
@@ -212,16 +212,14 @@ pub fn fit_group(
             None => aero_start(k),
         }
     };
-    let mut best: Option<(usize, Layout, f64)> = None;
-    for (c, (_, terms, states)) in candidates.iter().enumerate() {
-        let (held, chi2) = held_at(&term_fn(terms), states);
-        if best.as_ref().is_none_or(|b| chi2 < b.2) {
-            best = Some((c, held, chi2));
+    let (first_held, first_chi2) = held_at(&term_fn(&candidates[0].1), &candidates[0].2);
+    let (mut chosen, mut held, mut start_chi2) = (0, first_held, first_chi2);
+    for (c, (_, terms, states)) in candidates.iter().enumerate().skip(1) {
+        let (h, chi2) = held_at(&term_fn(terms), states);
+        if chi2 < start_chi2 {
+            (chosen, held, start_chi2) = (c, h, chi2);
         }
     }
-    let Some((chosen, held, start_chi2)) = best else {
-        unreachable!("there is always the first candidate")
-    };
     let (start_name, start_terms, state_start) = candidates.swap_remove(chosen);
     let aero_start = term_fn(&start_terms);
     // Stage 1: each member's state alone under the shared start (the shared terms held). Members
