@@ -180,19 +180,21 @@ fn combine(infos: &[MemberInfo]) -> Option<InformationStart> {
     let k = infos.first()?.theta.len();
     let mut info = DMatrix::zeros(k, k);
     let mut rhs = DVector::zeros(k);
+    let mut inverses = Vec::with_capacity(infos.len());
     for m in infos {
         let inv = m.c_tt.clone().cholesky()?.inverse();
         rhs += &inv * &m.theta;
-        info += inv;
+        info += &inv;
+        inverses.push(inv);
     }
     let terms = info.cholesky()?.solve(&rhs);
     if terms.iter().any(|v| !v.is_finite()) {
         return None;
     }
     let mut chi2 = 0.0;
-    for m in infos {
+    for (m, inv) in infos.iter().zip(&inverses) {
         let d = &m.theta - &terms;
-        chi2 += d.dot(&m.c_tt.clone().cholesky()?.solve(&d));
+        chi2 += d.dot(&(inv * &d));
     }
     let consistency = Consistency::new(chi2, k * (infos.len() - 1));
     let mut states = Vec::with_capacity(infos.len());
