@@ -506,26 +506,14 @@ pub fn run_campaign(
             jobs,
             message: e.to_string(),
         })?;
-    let next_worker = AtomicUsize::new(0);
-    thread_local! {
-        static WORKER: std::cell::Cell<Option<usize>> = const { std::cell::Cell::new(None) };
-    }
     let t1 = Instant::now();
-    run_tasks(jobs, "rangefit-campaign", initial, |task, queue| {
+    run_tasks(jobs, "rangefit-campaign", initial, |me, task, queue| {
         use std::sync::atomic::Ordering::Relaxed;
         // Single fits not yet started besides this task.
         let others = match task {
             Task::Shot(_) => unstarted.fetch_sub(1, Relaxed).saturating_sub(1),
             Task::Group(..) => unstarted.load(Relaxed),
         };
-        let me = WORKER.with(|w| match w.get() {
-            Some(i) => i,
-            None => {
-                let i = next_worker.fetch_add(1, Relaxed) % jobs;
-                w.set(Some(i));
-                i
-            }
-        });
         let on = if others + 1 >= jobs {
             &solo_pools[me]
         } else {

@@ -86,8 +86,9 @@ impl<P: Ord, T> Drop for Finished<'_, P, T> {
     }
 }
 
-/// Run `initial` and every task they make ready on `jobs` threads named `name-<i>`: `work(task,
-/// queue)` runs one task and pushes the tasks it makes ready into `queue` before it returns.
+/// Run `initial` and every task they make ready on `jobs` threads named `name-<i>`: `work(i,
+/// task, queue)` runs one task on worker `i` (0..jobs) and pushes the tasks it makes ready into
+/// `queue` before it returns.
 /// Returns when no task is ready or running; `Err` when a thread could not be started.
 pub fn run_tasks<P, T, F>(
     jobs: usize,
@@ -98,7 +99,7 @@ pub fn run_tasks<P, T, F>(
 where
     P: Ord + Send,
     T: Send,
-    F: Fn(T, &Queue<P, T>) + Sync,
+    F: Fn(usize, T, &Queue<P, T>) + Sync,
 {
     let queue = Queue {
         board: Mutex::new(Board {
@@ -112,14 +113,15 @@ where
         queue.push(p, t);
     }
     std::thread::scope(|s| {
-        let worker = || {
-            while let Some(task) = queue.take() {
-                let _done = Finished(&queue);
-                work(task, &queue);
-            }
-        };
+        let (queue, work) = (&queue, &work);
         let mut started = Vec::new();
         for i in 0..jobs.max(1) {
+            let worker = move || {
+                while let Some(task) = queue.take() {
+                    let _done = Finished(queue);
+                    work(i, task, queue);
+                }
+            };
             let t = std::thread::Builder::new()
                 .name(format!("{name}-{i}"))
                 .spawn_scoped(s, worker)?;
@@ -147,7 +149,7 @@ where
         jobs.min(items.len()),
         name,
         (0..items.len()).map(|i| ((), i)).collect(),
-        |i, _| {
+        |_, i, _| {
             let _ = out[i].set(f(&items[i]));
         },
     )?;
@@ -166,7 +168,7 @@ mod tests {
     fn follow_ups_run_and_all_finish() {
         // Tasks 0..10 each push task i + 10 once; 20 tasks run in all.
         let ran = AtomicUsize::new(0);
-        run_tasks(2, "test", (0..10).map(|i| (0, i)).collect(), |i, q| {
+        run_tasks(2, "test", (0..10).map(|i| (0, i)).collect(), |_, i, q| {
             ran.fetch_add(1, Ordering::Relaxed);
             if i < 10 {
                 q.push(1, i + 10);
@@ -183,7 +185,7 @@ mod tests {
             1,
             "test",
             vec![(0, 'a'), (2, 'b'), (1, 'c'), (2, 'd')],
-            |t, q| {
+            |_, t, q| {
                 order.lock().unwrap().push(t);
                 if t == 'c' {
                     q.push(5, 'e');
@@ -207,7 +209,7 @@ mod tests {
     #[test]
     fn a_panicking_task_reaches_the_caller() {
         let r = std::panic::catch_unwind(|| {
-            run_tasks(2, "test", (0..4).map(|i| (0, i)).collect(), |i, _| {
+            run_tasks(2, "test", (0..4).map(|i| (0, i)).collect(), |_, i, _| {
                 assert!(i != 2, "task 2 fails");
             })
         });
