@@ -14,14 +14,15 @@ fn main() -> anyhow::Result<()> {
     };
     let fit = rangefit::fit::fit_shot(&shot, &config)?;
     println!(
-        "{}: {:?} in {} iterations, χ²_ν = {:.3}, {:.3} s",
+        "{}: {} in {} iterations, χ²_ν = {:.3}, {:.3} s",
         fit.shot, fit.status, fit.iterations, fit.reduced_chi2, fit.elapsed_s
     );
     for c in &fit.candidates_summary() {
         println!("  {c}");
     }
     for c in &fit.coefficients {
-        println!("  {:10} {:>12.5} ± {:?}", c.key, c.value, c.sigma);
+        let sigma = c.sigma.map_or("—".to_string(), |s| format!("{s:.5}"));
+        println!("  {:10} {:>12.5} ± {sigma}", c.key, c.value);
     }
     Ok(())
 }

@@ -109,7 +109,7 @@ fn main() -> anyhow::Result<()> {
         .collect::<Result<_, _>>()?;
     for f in &singles {
         println!(
-            "{}: {:?}, χ²_ν {:.3}, Mach {:.2}–{:.2}, α_t {:.1}–{:.1}°",
+            "{}: {}, χ²_ν {:.3}, Mach {:.2}–{:.2}, α_t {:.1}–{:.1}°",
             f.shot,
             f.status,
             f.reduced_chi2,
@@ -122,12 +122,13 @@ fn main() -> anyhow::Result<()> {
     let refs: Vec<_> = shots.iter().collect();
     let starts: Vec<_> = singles.iter().cloned().map(Some).collect();
     let group = fit_group("forced-oscillation", &refs, &config, &starts)?;
-    println!("group: {:?}, χ²_ν {:.3}", group.status, group.reduced_chi2);
+    println!("group: {}, χ²_ν {:.3}", group.status, group.reduced_chi2);
     if !group.status.is_success() {
         anyhow::bail!("the group fit did not converge: {}", group.message);
     }
     for c in &group.coefficients {
-        println!("  {:8} {:+.4} ± {:?}", c.key, c.value, c.sigma);
+        let sigma = c.sigma.map_or("—".to_string(), |s| format!("{s:.4}"));
+        println!("  {:8} {:+.4} ± {sigma}", c.key, c.value);
     }
     std::fs::create_dir_all(&out)?;
     std::fs::write(
@@ -142,25 +143,20 @@ fn main() -> anyhow::Result<()> {
             amplitudes_deg: vec![2.0, 5.0, 10.0],
         },
     );
-    // Every table row is compared in the JSON (the other Mach numbers are marked extrapolated);
-    // the figure shows the rows at the shots' Mach number.
+    // Every table row is compared at its own Mach number; the rows at Mach numbers the shots do
+    // not cover get no z-score and are not drawn (what `rangefit stability --compare` does).
     result.comparison = compare(&src, &table);
-    let at_mach: Vec<_> = table
-        .iter()
-        .filter(|r| (r.mach - MACH).abs() < 1e-9)
-        .cloned()
-        .collect();
     let files = write_stability(
         &StabilityData {
             source: &src,
             result: &result,
-            compare: &at_mach,
+            compare: &table,
         },
         "forced-oscillation",
         &out,
     )?;
     println!("range (group fit) vs CFD:");
-    for c in &result.comparison {
+    for c in result.comparison.iter().filter(|c| !c.outside_mach_range) {
         println!(
             "  M {:.1}, {:>4.1}°: CFD {:+.3}, range {:+.3} ± {:.3}  ({:+.2}σ){}",
             c.mach,
@@ -172,6 +168,14 @@ fn main() -> anyhow::Result<()> {
             if c.extrapolated { "  extrapolated" } else { "" }
         );
     }
+    let outside = result
+        .comparison
+        .iter()
+        .filter(|c| c.outside_mach_range)
+        .count();
+    println!(
+        "  ({outside} rows at other Mach numbers: outside the shots' Mach range, not compared)"
+    );
     for f in files.figures.iter().chain([&files.json, &files.csv]) {
         println!("wrote {}", f.display());
     }

@@ -577,7 +577,17 @@ fn bad_atmosphere_and_shot_sigma() {
 fn wrong_type_field() {
     let f = Fixture::new();
     f.edit("EX-001.toml", "mass_kg = 0.0512", "mass_kg = \"heavy\"");
-    assert_has(&f.error(), &["EX-001.toml: line 6, column", "expected f64"]);
+    // In the file's words: a number, not the Rust type behind the field.
+    let msg = f.error();
+    assert_has(
+        &msg,
+        &[
+            "EX-001.toml: line 6, column",
+            "\"heavy\"",
+            "expected a number",
+        ],
+    );
+    assert!(!msg.contains("f64"), "{msg}");
 }
 
 #[test]
@@ -624,9 +634,11 @@ fn unknown_facility() {
             "'no-such-range.toml'",
             "searched:",
             &f.dir.path().display().to_string(),
-            concat!(env!("CARGO_MANIFEST_DIR"), "/ranges"),
+            "bundled with rangefit: arf-207m, hffaf-23m, spark-200m",
         ],
     );
+    // The facilities come with the binary, not from the tree it was built in.
+    assert!(!msg.contains(env!("CARGO_MANIFEST_DIR")), "{msg}");
     let f = Fixture::new();
     f.edit(
         "EX-001.toml",

@@ -5,7 +5,7 @@
 mod common;
 use common::{reference_dir, simulate_spec_file};
 
-use rangefit::input::{load_shot, Channel, Facility, Sigma, Station};
+use rangefit::input::{load_shot, Channel, Facility, FacilityLocation, Sigma, Station};
 use rangefit::physics::frames::wrap_pi;
 use rangefit::physics::Gas;
 use rangefit::simulate::synth::{
@@ -191,7 +191,7 @@ fn facility_of(n: usize) -> Facility {
                 x_m: i as f64,
             })
             .collect(),
-        path: PathBuf::from("synthetic.toml"),
+        location: FacilityLocation::File(PathBuf::from("synthetic.toml")),
     }
 }
 
@@ -369,7 +369,7 @@ offset = 179.0
     std::fs::create_dir_all(fac_path.parent().unwrap()).unwrap();
     std::fs::write(&fac_path, facility_toml(&facility)).unwrap();
     let mut facility = facility;
-    facility.path = fac_path;
+    facility.location = FacilityLocation::File(fac_path);
     let written = write_shot(&shot, &spec, &facility, dir.path()).unwrap();
     let text = std::fs::read_to_string(&written.table).unwrap();
     let line = text.lines().find(|l| l.starts_with("T003,")).unwrap();

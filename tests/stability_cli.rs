@@ -129,7 +129,9 @@ fn bad_input_is_named() {
     let (ok, _, err) = run(&["stability", junk.to_str().unwrap()]);
     assert!(!ok);
     assert!(
-        err.contains("junk.json: not a rangefit fit result"),
+        err.contains(
+            "junk.json: JSON that is not a rangefit result; expected a fit result (<id>.fit.json)"
+        ),
         "{err}"
     );
 }

@@ -202,6 +202,15 @@ impl GroupRule {
 }
 
 /// Fewest decimals (1 to 4) that show `v` exactly enough.
+/// `'A'` or `'A', 'B'`: ids as a message lists them.
+fn quoted_list(ids: &[&str]) -> String {
+    let q: Vec<String> = ids.iter().map(|id| format!("'{id}'")).collect();
+    match q.len() {
+        1 => format!("shot {}", q[0]),
+        _ => format!("shots {}", q.join(", ")),
+    }
+}
+
 fn decimals_for(v: f64) -> usize {
     (1..=4)
         .find(|&d| {
@@ -408,6 +417,47 @@ impl Campaign {
             database: db,
             whiteness: file.whiteness,
         })
+    }
+
+    /// Whether every explicit group's members are shots of the campaign, given the ids of the
+    /// shots that loaded and how many shot files did not. An id no shot has is an error of the
+    /// campaign file (field `group[i].shots`) when every shot file loaded, so a typo stops the
+    /// campaign before its first fit; when some did not load the id may be one of theirs, and it
+    /// is a warning (the group is then skipped, saying why).
+    pub fn check_group_members<T>(
+        &self,
+        loaded_ids: &BTreeMap<String, T>,
+        unloaded: usize,
+    ) -> Result<Vec<String>, CampaignError> {
+        let mut warnings = Vec::new();
+        for (i, g) in self.groups.iter().enumerate() {
+            let unknown: Vec<&str> = g
+                .shots
+                .iter()
+                .filter(|id| !loaded_ids.contains_key(id.as_str()))
+                .map(String::as_str)
+                .collect();
+            if unknown.is_empty() {
+                continue;
+            }
+            let known: Vec<&str> = loaded_ids.keys().map(String::as_str).collect();
+            let message = format!(
+                "group '{}' names {} that no shot of the campaign has (its shots: {})",
+                g.name,
+                quoted_list(&unknown),
+                known.join(", ")
+            );
+            if unloaded == 0 {
+                return Err(
+                    InputError::field(&self.path, format!("group[{i}].shots"), message).into(),
+                );
+            }
+            warnings.push(format!(
+                "{}: field 'group[{i}].shots': {message}, or of the {unloaded} shot file(s) that did not load",
+                self.path.display()
+            ));
+        }
+        Ok(warnings)
     }
 
     /// The folder of the campaign file (shot paths are shown relative to it).

@@ -55,6 +55,10 @@ pub enum RunError {
         /// The error.
         message: String,
     },
+    /// The campaign file is wrong in a way only its shots reveal (a group naming a shot that no
+    /// shot file has, when every shot file loaded): found after loading, before the first fit.
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::file::CampaignError),
 }
 
 /// How one shot or group of a campaign ended.
@@ -77,6 +81,23 @@ impl Outcome {
     /// Whether this counts as a success.
     pub fn is_success(self) -> bool {
         self == Outcome::Converged
+    }
+
+    /// The outcome in words, as messages and reports print it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Converged => "converged",
+            Outcome::NotConverged => "not converged",
+            Outcome::InvalidInput => "invalid input",
+            Outcome::FitError => "fit error",
+            Outcome::Skipped => "skipped",
+        }
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 
@@ -363,6 +384,8 @@ pub fn run_campaign(
         }
         records.push(rec);
     }
+    let unloaded = records.iter().filter(|r| r.shot.is_none()).count();
+    warnings.extend(campaign.check_group_members(&first_of_id, unloaded)?);
     for id in campaign.overrides.keys() {
         if !first_of_id.contains_key(id) {
             warnings.push(format!(

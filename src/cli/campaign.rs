@@ -24,7 +24,7 @@ pub struct CampaignArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Worker threads (default: the number of cores). Results do not depend on it.
-    #[arg(long, short)]
+    #[arg(long, short, allow_negative_numbers = true, value_parser = super::count)]
     pub jobs: Option<usize>,
 }
 
@@ -105,7 +105,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
         Some(jobs) => RunOptions { jobs },
         None => RunOptions::default(),
     };
-    eprintln!(
+    errln!(
         "campaign '{}': {} shot files, {} explicit groups, {} group rules, {} jobs",
         campaign.name,
         campaign.shots.len(),
@@ -118,17 +118,17 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
     progress.bar.finish_and_clear();
 
     for w in &run.warnings {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     for s in &run.shots {
         if let Some(shot) = &s.shot {
             for w in &shot.warnings {
-                eprintln!("warning: {w}");
+                errln!("warning: {w}");
             }
         }
         match &s.fit {
-            Some(f) => println!(
-                "{:<12} {:?}, \u{3c7}\u{b2}_\u{3bd} = {:.3}, Mach {:.2}\u{2013}{:.2}, \u{3b1}_t {:.1}\u{2013}{:.1}\u{b0}",
+            Some(f) => outln!(
+                "{:<12} {}, \u{3c7}\u{b2}_\u{3bd} = {:.3}, Mach {:.2}\u{2013}{:.2}, \u{3b1}_t {:.1}\u{2013}{:.1}\u{b0}",
                 f.shot,
                 f.status,
                 f.reduced_chi2,
@@ -137,13 +137,13 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
                 f.alpha_t_range_deg[0],
                 f.alpha_t_range_deg[1]
             ),
-            None => println!("{:<12} {:?}", s.id(), s.outcome),
+            None => outln!("{:<12} {}", s.id(), s.outcome),
         }
     }
     for g in &run.groups {
         match &g.result {
-            Some(r) => println!(
-                "group {:<12} {:?}, {} shots, \u{3c7}\u{b2}_\u{3bd} = {:.3}, Mach {:.2}\u{2013}{:.2}",
+            Some(r) => outln!(
+                "group {:<12} {}, {} shots, \u{3c7}\u{b2}_\u{3bd} = {:.3}, Mach {:.2}\u{2013}{:.2}",
                 g.name,
                 r.status,
                 r.shots.len(),
@@ -151,7 +151,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
                 r.mach_range[0],
                 r.mach_range[1]
             ),
-            None => println!("group {:<12} {:?}", g.name, g.outcome),
+            None => outln!("group {:<12} {}", g.name, g.outcome),
         }
     }
 
@@ -175,7 +175,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
             args.out.display()
         )
     })?;
-    println!(
+    outln!(
         "wrote {} data files and {} report files into {} ({:.1} s, {} jobs)",
         files.len(),
         rep.len(),
@@ -185,16 +185,16 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
     );
     let failures = run.failures();
     if failures.is_empty() {
-        println!(
+        outln!(
             "all {} shots and {} groups converged",
             run.shots.len(),
             run.groups.len()
         );
         Ok(ExitCode::SUCCESS)
     } else {
-        eprintln!("{} failed:", failures.len());
+        errln!("{} failed:", failures.len());
         for f in &failures {
-            eprintln!("  {f}");
+            errln!("  {f}");
         }
         Ok(ExitCode::from(1))
     }

@@ -44,13 +44,13 @@ pub struct FitArgs {
     #[arg(long, value_enum)]
     pub criterion: Option<Criterion>,
     /// Monte Carlo σ: refit N replicas of the fitted shot with noise at the stated σ × √χ²_ν.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = super::count)]
     pub monte_carlo: Option<usize>,
     /// Seed of the Monte Carlo noise.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::whole_number)]
     pub seed: u64,
     /// Threads of the Monte Carlo refits (default: all cores); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::count)]
     pub jobs: usize,
 }
 
@@ -100,13 +100,13 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         let shot = match crate::input::load_shot(path) {
             Ok(s) => s,
             Err(e) => {
-                eprintln!("invalid: {e}");
+                errln!("invalid: {e}");
                 bad_input += 1;
                 continue;
             }
         };
         for w in &shot.warnings {
-            eprintln!("warning: {w}");
+            errln!("warning: {w}");
         }
         let fitted = match &select {
             Some(s) => select_and_fit(&shot, &config, s),
@@ -115,7 +115,7 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         let mut fit = match fitted {
             Ok(f) => f,
             Err(e) => {
-                eprintln!("cannot fit: {e}");
+                errln!("cannot fit: {e}");
                 bad_input += 1;
                 continue;
             }
@@ -142,42 +142,55 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
                 bar.finish_and_clear();
                 fit.monte_carlo = Some(mc);
             } else {
-                eprintln!(
+                errln!(
                     "{}: Monte Carlo skipped: the fit did not converge",
                     fit.shot
                 );
             }
         }
-        if args.quiet {
-            println!(
-                "{}: {:?}, χ²_ν = {:.3}",
-                fit.shot, fit.status, fit.reduced_chi2
-            );
-        } else {
-            println!("{}", summary_text(&fit));
-        }
-        if !fit.status.is_success() {
-            not_converged += 1;
-        }
+        // The files first, then the terminal: a reader who stops reading loses nothing.
         let json = args.out.join(format!("{}.fit.json", fit.shot));
         write_atomic(&json, serde_json::to_string_pretty(&fit)?.as_bytes())
             .with_context(|| format!("cannot write {}", json.display()))?;
         let csv = args.out.join(format!("{}.residuals.csv", fit.shot));
         write_atomic(&csv, residual_csv(&fit).as_bytes())
             .with_context(|| format!("cannot write {}", csv.display()))?;
-        println!("wrote {} and {}", json.display(), csv.display());
-        if args.report {
+        let report = if args.report {
             let files = crate::report::write_shot_report(&fit, &shot, &args.out)?;
-            println!(
+            let hist = crate::report::monte_carlo::write_histograms(&fit, &args.out)
+                .map_err(|e| anyhow::anyhow!("Monte Carlo histogram: {e}"))?;
+            Some((files, hist))
+        } else {
+            None
+        };
+        if args.quiet {
+            outln!(
+                "{}: {}, χ²_ν = {:.3}",
+                fit.shot,
+                fit.status,
+                fit.reduced_chi2
+            );
+            // Quiet is less to read, not less to know: the flags (a χ² beyond the noise band, an
+            // unidentified term, …) still reach standard error.
+            for fl in &fit.flags {
+                errln!("warning: {}: [{}] {}", fit.shot, fl.kind, fl.message);
+            }
+        } else {
+            outln!("{}", summary_text(&fit));
+        }
+        if !fit.status.is_success() {
+            not_converged += 1;
+        }
+        outln!("wrote {} and {}", json.display(), csv.display());
+        if let Some((files, hist)) = report {
+            outln!(
                 "wrote {} ({} pages) and {} figures",
                 files.pdf.display(),
                 files.pdf_pages,
                 files.figures.len()
             );
-            let hist = crate::report::monte_carlo::write_histograms(&fit, &args.out)
-                .map_err(|e| anyhow::anyhow!("Monte Carlo histogram: {e}"))?;
             for h in &hist {
-                println!("wrote {}", h.display());
+                outln!("wrote {}", h.display());
             }
         }
     }

@@ -2,13 +2,28 @@
 //! arguments into resolved library objects before any computation.
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// `println!` for the commands: once standard output is closed (`rangefit … | head`, or `less`
+/// quit early) it stops printing instead of panicking, so the command goes on, writes its files
+/// and exits as usual.
+macro_rules! outln {
+    ($($arg:tt)*) => { $crate::cli::print_line($crate::cli::Stream::Out, format_args!($($arg)*)) };
+}
+
+/// `eprintln!` for the commands, closed-stream safe as [`outln!`].
+macro_rules! errln {
+    ($($arg:tt)*) => { $crate::cli::print_line($crate::cli::Stream::Err, format_args!($($arg)*)) };
+}
 
 pub mod campaign;
 pub mod check;
 pub mod fit;
 pub mod plan;
 pub mod report;
+pub mod result_file;
 pub mod simulate;
 pub mod stability;
 
@@ -51,4 +66,61 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Stability(a) => stability::run(a),
         Command::Plan(a) => plan::run(a),
     }
+}
+
+/// Which standard stream a line goes to.
+#[derive(Debug, Clone, Copy)]
+pub enum Stream {
+    /// Standard output: results and the files written.
+    Out,
+    /// Standard error: warnings, failures, progress.
+    Err,
+}
+
+/// Set once a write to standard output failed (its reader has gone): nothing more is printed there.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+/// The same for standard error.
+static STDERR_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// Print one line to `stream`; after the first failed write (a closed pipe, a full disk behind a
+/// redirect) that stream is left alone for the rest of the run. Printing is never a reason to
+/// stop: the files a command writes do not depend on anyone reading its terminal output.
+pub fn print_line(stream: Stream, args: std::fmt::Arguments<'_>) {
+    let closed = match stream {
+        Stream::Out => &STDOUT_CLOSED,
+        Stream::Err => &STDERR_CLOSED,
+    };
+    if closed.load(Ordering::Relaxed) {
+        return;
+    }
+    let written = match stream {
+        Stream::Out => {
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{args}").and_then(|()| out.flush())
+        }
+        Stream::Err => writeln!(std::io::stderr().lock(), "{args}"),
+    };
+    if written.is_err() {
+        closed.store(true, Ordering::Relaxed);
+    }
+}
+
+/// A whole-number argument (`--monte-carlo N`, `--jobs N`, `--seed S`) read in words: clap alone
+/// takes `-5` for an unknown flag and suggests `-- -5`, and says `invalid digit` for `2.5`.
+/// The argument needs `allow_negative_numbers = true` so a negative value reaches this parser.
+pub fn whole_number(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    match t.parse::<u64>() {
+        Ok(n) => Ok(n),
+        Err(_) if t.parse::<f64>().is_ok_and(|v| v < 0.0) => {
+            Err(format!("expected a whole number ≥ 0, found {t} (negative)"))
+        }
+        Err(_) => Err(format!("expected a whole number ≥ 0, found \"{t}\"")),
+    }
+}
+
+/// [`whole_number`] as a `usize` (a count).
+pub fn count(text: &str) -> Result<usize, String> {
+    let n = whole_number(text)?;
+    usize::try_from(n).map_err(|_| format!("expected a count, found {n} (too large)"))
 }

@@ -18,12 +18,16 @@ pub struct PlanArgs {
 }
 
 fn print(p: &Prediction) {
-    println!(
+    outln!(
         "{}: Mach {:.2}, α_t {:.1}–{:.1}°, condition {:.2e}",
-        p.label, p.mach, p.alpha_t_range_deg[0], p.alpha_t_range_deg[1], p.condition
+        p.label,
+        p.mach,
+        p.alpha_t_range_deg[0],
+        p.alpha_t_range_deg[1],
+        p.condition
     );
     for t in &p.terms {
-        println!(
+        outln!(
             "  {:<10} {:>13.5e} ± {:<11}{}",
             t.key,
             t.value,
@@ -41,7 +45,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let plan = match load_plan(&args.plan) {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("invalid: {e}");
+            errln!("invalid: {e}");
             return Ok(ExitCode::from(2));
         }
     };
@@ -61,7 +65,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("plan figure: {e}"))?;
     let pdf = args.out.join("plan.pdf");
     crate::report::plan::write_pdf(&result, &pdf).map_err(|e| anyhow::anyhow!("plan PDF: {e}"))?;
-    println!(
+    outln!(
         "wrote {}, {}, {} and {} figures",
         json.display(),
         csv.display(),

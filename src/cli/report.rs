@@ -7,7 +7,7 @@
 //! moved together with their shots); `--shot` overrides both. The shot loaded must have the
 //! result's shot id.
 
-use crate::fit::FitResult;
+use super::result_file::load_fit;
 use crate::input::load_shot;
 use crate::report::write_shot_report;
 use anyhow::{bail, Context};
@@ -57,10 +57,7 @@ pub fn resolve_shot_file(fit_json: &Path, shot_file: &str) -> Result<PathBuf, Ve
 
 /// Load the result and its shot, write the report, print what was written.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
-    let text = std::fs::read_to_string(&args.fit)
-        .with_context(|| format!("{}: cannot read the fit result", args.fit.display()))?;
-    let fit: FitResult = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a rangefit fit result", args.fit.display()))?;
+    let fit = load_fit(&args.fit)?;
     let shot_path = match &args.shot {
         Some(p) => p.clone(),
         None => resolve_shot_file(&args.fit, &fit.shot_file).map_err(|tried| {
@@ -96,9 +93,9 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let files = write_shot_report(&fit, &shot, &out)
         .with_context(|| format!("shot {}: cannot write the report", fit.shot))?;
     for f in &files.figures {
-        println!("  wrote {}", f.path.display());
+        outln!("  wrote {}", f.path.display());
     }
-    println!(
+    outln!(
         "  wrote {} ({} pages) in {:.2} s",
         files.pdf.display(),
         files.pdf_pages,

@@ -14,7 +14,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Noise seed (overrides the spec's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::whole_number)]
     pub seed: Option<u64>,
 }
 
@@ -43,28 +43,28 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|&c| shot.rows.iter().filter(|r| r.get(c).is_some()).count())
         .sum();
-    println!(
+    outln!(
         "shot {} in facility {} ({}), seed {}",
         shot.id,
         facility.name,
-        facility.path.display(),
+        facility.path().display(),
         spec.seed
     );
-    println!("  wrote {}", written.shot.display());
-    println!("  wrote {}", written.table.display());
-    println!("  wrote {}", written.truth.display());
+    outln!("  wrote {}", written.shot.display());
+    outln!("  wrote {}", written.table.display());
+    outln!("  wrote {}", written.truth.display());
     match &written.facility_copy {
-        Some(p) => println!(
+        Some(p) => outln!(
             "  wrote {} (copy of the facility, referenced as \"{}\")",
             p.display(),
             written.facility_reference
         ),
-        None => println!(
+        None => outln!(
             "  facility referenced as \"{}\"",
             written.facility_reference
         ),
     }
-    println!(
+    outln!(
         "  {} stations ({} .. {}), t = {t_lo:.6} .. {t_hi:.6} s, {measured} of {cells} cells measured",
         shot.rows.len(),
         shot.truth.first().map_or("", |r| r.station.as_str()),
@@ -77,11 +77,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         )
     };
     let (m_first, m_last) = first_last(|r| r.mach);
-    println!(
+    outln!(
         "  Mach {m_first:.3} at the first station, {m_last:.3} at the last (range {m_lo:.3} .. {m_hi:.3})"
     );
-    println!("  alpha_t {a_lo:.2} .. {a_hi:.2} deg");
-    println!(
+    outln!("  alpha_t {a_lo:.2} .. {a_hi:.2} deg");
+    outln!(
         "  noise sigma: position {} m, angle {} deg",
         shot.sigma.position_m,
         shot.sigma.angle_rad.to_degrees()

@@ -2,11 +2,11 @@
 //! [--compare TABLE.csv] [--out DIR]`: the dynamic stability of a fit (effective damping, ξ,
 //! growth, limit cycles) as `<id>.stability.json`, `<id>.stability.csv` and three figures.
 
+use super::result_file::{load_result, Accept, ResultFile};
 use crate::analysis::stability::compare::{compare, load_table};
 use crate::analysis::stability::result::StabilitySource;
 use crate::analysis::stability::{analyse, AnalysisSettings};
 use crate::campaign::outputs::group_slug;
-use crate::fit::{FitResult, GroupFitResult};
 use crate::report::file_stem;
 use crate::report::stability::{write_stability, StabilityData};
 use anyhow::{bail, Context};
@@ -19,10 +19,10 @@ pub struct StabilityArgs {
     /// A fit result (`<id>.fit.json`) or a group fit result (`<group>.group.json`).
     pub fit: PathBuf,
     /// Mach numbers to tabulate, comma-separated (default: 5 points over the fit's Mach span).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub mach: Vec<f64>,
     /// Amplitudes to tabulate, deg, comma-separated (default 2,5,10,15).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub amplitudes: Vec<f64>,
     /// An effective-damping table to compare (CSV `mach,amplitude_deg,cmqs,cmqs_sigma,source`).
     #[arg(long)]
@@ -34,21 +34,13 @@ pub struct StabilityArgs {
 
 /// Read a fit or group result.
 pub fn load_source(path: &Path) -> anyhow::Result<(StabilitySource, String)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read the fit result", path.display()))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    if v.get("members").is_some() {
-        let g: GroupFitResult = serde_json::from_value(v)
-            .with_context(|| format!("{}: not a rangefit group fit result", path.display()))?;
-        let src = StabilitySource::of_group(&g)
-            .with_context(|| format!("{}: the group has no member shots", path.display()))?;
-        Ok((src, group_slug(&g.name)))
-    } else {
-        let f: FitResult = serde_json::from_value(v)
-            .with_context(|| format!("{}: not a rangefit fit result", path.display()))?;
-        let stem = file_stem(&f.shot);
-        Ok((StabilitySource::of_fit(&f), stem))
+    match load_result(path, Accept::FitOrGroup)? {
+        ResultFile::Group(g) => {
+            let src = StabilitySource::of_group(&g)
+                .with_context(|| format!("{}: the group has no member shots", path.display()))?;
+            Ok((src, group_slug(&g.name)))
+        }
+        ResultFile::Fit(f) => Ok((StabilitySource::of_fit(&f), file_stem(&f.shot))),
     }
 }
 
@@ -93,12 +85,15 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
         &out,
     )
     .with_context(|| format!("{}: cannot write the stability files", src.name))?;
-    println!(
+    outln!(
         "{} ({}): m D²/2I_y = {:.3}, ρS/4m = {:.4e} /m",
-        src.name, src.kind, result.inertia_factor, result.growth_factor_per_m
+        src.name,
+        src.kind,
+        result.inertia_factor,
+        result.growth_factor_per_m
     );
     for n in &result.notes {
-        println!("  note: {n}");
+        outln!("  note: {n}");
     }
     for &m in &result.machs {
         let lcs: Vec<String> = result
@@ -115,7 +110,7 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
                 )
             })
             .collect();
-        println!(
+        outln!(
             "  M = {m:.3}: limit cycles {}",
             if lcs.is_empty() {
                 "none in (0, 90°)".to_string()
@@ -125,9 +120,20 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
         );
     }
     if !result.comparison.is_empty() {
-        println!("  compared with {} points:", result.comparison.len());
+        outln!("  compared with {} points:", result.comparison.len());
         for c in &result.comparison {
-            println!(
+            if c.outside_mach_range {
+                outln!(
+                    "    M {:.2}, A {:>5.1}°: table {:+.4}: outside the fit's Mach range {:.2}–{:.2}, not compared",
+                    c.mach,
+                    c.amplitude_deg,
+                    c.cmqs_table,
+                    src.mach_range[0],
+                    src.mach_range[1]
+                );
+                continue;
+            }
+            outln!(
                 "    M {:.2}, A {:>5.1}°: table {:+.4}, fit {:+.4} ± {}, difference {:+.4}{}{}",
                 c.mach,
                 c.amplitude_deg,
@@ -141,10 +147,10 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    println!("  wrote {}", files.json.display());
-    println!("  wrote {}", files.csv.display());
+    outln!("  wrote {}", files.json.display());
+    outln!("  wrote {}", files.csv.display());
     for f in &files.figures {
-        println!("  wrote {}", f.display());
+        outln!("  wrote {}", f.display());
     }
     Ok(ExitCode::SUCCESS)
 }

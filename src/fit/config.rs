@@ -489,8 +489,8 @@ impl FitConfig {
         };
         let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let text = String::from_utf8(bytes).map_err(|_| err("not UTF-8 text".into()))?;
-        let f: FitConfigFile =
-            toml::from_str(&text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+        let f: FitConfigFile = toml::from_str(&text)
+            .map_err(|e| err(crate::input::error::plain_words(e.to_string().trim_end())))?;
         FitConfig::from_file(f, path)
     }
 }

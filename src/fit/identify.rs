@@ -4,7 +4,7 @@ use super::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
 use super::problem::{Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
 use super::solver::{solve_until, LmOutcome, LmRun};
-use super::start::{start_points, StartError, StartPoint};
+use super::start::{check_channels, start_points, StartError, StartPoint};
 use crate::input::{Channel, Shot};
 use crate::physics::{Coefficient, FlightContext};
 use crate::simulate::IntegratorSettings;
@@ -286,24 +286,27 @@ fn mean_mach(shot: &Shot, ctx: &FlightContext, sp: &StartPoint) -> f64 {
         / ctx.speed_of_sound_m_s
 }
 
-/// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
-pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
-    let t_start = Instant::now();
-    let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
-    let shot_name = shot.path.display().to_string();
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
-    let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
-        shot: shot_name.clone(),
+/// Whether a shot can be fitted with a configuration: the checks [`fit_shot`] makes before it
+/// starts, without fitting ([`check_channels`]: what the automatic start needs; then enough
+/// measured values for the free parameters, and enough stations with angles for the free
+/// aerodynamic terms). `rangefit check` runs exactly these, so it passes what `fit` accepts.
+pub fn check_inputs(shot: &Shot, config: &FitConfig) -> Result<(), FitError> {
+    check_channels(shot).map_err(|source| FitError::Start {
+        shot: shot.path.display().to_string(),
         source,
     })?;
-    let free_terms = config.free.clone();
-    let n_terms = free_terms.len();
-    let free = free_states(shot, config);
-    let n_states = free.iter().filter(|f| **f).count();
+    check_counts(shot, config)
+}
+
+/// The counting half of [`check_inputs`].
+fn check_counts(shot: &Shot, config: &FitConfig) -> Result<(), FitError> {
+    let shot_name = || shot.path.display().to_string();
+    let n_terms = config.free.len();
+    let n_states = free_states(shot, config).iter().filter(|f| **f).count();
     let n_cells = cells_of(shot, &BTreeSet::new()).len();
     if n_cells <= n_terms + n_states {
         return Err(FitError::TooFewMeasurements {
-            shot: shot_name,
+            shot: shot_name(),
             residuals: n_cells,
             params: n_terms + n_states,
             terms: n_terms,
@@ -320,12 +323,29 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let need = n_terms + 4;
     if angle_stations < need {
         return Err(FitError::TooFewStations {
-            shot: shot_name,
+            shot: shot_name(),
             stations: angle_stations,
             terms: n_terms,
             need,
         });
     }
+    Ok(())
+}
+
+/// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
+pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
+    let t_start = Instant::now();
+    let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
+    let shot_name = shot.path.display().to_string();
+    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
+        shot: shot_name.clone(),
+        source,
+    })?;
+    check_counts(shot, config)?;
+    let n_cells = cells_of(shot, &BTreeSet::new()).len();
+    let free_terms = config.free.clone();
+    let free = free_states(shot, config);
     let mach_ref = config
         .mach_ref
         .unwrap_or_else(|| (mean_mach(shot, &ctx, &starts[0]) * 100.0).round() / 100.0);

@@ -20,6 +20,6 @@ pub mod uncertainty;
 pub mod whiteness;
 
 pub use config::{FitConfig, FitSettings, StateParam};
-pub use identify::{fit_shot, FitError};
+pub use identify::{check_inputs, fit_shot, FitError};
 pub use multi::{fit_group, GroupFitResult};
 pub use result::{FitResult, FitStatus, Flag, FlagKind};

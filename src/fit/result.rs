@@ -29,6 +29,25 @@ impl FitStatus {
     pub fn is_success(self) -> bool {
         matches!(self, FitStatus::Converged)
     }
+
+    /// The status in words, as messages and reports print it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FitStatus::Converged => "converged",
+            FitStatus::MaxIterations => "iteration limit",
+            FitStatus::Stalled => "stalled",
+            FitStatus::Singular => "singular",
+            FitStatus::SimulationFailed => "simulation failed",
+            FitStatus::NoProgress => "no progress",
+            FitStatus::TimeLimit => "time limit",
+        }
+    }
+}
+
+impl std::fmt::Display for FitStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 /// One aerodynamic term of the result.

@@ -203,12 +203,15 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
         message: m,
     };
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let mut value: toml::Table =
-        toml::from_str(&text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+    let mut value: toml::Table = toml::from_str(&text)
+        .map_err(|e| err(crate::input::error::plain_words(e.to_string().trim_end())))?;
     let select = value.remove("select");
-    let file: FitConfigFile = toml::Value::Table(value)
-        .try_into()
-        .map_err(|e: toml::de::Error| err(e.to_string().trim_end().to_string()))?;
+    let file: FitConfigFile =
+        toml::Value::Table(value)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                err(crate::input::error::plain_words(e.to_string().trim_end()))
+            })?;
     let config = FitConfig::from_file(file, path)?;
     let select = match select {
         None => None,

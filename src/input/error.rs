@@ -74,9 +74,10 @@ pub enum InputError {
     },
     /// A facility named by a shot file was found nowhere.
     #[error(
-        "{}: field 'facility': no facility file '{value}.toml' found; searched: {}",
+        "{}: field 'facility': no facility file '{value}.toml' found; searched: {}; bundled with rangefit: {}",
         path.display(),
-        list_paths(searched)
+        list_paths(searched),
+        crate::input::facility::bundled_names().join(", ")
     )]
     FacilityNotFound {
         /// The shot file (or, from [`crate::input::find_facility`] alone, the shot's folder).
@@ -150,9 +151,45 @@ impl InputError {
             path: path.to_path_buf(),
             line,
             column,
-            message: err.message().trim().replace('\n', "; "),
+            message: plain_words(err.message().trim()).replace('\n', "; "),
         }
     }
+}
+
+/// A serde message in the words of the file, not of the Rust types behind it: `expected usize`
+/// becomes `expected a whole number ≥ 0`, `invalid type: map` becomes `invalid type: a table`, and
+/// so on. Used on every TOML and JSON parse error the user sees.
+pub fn plain_words(message: &str) -> String {
+    // Longest first, so `expected a map` is not half-replaced by `map`.
+    const WORDS: [(&str, &str); 22] = [
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u16", "expected a whole number ≥ 0"),
+        ("expected u8", "expected a whole number ≥ 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
+        ("expected map", "expected a table"),
+        ("expected struct ", "expected a table "),
+        ("invalid type: map", "invalid type: a table"),
+        ("invalid type: sequence", "invalid type: an array"),
+        ("invalid type: floating point", "invalid type: the number"),
+        ("invalid type: integer", "invalid type: the whole number"),
+        ("invalid type: string", "invalid type: the text"),
+        ("invalid type: boolean", "invalid type: the boolean"),
+        ("invalid value: integer", "invalid value: the whole number"),
+        ("invalid value: floating point", "invalid value: the number"),
+    ];
+    let mut out = message.to_string();
+    for (from, to) in WORDS {
+        out = out.replace(from, to);
+    }
+    out
 }
 
 /// 1-based line and column (in characters) of a byte offset; never panics.

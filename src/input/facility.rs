@@ -14,8 +14,89 @@ pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 /// Environment variable listing extra facility folders, colon-separated.
 pub const RANGES_ENV: &str = "RANGEFIT_RANGES";
 
-/// The project's own `ranges/` folder, compiled in.
-pub const PROJECT_RANGES_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ranges");
+/// A facility file compiled into the binary, so an installed `rangefit` finds the bundled
+/// facilities by name wherever it runs, with no source tree beside it.
+#[derive(Debug, PartialEq, Eq)]
+pub struct BundledFacility {
+    /// The name a shot file gives (the file stem in `ranges/`).
+    pub name: &'static str,
+    /// The file's text.
+    pub text: &'static str,
+}
+
+/// Every facility of the project's `ranges/` folder (a test keeps the list complete).
+pub const BUNDLED: [BundledFacility; 3] = [
+    BundledFacility {
+        name: "arf-207m",
+        text: include_str!("../../ranges/arf-207m.toml"),
+    },
+    BundledFacility {
+        name: "hffaf-23m",
+        text: include_str!("../../ranges/hffaf-23m.toml"),
+    },
+    BundledFacility {
+        name: "spark-200m",
+        text: include_str!("../../ranges/spark-200m.toml"),
+    },
+];
+
+/// The names of the bundled facilities.
+pub fn bundled_names() -> Vec<&'static str> {
+    BUNDLED.iter().map(|b| b.name).collect()
+}
+
+/// Where a facility comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FacilityLocation {
+    /// A facility file.
+    File(PathBuf),
+    /// A facility compiled into the binary ([`BUNDLED`]).
+    Bundled(&'static BundledFacility),
+}
+
+impl FacilityLocation {
+    /// The path messages show: the file, or `(bundled) <name>.toml`.
+    pub fn display_path(&self) -> PathBuf {
+        match self {
+            FacilityLocation::File(p) => p.clone(),
+            FacilityLocation::Bundled(b) => PathBuf::from(format!("(bundled) {}.toml", b.name)),
+        }
+    }
+
+    /// The facility file's bytes (to copy it beside a simulated shot).
+    pub fn bytes(&self) -> Result<Vec<u8>, InputError> {
+        match self {
+            FacilityLocation::File(p) => std::fs::read(p).map_err(|source| InputError::Io {
+                path: p.clone(),
+                source,
+            }),
+            FacilityLocation::Bundled(b) => Ok(b.text.as_bytes().to_vec()),
+        }
+    }
+
+    /// Whether both name the same facility file (a file by its canonical path).
+    pub fn same_as(&self, other: &FacilityLocation) -> bool {
+        match (self, other) {
+            (FacilityLocation::File(a), FacilityLocation::File(b)) => {
+                a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+            }
+            (FacilityLocation::Bundled(a), FacilityLocation::Bundled(b)) => a.name == b.name,
+            _ => false,
+        }
+    }
+}
+
+/// Read and check the facility at a location ([`find_facility`]).
+pub fn load_facility_at(location: &FacilityLocation) -> Result<Facility, InputError> {
+    match location {
+        FacilityLocation::File(p) => load_facility(p),
+        FacilityLocation::Bundled(b) => {
+            let path = location.display_path();
+            let file: FacilityFile = parse_toml(&path, b.text)?;
+            facility_from_file(location.clone(), file)
+        }
+    }
+}
 
 /// Read and check a facility file.
 ///
@@ -26,10 +107,15 @@ pub const PROJECT_RANGES_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/range
 pub fn load_facility(path: &Path) -> Result<Facility, InputError> {
     let text = read_text(path)?;
     let file: FacilityFile = parse_toml(path, &text)?;
-    facility_from_file(path, file)
+    facility_from_file(FacilityLocation::File(path.to_path_buf()), file)
 }
 
-fn facility_from_file(path: &Path, file: FacilityFile) -> Result<Facility, InputError> {
+fn facility_from_file(
+    location: FacilityLocation,
+    file: FacilityFile,
+) -> Result<Facility, InputError> {
+    let display = location.display_path();
+    let path = display.as_path();
     let name = required_text(path, "name", file.name.as_deref(), "the facility's name")?;
     let gravity_m_s2 = match file.gravity_m_s2 {
         Some(g) => positive(path, "gravity_m_s2", g)?,
@@ -109,7 +195,7 @@ fn facility_from_file(path: &Path, file: FacilityFile) -> Result<Facility, Input
         gas,
         sigma,
         stations,
-        path: path.to_path_buf(),
+        location,
     })
 }
 
@@ -136,8 +222,9 @@ pub fn is_facility_path(value: &str) -> bool {
 }
 
 /// The folders searched, in order, for a facility given by name from a shot in `shot_dir`:
-/// the shot's folder, each folder of `RANGEFIT_RANGES`, the project's `ranges/`, and a `ranges/`
-/// in the current directory (duplicates removed).
+/// the shot's folder, then each folder of `RANGEFIT_RANGES` (duplicates removed). After them come
+/// the facilities bundled with rangefit ([`BUNDLED`]); nothing depends on the current directory or
+/// on where the binary was built.
 pub fn facility_search_dirs(shot_dir: &Path) -> Vec<PathBuf> {
     // A shot given as a bare file name lives in the current directory.
     let shot_dir = if shot_dir.as_os_str().is_empty() {
@@ -154,10 +241,6 @@ pub fn facility_search_dirs(shot_dir: &Path) -> Vec<PathBuf> {
                 .map(PathBuf::from),
         );
     }
-    dirs.push(PathBuf::from(PROJECT_RANGES_DIR));
-    if let Ok(cwd) = std::env::current_dir() {
-        dirs.push(cwd.join("ranges"));
-    }
     let mut unique: Vec<PathBuf> = Vec::with_capacity(dirs.len());
     for d in dirs {
         let same = |u: &PathBuf| {
@@ -170,23 +253,27 @@ pub fn facility_search_dirs(shot_dir: &Path) -> Vec<PathBuf> {
     unique
 }
 
-/// Where the facility file of a shot is.
+/// Where the facility of a shot is.
 ///
 /// `value` is the shot's `facility` field and `shot_dir` the shot file's folder. A value ending in
 /// `.toml` is a path relative to `shot_dir` (returned whether or not it exists; reading it reports
 /// a missing file). Otherwise `<value>.toml` is looked for in [`facility_search_dirs`], first found
-/// wins; if none has it the error ([`InputError::FacilityNotFound`]) lists the folders searched and
-/// carries `shot_dir` as its path ([`crate::input::load_shot`] puts the shot file there instead).
-pub fn find_facility(value: &str, shot_dir: &Path) -> Result<PathBuf, InputError> {
+/// wins, and then among the [`BUNDLED`] facilities; if none has it the error
+/// ([`InputError::FacilityNotFound`]) lists the folders searched and carries `shot_dir` as its path
+/// ([`crate::input::load_shot`] puts the shot file there instead).
+pub fn find_facility(value: &str, shot_dir: &Path) -> Result<FacilityLocation, InputError> {
     let value = value.trim();
     if is_facility_path(value) {
-        return Ok(shot_dir.join(value));
+        return Ok(FacilityLocation::File(shot_dir.join(value)));
     }
     let searched = facility_search_dirs(shot_dir);
     let file = format!("{value}.toml");
     if !value.is_empty() {
         if let Some(found) = searched.iter().map(|d| d.join(&file)).find(|p| p.is_file()) {
-            return Ok(found);
+            return Ok(FacilityLocation::File(found));
+        }
+        if let Some(b) = BUNDLED.iter().find(|b| b.name == value) {
+            return Ok(FacilityLocation::Bundled(b));
         }
     }
     Err(InputError::FacilityNotFound {
@@ -201,11 +288,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn project_ranges_load() {
+    fn bundled_facilities_load_from_anywhere() {
         for name in ["arf-207m", "hffaf-23m", "spark-200m"] {
-            let path = find_facility(name, Path::new("/nonexistent")).expect(name);
-            let f = load_facility(&path).expect(name);
+            let at = find_facility(name, Path::new("/nonexistent")).expect(name);
+            assert!(matches!(at, FacilityLocation::Bundled(_)), "{at:?}");
+            let f = load_facility_at(&at).expect(name);
             assert_eq!(f.name, name);
+        }
+    }
+
+    /// Every facility file of `ranges/` is bundled, with the same text.
+    #[test]
+    fn every_project_facility_is_bundled() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("ranges");
+        let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+            .collect();
+        on_disk.sort();
+        assert_eq!(on_disk, bundled_names());
+        for b in &BUNDLED {
+            let text = std::fs::read_to_string(dir.join(format!("{}.toml", b.name))).unwrap();
+            assert_eq!(text, b.text, "{}", b.name);
         }
     }
 }

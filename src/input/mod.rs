@@ -12,7 +12,7 @@ pub mod summary;
 pub mod table;
 
 pub use error::InputError;
-pub use facility::{find_facility, load_facility};
+pub use facility::{find_facility, load_facility, load_facility_at, FacilityLocation};
 pub use shot::load_shot;
 
 use crate::physics::{Atmosphere, BodyProperties};
@@ -104,11 +104,17 @@ pub struct Facility {
     pub sigma: Sigma,
     /// Stations in downrange order.
     pub stations: Vec<Station>,
-    /// File the facility was read from.
-    pub path: PathBuf,
+    /// Where it was read from: a file, or the facilities bundled with rangefit.
+    pub location: facility::FacilityLocation,
 }
 
 impl Facility {
+    /// The file it was read from, as messages show it (`(bundled) <name>.toml` for a facility
+    /// compiled into the binary).
+    pub fn path(&self) -> PathBuf {
+        self.location.display_path()
+    }
+
     /// The station with this id.
     pub fn station(&self, id: &str) -> Option<&Station> {
         self.stations.iter().find(|s| s.id == id)

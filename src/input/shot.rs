@@ -1,6 +1,6 @@
 //! Shot files (`<id>.toml`, conventions.md §6): the model, the air, the facility and the table.
 
-use super::facility::{find_facility, is_facility_path, load_facility};
+use super::facility::{find_facility, is_facility_path, load_facility_at, FacilityLocation};
 use super::files::{
     optional_finite, optional_positive, parse_toml, required, required_positive, required_text,
     AtmosphereFile, ModelFile, ShotFile,
@@ -43,7 +43,7 @@ pub fn load_shot(path: &Path) -> Result<Shot, InputError> {
     let sigma_ang = optional_positive(path, "sigma.angle_deg", sigma_file.angle_deg)?;
 
     // The facility.
-    let facility_path = find_facility(&facility_value, shot_dir).map_err(|e| match e {
+    let location = find_facility(&facility_value, shot_dir).map_err(|e| match e {
         InputError::FacilityNotFound {
             value, searched, ..
         } => InputError::FacilityNotFound {
@@ -53,7 +53,9 @@ pub fn load_shot(path: &Path) -> Result<Shot, InputError> {
         },
         other => other,
     })?;
-    if is_facility_path(&facility_value) && !facility_path.is_file() {
+    let facility_path = location.display_path();
+    if matches!(&location, FacilityLocation::File(p) if is_facility_path(&facility_value) && !p.is_file())
+    {
         return Err(InputError::field(
             path,
             "facility",
@@ -63,7 +65,7 @@ pub fn load_shot(path: &Path) -> Result<Shot, InputError> {
             ),
         ));
     }
-    let facility = load_facility(&facility_path)?;
+    let facility = load_facility_at(&location)?;
     if is_facility_path(&facility_value) {
         let stem = facility_path
             .file_stem()

@@ -33,7 +33,7 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         "facility {}: {} stations ({})",
         f.name,
         f.stations.len(),
-        f.path.display()
+        f.path().display()
     )?;
 
     let known = shot

@@ -153,7 +153,7 @@ pub fn parse_table(
                 path.display(),
                 obs.station,
                 facility.name,
-                facility.path.display()
+                facility.path().display()
             ));
         }
         first_line_of_station.insert(obs.station.clone(), line);

@@ -32,7 +32,7 @@
 use super::Plan;
 use crate::fit::config::{FitConfig, FitConfigFile};
 use crate::input::error::read_text;
-use crate::input::{find_facility, load_facility, InputError};
+use crate::input::{find_facility, load_facility_at, InputError};
 use crate::physics::{Atmosphere, BodyProperties};
 use crate::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use crate::simulate::synth::{AtmosphereSpec, ModelSpec, SigmaSpec, SimulationSpec};
@@ -118,7 +118,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let facility = load_facility(&find_facility(&f.facility, dir)?)?;
+    let facility = load_facility_at(&find_facility(&f.facility, dir)?)?;
     if f.shot.is_empty() {
         return Err(field("shot", "expected at least one [[shot]]".into()));
     }

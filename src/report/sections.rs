@@ -326,7 +326,7 @@ fn statistics_section(doc: &mut Document, d: &ReportData) {
     let r = &fit.residual_rms;
     doc.key_values(
         &[
-            ("status", format!("{:?}: {}", fit.status, fit.message)),
+            ("status", format!("{}: {}", fit.status, fit.message)),
             ("iterations", fit.iterations.to_string()),
             (
                 "residuals, free parameters",

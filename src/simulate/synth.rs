@@ -201,7 +201,7 @@ pub fn simulate_shot(
                         format!(
                             "station '{id}' is not a station of facility '{}' ({})",
                             facility.name,
-                            facility.path.display()
+                            facility.path().display()
                         ),
                     ));
                 }

@@ -4,7 +4,7 @@
 
 use super::error::SynthError;
 use super::spec::{aero_from_file, SimulationSpec};
-use crate::input::facility::{find_facility, load_facility};
+use crate::input::facility::{find_facility, load_facility_at, FacilityLocation};
 use crate::input::{Channel, Facility, InputError};
 
 impl SimulationSpec {
@@ -159,7 +159,7 @@ impl SimulationSpec {
 /// Find and load the spec's facility, as a shot file's facility is found (conventions.md §6):
 /// a name is looked up from the spec's folder, a `.toml` path is relative to it.
 pub fn resolve_facility(spec: &SimulationSpec) -> Result<Facility, SynthError> {
-    let path = find_facility(&spec.facility, &spec.dir()).map_err(|e| match e {
+    let location = find_facility(&spec.facility, &spec.dir()).map_err(|e| match e {
         InputError::FacilityNotFound {
             value, searched, ..
         } => InputError::FacilityNotFound {
@@ -169,14 +169,16 @@ pub fn resolve_facility(spec: &SimulationSpec) -> Result<Facility, SynthError> {
         },
         other => other,
     })?;
-    if !path.is_file() {
-        return Err(spec.err(
-            "facility",
-            format!(
-                "expected an existing facility file, found no file at '{}' (relative to the spec file)",
-                path.display()
-            ),
-        ));
+    if let FacilityLocation::File(path) = &location {
+        if !path.is_file() {
+            return Err(spec.err(
+                "facility",
+                format!(
+                    "expected an existing facility file, found no file at '{}' (relative to the spec file)",
+                    path.display()
+                ),
+            ));
+        }
     }
-    Ok(load_facility(&path)?)
+    Ok(load_facility_at(&location)?)
 }

@@ -5,8 +5,8 @@
 use super::error::SynthError;
 use super::spec::{AtmosphereSpec, ModelSpec, SigmaSpec, SimulationSpec};
 use super::synth::{SyntheticShot, TruthFile};
-use crate::input::facility::{find_facility, is_facility_path};
-use crate::input::{Facility, InputError};
+use crate::input::facility::{find_facility, is_facility_path, FacilityLocation};
+use crate::input::Facility;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -50,10 +50,6 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SynthError> {
     })
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
-}
-
 /// Decide the written shot's `facility` value, copying the facility file beside it if needed.
 ///
 /// A facility given by name is written by name when that name, looked up from `out_dir`, finds the
@@ -69,44 +65,31 @@ fn facility_reference(
     let value = spec.facility.trim();
     if !is_facility_path(value) {
         if let Ok(found) = find_facility(value, out_dir) {
-            if same_file(&found, &facility.path) {
+            if found.same_as(&facility.location) {
                 return Ok((value.to_string(), None));
             }
         }
     }
-    let file_name = facility
-        .path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| format!("{}.toml", facility.name));
+    let file_name = match &facility.location {
+        FacilityLocation::File(p) => p.file_name().map(|n| n.to_string_lossy().into_owned()),
+        FacilityLocation::Bundled(b) => Some(format!("{}.toml", b.name)),
+    }
+    .unwrap_or_else(|| format!("{}.toml", facility.name));
     let dest = out_dir.join(&file_name);
+    let dest_location = FacilityLocation::File(dest.clone());
     if dest.exists() {
-        if same_file(&dest, &facility.path) {
+        if dest_location.same_as(&facility.location) {
             return Ok((file_name, None));
         }
-        let read = |p: &Path| {
-            std::fs::read(p).map_err(|source| {
-                SynthError::Input(InputError::Io {
-                    path: p.to_path_buf(),
-                    source,
-                })
-            })
-        };
-        if read(&dest)? == read(&facility.path)? {
+        if dest_location.bytes()? == facility.location.bytes()? {
             return Ok((file_name, None));
         }
         return Err(SynthError::FacilityConflict {
             path: dest,
-            facility: facility.path.clone(),
+            facility: facility.path(),
         });
     }
-    let bytes = std::fs::read(&facility.path).map_err(|source| {
-        SynthError::Input(InputError::Io {
-            path: facility.path.clone(),
-            source,
-        })
-    })?;
-    write_atomic(&dest, &bytes)?;
+    write_atomic(&dest, &facility.location.bytes()?)?;
     Ok((file_name, Some(dest)))
 }
 

@@ -179,15 +179,22 @@ pub struct ComparisonRow {
     pub difference_sigma: Option<f64>,
     /// The point lies beyond the fit's data.
     pub extrapolated: bool,
+    /// The row's Mach number lies outside the fit's Mach range: the fit says nothing there, so
+    /// the row gets no z-score (`difference_sigma` is null) and figures leave it out.
+    #[serde(default)]
+    pub outside_mach_range: bool,
 }
 
-/// Compare a table with a fit.
+/// Compare a table with a fit, each row at its own Mach number and amplitude. A row whose Mach
+/// number the fit does not cover ([`StabilitySource::covers_mach`]) is listed with the fit's
+/// extrapolated value but no z-score: a difference there measures the extrapolation, not the data.
 pub fn compare(src: &StabilitySource, rows: &[CompareRow]) -> Vec<ComparisonRow> {
     rows.iter()
         .map(|r| {
             let e = src.model.cmqs_planar(r.amplitude_deg.to_radians(), r.mach);
             let s2 = e.sigma.unwrap_or(0.0).powi(2) + r.cmqs_sigma.unwrap_or(0.0).powi(2);
             let d = e.value - r.cmqs;
+            let outside = !src.covers_mach(r.mach);
             ComparisonRow {
                 mach: r.mach,
                 amplitude_deg: r.amplitude_deg,
@@ -197,8 +204,9 @@ pub fn compare(src: &StabilitySource, rows: &[CompareRow]) -> Vec<ComparisonRow>
                 cmqs_fit: e.value,
                 cmqs_fit_sigma: e.sigma,
                 difference: d,
-                difference_sigma: (s2 > 0.0).then(|| d / s2.sqrt()),
+                difference_sigma: (s2 > 0.0 && !outside).then(|| d / s2.sqrt()),
                 extrapolated: src.extrapolated(r.amplitude_deg, r.mach),
+                outside_mach_range: outside,
             }
         })
         .collect()

@@ -34,6 +34,9 @@ pub struct StabilitySource {
     pub notes: Vec<String>,
 }
 
+/// Tolerance of the range tests: grid values written with a few digits.
+const GRID_EPS: f64 = 1e-9;
+
 impl StabilitySource {
     /// The source of a single-shot fit.
     pub fn of_fit(fit: &FitResult) -> Self {
@@ -90,11 +93,12 @@ impl StabilitySource {
     /// measured α_t (a planar cycle of amplitude A passes through every α_t ≤ A) or a Mach number
     /// outside the stations' range.
     pub fn extrapolated(&self, amplitude_deg: f64, mach: f64) -> bool {
-        // Tolerance: grid values written with a few digits.
-        const EPS: f64 = 1e-9;
-        amplitude_deg > self.alpha_t_range_deg[1] + EPS
-            || mach < self.mach_range[0] - EPS
-            || mach > self.mach_range[1] + EPS
+        amplitude_deg > self.alpha_t_range_deg[1] + GRID_EPS || !self.covers_mach(mach)
+    }
+
+    /// Whether `mach` lies within the Mach range of the fit's stations.
+    pub fn covers_mach(&self, mach: f64) -> bool {
+        mach >= self.mach_range[0] - GRID_EPS && mach <= self.mach_range[1] + GRID_EPS
     }
 }
 
@@ -212,8 +216,8 @@ pub struct StabilityResult {
     /// An external effective-damping table compared with the fit (`--compare`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comparison: Vec<ComparisonRow>,
-    /// Remarks.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    /// Remarks (always written, empty when there are none).
+    #[serde(default)]
     pub notes: Vec<String>,
 }
 

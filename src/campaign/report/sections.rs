@@ -27,16 +27,6 @@ pub fn database_pages(doc: &mut Document, db: &AeroDatabase, step: (f64, f64)) {
     }
 }
 
-fn outcome_text(o: Outcome) -> &'static str {
-    match o {
-        Outcome::Converged => "converged",
-        Outcome::NotConverged => "not converged",
-        Outcome::InvalidInput => "invalid input",
-        Outcome::FitError => "fit error",
-        Outcome::Skipped => "skipped",
-    }
-}
-
 /// Title, what made the report, the campaign description and overview.
 fn title_block(doc: &mut Document, d: &CampaignData, made: [u16; 6]) {
     let run = d.run;
@@ -128,8 +118,8 @@ fn shots_section(doc: &mut Document, d: &CampaignData) {
         .map(|s| {
             let f = s.fit.as_ref();
             let status = match (s.outcome, f) {
-                (Outcome::NotConverged, Some(f)) => format!("{:?}", f.status),
-                (o, _) => outcome_text(o).into(),
+                (Outcome::NotConverged, Some(f)) => f.status.to_string(),
+                (o, _) => Outcome::as_str(o).into(),
             };
             vec![
                 s.id().into(),
@@ -190,7 +180,7 @@ fn groups_section(doc: &mut Document, d: &CampaignData) {
                 }
                 .into(),
                 id_list(&g.shots).into(),
-                outcome_text(g.outcome).into(),
+                Outcome::as_str(g.outcome).into(),
                 range_dash(r.map(|r| r.mach_range), 2).into(),
                 r.map_or("\u{2013}".into(), |r| format!("{:.3}", r.reduced_chi2))
                     .into(),
@@ -252,7 +242,7 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
         doc.paragraph(
             &format!(
                 "{} shots ({}), Mach {:.2} to {:.2}, \u{3b1}_t {:.1} to {:.1} deg, M_ref = {}, \
-                 {:?}, {} iterations.{consistency}",
+                 {}, {} iterations.{consistency}",
                 r.shots.len(),
                 r.shots.join(", "),
                 r.mach_range[0],

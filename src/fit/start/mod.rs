@@ -290,12 +290,50 @@ fn refine_modes(s: &[f64], xi: &[C64], mut th: [f64; 4], free_p: bool) -> [f64; 
     modes(&th)
 }
 
+/// Values each channel needs for the automatic start: X three (a cubic's worth of speed and
+/// deceleration), Y and Z two (a line each), pitch and yaw three (an epicycle's frequency needs
+/// more than a line).
+pub const START_NEEDS: [(Channel, usize); 5] = [
+    (Channel::X, 3),
+    (Channel::Y, 2),
+    (Channel::Z, 2),
+    (Channel::Pitch, 3),
+    (Channel::Yaw, 3),
+];
+
+/// Whether a shot measures what the automatic start needs ([`START_NEEDS`]) over a time span
+/// of X; the one check of it, for the start itself and for `rangefit check`.
+pub fn check_channels(shot: &Shot) -> Result<(), StartError> {
+    for (c, need) in START_NEEDS {
+        let have = shot.count(c);
+        if have < need {
+            return Err(StartError::TooFew {
+                channel: c.column(),
+                have,
+                need,
+            });
+        }
+    }
+    let tx: Vec<f64> = shot
+        .observations
+        .iter()
+        .filter(|o| o.get(Channel::X).is_some())
+        .map(|o| o.t_s)
+        .collect();
+    let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
+    if span.is_nan() || span <= 0.0 {
+        return Err(StartError::NoSpan);
+    }
+    Ok(())
+}
+
 /// Build start candidates for a shot (best epicyclic fit first).
 pub fn start_points(
     shot: &Shot,
     ctx: &FlightContext,
     config: &FitConfig,
 ) -> Result<Vec<StartPoint>, StartError> {
+    check_channels(shot)?;
     let obs = &shot.observations;
     let t0 = obs.first().map(|o| o.t_s).ok_or(StartError::NoSpan)?;
     let series = |c: Channel| -> (Vec<f64>, Vec<f64>) {
@@ -303,26 +341,11 @@ pub fn start_points(
             .filter_map(|o| o.get(c).map(|v| (o.t_s - t0, v)))
             .unzip()
     };
-    let need = |c: Channel, n: usize| -> Result<(Vec<f64>, Vec<f64>), StartError> {
-        let (t, v) = series(c);
-        if t.len() < n {
-            return Err(StartError::TooFew {
-                channel: c.column(),
-                have: t.len(),
-                need: n,
-            });
-        }
-        Ok((t, v))
-    };
-    let (tx, xv) = need(Channel::X, 3)?;
-    let (ty, yv) = need(Channel::Y, 2)?;
-    let (tz, zv) = need(Channel::Z, 2)?;
-    let (_, _) = need(Channel::Pitch, 3)?;
-    let (_, _) = need(Channel::Yaw, 3)?;
+    let (tx, xv) = series(Channel::X);
+    let (ty, yv) = series(Channel::Y);
+    let (tz, zv) = series(Channel::Z);
+    // `check_channels` made sure X has a positive span.
     let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
-    if span.is_nan() || span <= 0.0 {
-        return Err(StartError::NoSpan);
-    }
     let px = polyfit(&tx, &xv, (tx.len() - 1).min(3)).ok_or(StartError::NoSpan)?;
     let py = polyfit(&ty, &yv, (ty.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
     let pz = polyfit(&tz, &zv, (tz.len() - 1).min(2)).ok_or(StartError::NoSpan)?;

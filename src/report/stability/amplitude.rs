@@ -46,7 +46,7 @@ where
         .enumerate()
         .map(|(i, (mach, _))| (colour(i), format!("M = {mach:.2}"), false))
         .collect();
-    let compare = !xi && !d.compare.is_empty();
+    let compare = !xi && d.compare_drawn().next().is_some();
     if compare {
         keys.push((style::MEASURED, "compared table".into(), true));
     }
@@ -56,7 +56,7 @@ where
         .flat_map(|(_, p)| p.iter().flat_map(|&(_, v, s)| [v - s, v + s]))
         .collect();
     if compare {
-        ys.extend(d.compare.iter().flat_map(|c| {
+        ys.extend(d.compare_drawn().flat_map(|c| {
             let s = c.cmqs_sigma.unwrap_or(0.0);
             [c.cmqs - s, c.cmqs + s]
         }));
@@ -122,7 +122,7 @@ where
         }
     }
     if compare {
-        for r in d.compare {
+        for r in d.compare_drawn() {
             let i = d
                 .result
                 .machs

@@ -111,13 +111,7 @@ impl StabilityFigure {
                  delta-method 1\u{3c3} band, one curve per Mach number; {}{}",
                 d.source.name,
                 ext,
-                if d.compare.is_empty() {
-                    String::new()
-                } else {
-                    " Squares: the compared table (forced oscillation / CFD), coloured by the \
-                     nearest Mach curve."
-                        .into()
-                }
+                compare_caption(d)
             ),
             StabilityFigure::Xi => format!(
                 "\u{3be} = C_D \u{2212} C_L\u{3b1} + (mD\u{b2}/2I_y) C_mqs,eff, with 1\u{3c3} band: \
@@ -175,6 +169,15 @@ pub struct StabilityData<'a> {
 }
 
 impl StabilityData<'_> {
+    /// The compared table's rows the figures draw: those at a Mach number the fit covers (the
+    /// others are listed in the JSON and the text, without a z-score, but not drawn: a curve at
+    /// one Mach number says nothing of a point at another).
+    pub fn compare_drawn(&self) -> impl Iterator<Item = &CompareRow> {
+        self.compare
+            .iter()
+            .filter(|c| self.source.covers_mach(c.mach))
+    }
+
     /// Largest amplitude drawn, deg: beyond the table, the limit cycles and the compared points.
     pub fn amplitude_max_deg(&self) -> f64 {
         let m = self
@@ -183,11 +186,42 @@ impl StabilityData<'_> {
             .iter()
             .copied()
             .chain(self.result.limit_cycles.iter().map(|l| l.amplitude_deg))
-            .chain(self.compare.iter().map(|c| c.amplitude_deg))
+            .chain(self.compare_drawn().map(|c| c.amplitude_deg))
             .chain([self.source.alpha_t_range_deg[1]])
             .fold(5.0, f64::max);
         (m * 1.15).min(90.0)
     }
+}
+
+/// The damping caption's sentence on the compared table: what is drawn and what is left out.
+fn compare_caption(d: &StabilityData) -> String {
+    if d.compare.is_empty() {
+        return String::new();
+    }
+    let drawn = d.compare_drawn().count();
+    let left = d.compare.len() - drawn;
+    let mut s = format!(
+        " Squares: the compared table (forced oscillation / CFD) at the Mach numbers the fit \
+         covers, coloured by the nearest Mach curve ({drawn} of {} rows)",
+        d.compare.len()
+    );
+    if left > 0 {
+        let mut machs: Vec<f64> = d
+            .compare
+            .iter()
+            .filter(|c| !d.source.covers_mach(c.mach))
+            .map(|c| c.mach)
+            .collect();
+        machs.sort_by(f64::total_cmp);
+        machs.dedup();
+        let list: Vec<String> = machs.iter().map(|m| format!("{m}")).collect();
+        s.push_str(&format!(
+            "; {left} rows at Mach {} lie outside the fit's Mach range and are not drawn",
+            list.join(", ")
+        ));
+    }
+    s.push('.');
+    s
 }
 
 /// A one-row legend under the title; returns the area below.
