@@ -47,3 +47,61 @@ fn readme_inputs_match_the_bundled_shot() {
     let shot = rangefit::input::load_shot(&dir.join("EX-HFF-01.toml")).expect("the template loads");
     assert_eq!(shot.id, "EX-HFF-01");
 }
+
+/// The fenced block that follows the first line of `text` containing `marker` (any language).
+fn plain_block_after(text: &str, marker: &str) -> Vec<String> {
+    let start = text.find(marker).expect("marker in README");
+    let rest = &text[start..];
+    let b = rest.find("```\n").expect("fenced block") + 4;
+    let e = rest[b..].find("```").expect("closing fence") + b;
+    rest[b..e].lines().map(str::to_string).collect()
+}
+
+/// The fit table the README shows is what `rangefit fit` prints for the command it names, line for
+/// line up to its `...`, apart from the wall time at the end of the χ² line (which it leaves out).
+#[test]
+fn readme_fit_table_is_what_the_command_prints() {
+    let readme = std::fs::read_to_string(manifest().join("README.md")).unwrap();
+    let shown = plain_block_after(&readme, "`rangefit fit` prints a table like this");
+    let (shown, ellipsis) = match shown.iter().position(|l| l.trim() == "...") {
+        Some(k) => (&shown[..k], true),
+        None => (&shown[..], false),
+    };
+    assert!(
+        ellipsis && shown.len() > 10,
+        "the README shows a part of the table"
+    );
+    // The command the README gives, through the library the binary calls.
+    let marker = "prints a table like this (REF-CAP-01, `rangefit fit tests/data/reference/REF-CAP-01.toml --config tests/data/ref-cap-01.fit.toml`)";
+    assert!(
+        readme.contains(marker),
+        "the README names the command it shows"
+    );
+    let shot = rangefit::input::load_shot(&manifest().join("tests/data/reference/REF-CAP-01.toml"))
+        .unwrap();
+    let (config, _) =
+        rangefit::fit::select::load_config(&manifest().join("tests/data/ref-cap-01.fit.toml"))
+            .unwrap();
+    let fit = rangefit::fit::fit_shot(&shot, &config).unwrap();
+    let printed = rangefit::fit::summary::summary_text(&fit);
+    let printed: Vec<String> = printed
+        .lines()
+        .map(|l| {
+            // The χ² line ends with the fit's wall time: `;  0.068 s`.
+            let l = match (l.contains("χ²_ν"), l.rfind(";  ")) {
+                (true, Some(k)) if l.ends_with(" s") => &l[..k],
+                _ => l,
+            };
+            l.trim_end().to_string()
+        })
+        .collect();
+    for (i, line) in shown.iter().enumerate() {
+        assert_eq!(
+            printed.get(i).map(String::as_str),
+            Some(line.trim_end()),
+            "README line {} of the fit table differs from the command's output:\n{}",
+            i + 1,
+            printed.join("\n")
+        );
+    }
+}

@@ -1,0 +1,230 @@
+//! The committed artefacts are what the commands write today: `report/` is the README's main job
+//! run again, and the bundled shots (`ranges/examples/`, `ranges/campaign/shots/`) are their specs
+//! simulated again. A change that moves any number in them fails here until they are regenerated
+//! and committed with it.
+//!
+//! Machine- and time-dependent, and so left out of the comparison: `timing.json`, every
+//! `elapsed_s` field of the JSON files, and the date in the PDF (`YYYY-MM-DD hh:mm:ss UTC`). The
+//! PDF is compared as its text (pdftotext, poppler-utils): the PDF writer names and orders its font
+//! subsets differently from run to run, so its bytes are not reproducible, while its figures are
+//! the PNGs' drawing code and the PNGs are compared byte for byte.
+
+mod common;
+use common::root;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The files of a folder (names, sorted), not its subfolders.
+fn files_of(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(Result::ok)
+        .filter(|e| e.path().is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A JSON value without its `elapsed_s` fields (the wall time of a fit), at any depth.
+fn without_elapsed(v: Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(k, _)| k != "elapsed_s")
+                .map(|(k, v)| (k, without_elapsed(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.into_iter().map(without_elapsed).collect()),
+        other => other,
+    }
+}
+
+/// The text of a PDF with its dates masked.
+fn pdf_text(path: &Path) -> String {
+    let out = Command::new("pdftotext")
+        .args(["-layout"])
+        .arg(path)
+        .arg("-")
+        .output()
+        .expect("pdftotext (poppler-utils: apt-get install -y poppler-utils) reads the PDF");
+    assert!(out.status.success(), "pdftotext {}", path.display());
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    // `2026-12-17 12:06:27 UTC` → `DATE UTC`, without a regex crate.
+    let mut masked = String::with_capacity(text.len());
+    let b = text.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        let is_date = b.len() >= i + 19
+            && b[i..i + 19].iter().enumerate().all(|(k, c)| match k {
+                4 | 7 => *c == b'-',
+                10 => *c == b' ',
+                13 | 16 => *c == b':',
+                _ => c.is_ascii_digit(),
+            });
+        if is_date {
+            masked.push_str("DATE");
+            i += 19;
+        } else {
+            let ch = text[i..].chars().next().unwrap();
+            masked.push(ch);
+            i += ch.len_utf8();
+        }
+    }
+    masked
+}
+
+/// The first line where two texts differ, for the message.
+fn first_difference(a: &str, b: &str) -> String {
+    for (k, (x, y)) in a.lines().zip(b.lines()).enumerate() {
+        if x != y {
+            return format!("line {}:\n  committed:   {x}\n  regenerated: {y}", k + 1);
+        }
+    }
+    format!(
+        "one is longer ({} vs {} lines)",
+        a.lines().count(),
+        b.lines().count()
+    )
+}
+
+/// Whether `committed` and `regenerated` hold the same artefact, up to the machine-dependent
+/// parts; `Err` says where they differ.
+fn same_artefact(committed: &Path, regenerated: &Path) -> Result<(), String> {
+    let name = committed
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    let read = |p: &Path| std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    if name.ends_with(".json") {
+        let parse = |p: &Path| -> String {
+            let v: Value = serde_json::from_slice(&read(p)).unwrap();
+            serde_json::to_string_pretty(&without_elapsed(v)).unwrap()
+        };
+        let (a, b) = (parse(committed), parse(regenerated));
+        return if a == b {
+            Ok(())
+        } else {
+            Err(first_difference(&a, &b))
+        };
+    }
+    if name.ends_with(".pdf") {
+        let (a, b) = (pdf_text(committed), pdf_text(regenerated));
+        return if a == b {
+            Ok(())
+        } else {
+            Err(first_difference(&a, &b))
+        };
+    }
+    let (a, b) = (read(committed), read(regenerated));
+    if a == b {
+        Ok(())
+    } else if let (Ok(x), Ok(y)) = (std::str::from_utf8(&a), std::str::from_utf8(&b)) {
+        Err(first_difference(x, y))
+    } else {
+        Err(format!("{} vs {} bytes", a.len(), b.len()))
+    }
+}
+
+/// Compare every file of `committed` (except `skip`) with its namesake in `regenerated`; the
+/// message lists every difference and how to regenerate.
+fn assert_same_folder(committed: &Path, regenerated: &Path, skip: &[&str], how: &str) {
+    let (a, b) = (files_of(committed), files_of(regenerated));
+    let a: Vec<&String> = a.iter().filter(|f| !skip.contains(&f.as_str())).collect();
+    let b: Vec<&String> = b.iter().filter(|f| !skip.contains(&f.as_str())).collect();
+    assert_eq!(a, b, "the same files in {}", committed.display());
+    let mut differ = Vec::new();
+    for f in a {
+        if let Err(e) = same_artefact(&committed.join(f), &regenerated.join(f)) {
+            differ.push(format!("{f}: {e}"));
+        }
+    }
+    assert!(
+        differ.is_empty(),
+        "{} of the committed files in {} are not what the command writes now ({how}):\n{}",
+        differ.len(),
+        committed.display(),
+        differ.join("\n")
+    );
+}
+
+fn rangefit(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rangefit"))
+        .args(args)
+        .current_dir(root())
+        .env_remove("RANGEFIT_RANGES")
+        .output()
+        .expect("the binary runs")
+}
+
+/// `report/` is the README's main job, run again.
+#[test]
+fn committed_report_is_what_the_main_command_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = rangefit(&[
+        "campaign",
+        "ranges/campaign/capsule.campaign.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_folder(
+        &root().join("report"),
+        &out,
+        &["timing.json"],
+        "cargo run --release -- campaign ranges/campaign/capsule.campaign.toml --out report/",
+    );
+}
+
+/// Simulate every spec of `specs` into a temporary folder and compare with `shots`.
+fn assert_specs_reproduce(specs: &Path, shots: &Path, how: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut n = 0;
+    for spec in files_of(specs).iter().filter(|f| f.ends_with(".toml")) {
+        let path: PathBuf = specs.join(spec);
+        let o = rangefit(&[
+            "simulate",
+            path.to_str().unwrap(),
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{spec}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        n += 1;
+    }
+    assert!(n > 0, "specs in {}", specs.display());
+    // (Beside the shots a folder may hold fit configurations, `*.fit.toml`, and notes.)
+    let not_shots: Vec<String> = files_of(shots)
+        .into_iter()
+        .filter(|f| f.ends_with(".fit.toml") || f.ends_with(".md"))
+        .collect();
+    let skip: Vec<&str> = not_shots.iter().map(String::as_str).collect();
+    assert_same_folder(shots, dir.path(), &skip, how);
+}
+
+/// The example shots are their specs simulated again.
+#[test]
+fn bundled_example_shots_are_what_simulate_writes() {
+    assert_specs_reproduce(
+        &root().join("ranges/examples/specs"),
+        &root().join("ranges/examples"),
+        "for s in ranges/examples/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/examples; done",
+    );
+}
+
+/// The campaign's shots are their specs simulated again.
+#[test]
+fn bundled_campaign_shots_are_what_simulate_writes() {
+    assert_specs_reproduce(
+        &root().join("ranges/campaign/specs"),
+        &root().join("ranges/campaign/shots"),
+        "for s in ranges/campaign/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/campaign/shots; done",
+    );
+}
