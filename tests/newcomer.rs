@@ -307,6 +307,7 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
     let (out, e) = (text(&o.stdout), text(&o.stderr));
     assert!(e.contains("warning: EX-CAP-01: [chi2]"), "{e}");
     assert!(out.starts_with("EX-CAP-01: converged, "), "{out}");
+    assert_eq!(out.lines().count(), 1, "quiet: the status line only: {out}");
     assert!(fit.is_file());
 
     // The example prints σ's as numbers, not `Some(…)`.

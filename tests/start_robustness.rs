@@ -17,23 +17,17 @@
 //! longer. `--nocapture` prints the per-shot table.
 
 mod common;
-use common::{initial_state_lines, root, terms_config_text};
+use common::corpus::{robustness_config, robustness_spec};
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rangefit::fit::config::FitConfigFile;
-use rangefit::fit::{fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::fit::{fit_shot, FitResult, FitStatus};
 use rangefit::input::load_shot;
 use rangefit::physics::aero::exponent_key;
 use rangefit::physics::FlightContext;
 use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
-use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec,
-};
+use rangefit::simulate::synth::{resolve_facility, simulate_shot, write_shot, SimulationSpec};
 use rangefit::simulate::{propagate, IntegratorSettings};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Number of shots.
 const N_SHOTS: u64 = 40;
@@ -42,41 +36,6 @@ const MIN_REACHED: usize = 38;
 /// The automatic fit's χ² may exceed the truth-started fit's by this fraction (solver tolerance:
 /// the two stop at slightly different points of the same minimum).
 const CHI2_REL_TOL: f64 = 1e-3;
-/// Seed offset of the random initial conditions (apart from the noise seed `k`).
-const ANGLE_SEED_OFFSET: u64 = 7_000;
-
-/// A facility with its body: the example spec and the largest |q|, |r| drawn.
-struct Case {
-    spec_file: &'static str,
-    rate_max_rad_s: f64,
-}
-
-const CASES: [Case; 3] = [
-    Case {
-        spec_file: "EX-CAP-01.toml",
-        rate_max_rad_s: 30.0,
-    },
-    Case {
-        spec_file: "EX-FIN-01.toml",
-        rate_max_rad_s: 10.0,
-    },
-    Case {
-        spec_file: "EX-HFF-01.toml",
-        rate_max_rad_s: 200.0,
-    },
-];
-
-/// A fit configuration freeing exactly the spec's terms, with optional `[initial]` values.
-fn config_for(spec: &SimulationSpec, initial: Option<&InitialStateFile>) -> FitConfig {
-    let mut text = terms_config_text(spec);
-    if let Some(s) = initial {
-        text.push_str("[initial]\n");
-        text.push_str(&initial_state_lines(s));
-    }
-    let file: FitConfigFile = toml::from_str(&text).unwrap();
-    FitConfig::from_file(file, Path::new("<robustness config>")).unwrap()
-}
-
 /// The outcome of one shot.
 struct ShotOutcome {
     k: u64,
@@ -113,20 +72,7 @@ fn max_z(fit: &FitResult, spec: &SimulationSpec) -> (f64, String) {
 }
 
 fn run_shot(k: u64) -> ShotOutcome {
-    let case = &CASES[(k % 3) as usize];
-    let mut spec = load_spec(&root().join("ranges/examples/specs").join(case.spec_file)).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(ANGLE_SEED_OFFSET + k);
-    let angle = |rng: &mut ChaCha8Rng| {
-        let sign = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
-        sign * rng.gen_range(2.0..8.0)
-    };
-    spec.initial.pitch_deg = angle(&mut rng);
-    spec.initial.yaw_deg = angle(&mut rng);
-    spec.initial.q_rad_s = rng.gen_range(-case.rate_max_rad_s..case.rate_max_rad_s);
-    spec.initial.r_rad_s = rng.gen_range(-case.rate_max_rad_s..case.rate_max_rad_s);
-    spec.seed = k;
-    spec.id = format!("ROB-{k:02}");
-
+    let spec = robustness_spec(k);
     let facility = resolve_facility(&spec).unwrap();
     let synthetic = simulate_shot(&spec, &facility).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -149,8 +95,8 @@ fn run_shot(k: u64) -> ShotOutcome {
     let truth_state = InitialStateFile::from_state(t_first, &prop.states[0]);
 
     let t0 = std::time::Instant::now();
-    let auto = fit_shot(&shot, &config_for(&spec, None));
-    let truth = fit_shot(&shot, &config_for(&spec, Some(&truth_state)));
+    let auto = fit_shot(&shot, &robustness_config(&spec, None));
+    let truth = fit_shot(&shot, &robustness_config(&spec, Some(&truth_state)));
     let time_s = t0.elapsed().as_secs_f64();
 
     let mut out = ShotOutcome {

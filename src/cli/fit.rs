@@ -181,6 +181,9 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         if !fit.status.is_success() {
             not_converged += 1;
         }
+        if args.quiet {
+            continue;
+        }
         outln!("wrote {} and {}", json.display(), csv.display());
         if let Some((files, hist)) = report {
             outln!(

@@ -421,6 +421,8 @@ pub(crate) fn assemble_member(
         LmOutcome::SimulationFailed => FitStatus::SimulationFailed,
         LmOutcome::NoProgress => FitStatus::NoProgress,
         LmOutcome::TimeLimit => FitStatus::TimeLimit,
+        // Only raced start candidates give up, and a fit is never assembled from one.
+        LmOutcome::Abandoned => FitStatus::NoProgress,
     };
     r.message = match r.status {
         FitStatus::Converged => format!("converged in {iterations} iterations"),

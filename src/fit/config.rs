@@ -165,6 +165,11 @@ pub struct FitSettings {
     /// Iterations of the staged (linear-terms) fit from each candidate before they are ranked;
     /// the winner then continues. Default 8.
     pub stage1_iterations: usize,
+    /// Race the start candidates: a later candidate gives up when it is far behind the best
+    /// one and its progress cannot catch up, and its trajectories get a step budget set by the
+    /// best one's (`fit::identify::RACE_RATIO`, `CANDIDATE_STEP_FACTOR`). Default true; false
+    /// runs every candidate's staged fit to its full budget (same winner, slower tail).
+    pub race_starts: bool,
     /// Fit the spin rate even when roll is not measured (it is then seen only through the
     /// gyroscopic coupling of pitch and yaw; the roll angle stays held because it is degenerate
     /// with the body rates q, r). Default false.
@@ -190,6 +195,7 @@ impl Default for FitSettings {
             max_rejected_fraction: 0.1,
             start_candidates: 4,
             stage1_iterations: 8,
+            race_starts: true,
             fit_roll: false,
             correlation_threshold: 0.98,
             chi2_tolerance: 1e-6,

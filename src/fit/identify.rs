@@ -3,7 +3,7 @@
 use super::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
 use super::problem::{Cell, FitProblem, Param, ParamKind, ShotBlock};
 use super::result::*;
-use super::solver::{solve_until, LmOutcome, LmRun};
+use super::solver::{solve, Abandon, LmOutcome, LmRun, SolveOptions};
 use super::start::{check_channels, start_points, StartError, StartPoint};
 use crate::input::{Channel, Shot};
 use crate::physics::{Coefficient, FlightContext};
@@ -72,6 +72,32 @@ pub const STAGE1_RELATIVE_TOLERANCE: f64 = 1e-3;
 /// A start candidate whose epicyclic fit leaves more than this multiple of the best candidate's
 /// residual is not tried in 6-DoF: its frequency does not describe the angular motion.
 pub const CANDIDATE_SCREEN: f64 = 20.0;
+
+/// The start candidates race ([`Abandon`]): the first (the best epicyclic fit) runs its staged fit
+/// in full, and each later one gives up once, after this many accepted steps, it is more than
+/// [`RACE_RATIO`] times the best staged χ² so far and its rate of progress cannot bring it below
+/// that within its budget. The candidate that wins reaches its basin in one or two steps (its χ²
+/// falls by 10–300× in the first); a losing one crawls at 10–50× the winner's, spending several
+/// times the winner's cost on trajectories the integrator finds hard.
+pub const RACE_AFTER_ITERATIONS: usize = 1;
+/// See [`RACE_AFTER_ITERATIONS`]: 10× the best χ² is far outside any noise band (a χ²_ν of 1 ± a
+/// few tenths), so a candidate that far behind cannot be the same minimum.
+pub const RACE_RATIO: f64 = 10.0;
+
+/// A later start candidate's trajectory may take at most this many times the integration steps of
+/// the best candidate's trajectory so far (else the simulation fails and, at the candidate's start,
+/// so does the candidate): a wrong frequency that drives the rates away makes the integrator crawl
+/// (measured: 7–17× the winner's steps on spinner twins whose wrong candidates have S_g < 0), while
+/// the true motion of another candidate differs in frequency, and so in steps, by 2–4× at most.
+pub const CANDIDATE_STEP_FACTOR: usize = 10;
+/// The least step budget of a later candidate's trajectory, whatever the best one took.
+pub const CANDIDATE_STEP_FLOOR: usize = 2_000;
+/// A later start candidate still more than [`RACE_RATIO`] times behind the best one gives up
+/// once its run has cost this many times the best candidate's run, in integration steps
+/// ([`crate::fit::problem::FitProblem::cost`]: deterministic, unlike wall time). A candidate that
+/// wins reaches its basin within a step or two, long before; one that stays far behind while its
+/// trial points need many rejected, slow simulations (spinner twins: a wrong S_g < 0 arm) is cut.
+pub const CANDIDATE_COST_FACTOR: usize = 5;
 
 /// Outlier threshold in units of the stated σ: `k·√max(1, χ²_ν)`, i.e. k of the *scaled* σ, so
 /// that a model that misfits everywhere (χ²_ν ≫ 1, itself flagged) does not flag every station.
@@ -259,6 +285,7 @@ pub fn layout(
             ..Default::default()
         },
         jacobian_tolerance: Some(JACOBIAN_TOLERANCE),
+        cost: None,
     };
     Layout { problem, p0 }
 }
@@ -366,6 +393,10 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let mut candidates = vec![];
     let mut best: Option<(usize, f64, Vec<f64>, FitProblem)> = None;
     let mut best_converged = false;
+    // Integration steps of the best candidate's trajectory (the later candidates' step budget).
+    let mut best_steps: Option<usize> = None;
+    // Integration steps the best candidate's staged fit cost (the later candidates' budget).
+    let mut best_cost: Option<usize> = None;
     let mut iterations = 0;
     let mut history = vec![];
     let best_ss = starts
@@ -393,7 +424,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 }
             }
         }
-        let lay = layout(
+        let mut lay = layout(
             &[shot],
             &[ctx],
             config,
@@ -404,6 +435,32 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             &[state],
             &no_reject,
         );
+        // A later candidate races the best so far, on a step budget set by the best trajectory.
+        let racing = config.settings.race_starts;
+        let race = best.as_ref().filter(|_| racing).map(|b| Abandon {
+            after_iterations: RACE_AFTER_ITERATIONS,
+            best_chi2: b.1,
+            ratio: RACE_RATIO,
+            budget: config.settings.stage1_iterations,
+            max_cost: best_cost.map(|c| CANDIDATE_COST_FACTOR * c.max(1)),
+        });
+        if racing {
+            lay.problem.cost = Some(Default::default());
+        }
+        if let (None, Some(b), true) = (best_steps, &best, racing) {
+            // Simulated once per new best, and only when a later candidate races it.
+            best_steps =
+                b.3.evaluate(&b.2)
+                    .ok()
+                    .map(|e| e.records.iter().map(|r| r.len()).sum::<usize>());
+        }
+        if let Some(steps) = best_steps {
+            lay.problem.integrator.max_steps = lay
+                .problem
+                .integrator
+                .max_steps
+                .min((CANDIDATE_STEP_FACTOR * steps).max(CANDIDATE_STEP_FLOOR));
+        }
         let run = if stage1_terms.is_empty() {
             LmRun {
                 p: lay.p0.clone(),
@@ -413,13 +470,16 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 lin: None,
             }
         } else {
-            solve_until(
+            solve(
                 &lay.problem,
                 lay.p0.clone(),
-                config.settings.stage1_iterations,
-                config.settings.chi2_tolerance,
-                STAGE1_RELATIVE_TOLERANCE,
-                deadline,
+                &SolveOptions::new(
+                    config.settings.stage1_iterations,
+                    config.settings.chi2_tolerance,
+                )
+                .relative(STAGE1_RELATIVE_TOLERANCE)
+                .until(deadline)
+                .raced(race),
             )
         };
         iterations += run.iterations;
@@ -429,16 +489,38 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 .ok()
                 .map(|r| r.iter().map(|v| v * v).sum())
         });
+        let label = match (run.outcome, &race) {
+            (LmOutcome::Abandoned, Some(r)) => format!(
+                "{} (abandoned after {} iterations at {:.0}× the best χ²)",
+                sp.label,
+                run.history.len().saturating_sub(1),
+                chi2.unwrap_or(f64::NAN) / r.best_chi2
+            ),
+            (LmOutcome::SimulationFailed, _) if run.iterations == 0 => format!(
+                "{} (not simulated: {})",
+                sp.label,
+                lay.problem
+                    .evaluate(&lay.p0)
+                    .err()
+                    .map_or("the model failed".to_string(), |e| e.to_string())
+            ),
+            _ => sp.label.clone(),
+        };
         candidates.push(StartCandidate {
-            label: sp.label.clone(),
+            label,
             wavelength_m: sp.wavelength_m,
             chi2_stage1: chi2,
         });
         if let Some(c) = chi2 {
-            if c.is_finite() && best.as_ref().map(|b| c < b.1).unwrap_or(true) {
+            if run.outcome != LmOutcome::Abandoned
+                && c.is_finite()
+                && best.as_ref().map(|b| c < b.1).unwrap_or(true)
+            {
                 best = Some((ci, c, run.p.clone(), lay.problem.clone()));
                 best_converged = run.outcome == LmOutcome::Converged;
                 history = run.history.clone();
+                best_steps = None;
+                best_cost = lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far());
             }
         }
     }
@@ -470,13 +552,15 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let p1 = if best_converged {
         p1
     } else {
-        let run1 = solve_until(
+        let run1 = solve(
             &prob1,
             p1,
-            config.settings.max_iterations,
-            config.settings.chi2_tolerance,
-            STAGE1_RELATIVE_TOLERANCE,
-            deadline,
+            &SolveOptions::new(
+                config.settings.max_iterations,
+                config.settings.chi2_tolerance,
+            )
+            .relative(STAGE1_RELATIVE_TOLERANCE)
+            .until(deadline),
         );
         iterations += run1.iterations;
         let off1 = history.len();
@@ -503,14 +587,12 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         &[state1],
         &rejected,
     );
-    let mut run = solve_until(
-        &lay.problem,
-        lay.p0.clone(),
+    let final_options = SolveOptions::new(
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
-        0.0,
-        deadline,
-    );
+    )
+    .until(deadline);
+    let mut run = solve(&lay.problem, lay.p0.clone(), &final_options);
     iterations += run.iterations;
     let offset = history.len();
     history.extend(run.history.iter().map(|h| IterationRecord {
@@ -549,14 +631,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 &[st],
                 &rejected,
             );
-            run = solve_until(
-                &lay.problem,
-                lay.p0.clone(),
-                config.settings.max_iterations,
-                config.settings.chi2_tolerance,
-                0.0,
-                deadline,
-            );
+            run = solve(&lay.problem, lay.p0.clone(), &final_options);
             iterations += run.iterations;
         }
     }

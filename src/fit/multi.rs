@@ -14,7 +14,7 @@ use super::config::{FitConfig, StateParam, TermKey};
 use super::group_start::Consistency;
 use super::identify::{fit_shot, layout, FitError};
 use super::result::*;
-use super::solver::solve;
+use super::solver::{solve, SolveOptions};
 use crate::input::Shot;
 use crate::physics::FlightContext;
 use serde::{Deserialize, Serialize};
@@ -234,8 +234,10 @@ pub fn fit_group(
         let staged = solve(
             &held.problem,
             held.p0.clone(),
-            config.settings.max_iterations,
-            config.settings.chi2_tolerance,
+            &SolveOptions::new(
+                config.settings.max_iterations,
+                config.settings.chi2_tolerance,
+            ),
         );
         if staged.lin.is_some() {
             (0..shots.len())
@@ -261,8 +263,10 @@ pub fn fit_group(
     let run = solve(
         &lay.problem,
         lay.p0.clone(),
-        config.settings.max_iterations,
-        config.settings.chi2_tolerance,
+        &SolveOptions::new(
+            config.settings.max_iterations,
+            config.settings.chi2_tolerance,
+        ),
     );
     let start = StartInfo {
         method: format!(

@@ -15,6 +15,8 @@ use crate::physics::{AeroModel, FlightContext, StateVector, Term};
 use crate::simulate::{propagate, replay, IntegratorSettings, SimError, StepRecord};
 use nalgebra::{Const, DMatrix, U1};
 use num_dual::DualSVec64;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 /// Most derivative directions carried per dual-number replay (wider duals spill registers and
 /// gain little: the value part is only recomputed once per pass).
@@ -98,6 +100,10 @@ pub struct FitProblem {
     /// tolerance (cheaper; used while iterating). The residuals always use `integrator`, so the
     /// minimum found is that of the accurate model; the covariance uses the accurate Jacobian.
     pub jacobian_tolerance: Option<f64>,
+    /// When set, every simulation adds its integration steps here (a dual-number replay its
+    /// steps once per pass; a simulation stopped at `max_steps` that many): the deterministic
+    /// cost of a run, by which raced start candidates are budgeted (`fit::identify`).
+    pub cost: Option<Arc<AtomicUsize>>,
 }
 
 /// Residuals at a point with the step records that produced them.
@@ -198,6 +204,27 @@ pub fn state_from_params<T: Scalar>(s: &[T; 12]) -> StateVector<T> {
 }
 
 impl FitProblem {
+    /// Integration steps counted so far ([`FitProblem::cost`]; 0 without a counter).
+    pub fn cost_so_far(&self) -> usize {
+        self.cost.as_ref().map_or(0, |c| c.load(Ordering::Relaxed))
+    }
+
+    /// Count `steps` into [`FitProblem::cost`].
+    fn count(&self, steps: usize) {
+        if let Some(c) = &self.cost {
+            c.fetch_add(steps, Ordering::Relaxed);
+        }
+    }
+
+    /// The steps a simulation took, or its budget when it ran out of steps.
+    fn count_result<T>(&self, r: &Result<T, SimError>, steps: impl Fn(&T) -> usize, max: usize) {
+        match r {
+            Ok(v) => self.count(steps(v)),
+            Err(SimError::TooManySteps { .. }) => self.count(max),
+            Err(_) => {}
+        }
+    }
+
     /// Number of free parameters.
     pub fn n_params(&self) -> usize {
         self.params.len()
@@ -251,7 +278,9 @@ impl FitProblem {
         let aero = self.aero(p);
         let y0 = state_from_params(&self.state_params(b, p));
         let t0 = blk.times_s[0];
-        let prop = propagate(&blk.ctx, &aero, t0, y0, &blk.times_s, self.integrator)?;
+        let prop = propagate(&blk.ctx, &aero, t0, y0, &blk.times_s, self.integrator);
+        self.count_result(&prop, |p| p.record.len(), self.integrator.max_steps);
+        let prop = prop?;
         Ok((prop.states, prop.record))
     }
 
@@ -345,11 +374,17 @@ impl FitProblem {
                     tolerance: tol,
                     ..self.integrator
                 };
-                propagate(&blk.ctx, &aero, blk.times_s[0], y0, &blk.times_s, coarse)?.record
+                let prop = propagate(&blk.ctx, &aero, blk.times_s[0], y0, &blk.times_s, coarse);
+                self.count_result(&prop, |p| p.record.len(), coarse.max_steps);
+                prop?.record
             }
             None => accurate,
         };
         let cols = self.block_columns(b);
+        if self.cost.is_some() {
+            let passes = cols.len().max(1).div_ceil(MAX_LANES);
+            self.count(record.len() * passes);
+        }
         let j = self.block_jacobian(b, p, &cols, &record);
         if j.iter().any(|v| !v.is_finite()) {
             return Err(SimError::NonFinite {

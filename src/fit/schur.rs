@@ -1137,13 +1137,12 @@ mod group_tests {
     fn group_members_from_schur_equal_dense_assembly() {
         use crate::fit::assemble::{assemble_member, Solved};
         use crate::fit::result::StartInfo;
-        use crate::fit::solver::solve;
+        use crate::fit::solver::{solve, SolveOptions};
         let g = group_setup();
         let run = solve(
             &g.problem,
             g.p0.clone(),
-            30,
-            g.config.settings.chi2_tolerance,
+            &SolveOptions::new(30, g.config.settings.chi2_tolerance),
         );
         let schur = Solved::new(&g.problem, &run.p).unwrap();
         let dense = Solved::new_dense(&g.problem, &run.p).unwrap();

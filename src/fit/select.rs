@@ -35,7 +35,7 @@ use super::at_solution::{rejected_cells, state_of};
 use super::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
 use super::identify::{fit_shot, layout, FitError};
 use super::result::FitResult;
-use super::solver::{solve, LmOutcome};
+use super::solver::{solve, LmOutcome, SolveOptions};
 use crate::input::Shot;
 use crate::physics::aero::parse_exponent_key;
 use crate::physics::{Coefficient, FlightContext};
@@ -272,8 +272,10 @@ impl Stepper<'_> {
         let run = solve(
             &lay.problem,
             lay.p0.clone(),
-            self.config.settings.max_iterations,
-            self.config.settings.chi2_tolerance,
+            &SolveOptions::new(
+                self.config.settings.max_iterations,
+                self.config.settings.chi2_tolerance,
+            ),
         );
         let chi2 = run.lin.as_ref().map(|l| l.chi2()).unwrap_or(f64::INFINITY);
         let fitted = Fitted {

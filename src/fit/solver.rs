@@ -73,6 +73,49 @@ pub enum LmOutcome {
     NoProgress,
     /// The wall-clock budget (`settings.time_limit_s`) ran out.
     TimeLimit,
+    /// A raced start candidate fell too far behind the best one ([`Abandon`]).
+    Abandoned,
+}
+
+/// When a raced run gives up (a start candidate racing the best one found so far): after at least
+/// `after_iterations` accepted steps, its χ² is more than `ratio` × `best_chi2`, and even going on
+/// at its last step's rate of progress, `χ²_k (χ²_k/χ²_{k−1})^(budget − k)`, it would not get
+/// below `best_chi2` within its `budget` of iterations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Abandon {
+    /// Accepted steps before the test applies.
+    pub after_iterations: usize,
+    /// The χ² to beat.
+    pub best_chi2: f64,
+    /// How many times `best_chi2` a run may be and still go on regardless of its progress.
+    pub ratio: f64,
+    /// The run's iteration budget.
+    pub budget: usize,
+    /// Integration steps ([`FitProblem::cost`]) after which a run still `ratio` times behind
+    /// gives up, whatever its progress.
+    pub max_cost: Option<usize>,
+}
+
+impl Abandon {
+    /// Whether a run whose χ² history (start first, one record per accepted step) ends at
+    /// `chi2` gives up.
+    pub fn gives_up(&self, history: &[IterationRecord], chi2: f64) -> bool {
+        let k = history.len().saturating_sub(1);
+        // (A NaN χ² is not behind: the solver's own tests handle a failed model.)
+        let behind = chi2 > self.ratio * self.best_chi2;
+        k >= self.after_iterations.max(1) && behind && self.hopeless(history, chi2, k)
+    }
+
+    /// Whether a run that has spent `cost` integration steps, at `chi2`, gives up on its cost.
+    pub fn over_budget(&self, chi2: f64, cost: usize) -> bool {
+        chi2 > self.ratio * self.best_chi2 && self.max_cost.is_some_and(|m| cost > m)
+    }
+
+    fn hopeless(&self, history: &[IterationRecord], chi2: f64, k: usize) -> bool {
+        let rate = (chi2 / history[k - 1].chi2).clamp(0.0, 1.0);
+        let projected = chi2 * rate.powi(self.budget.saturating_sub(k) as i32);
+        projected > self.best_chi2
+    }
 }
 
 /// The bounded LM solver (an argmin [`Solver`]).
@@ -96,6 +139,8 @@ pub struct BoundedLm {
     pub deadline: Option<Instant>,
     /// Add the geodesic acceleration to each step ([`geodesic_step`]).
     pub geodesic: bool,
+    /// Stop with [`LmOutcome::Abandoned`] when this test fails.
+    pub abandon: Option<Abandon>,
 }
 
 impl BoundedLm {
@@ -112,6 +157,7 @@ impl BoundedLm {
             final_lin: None,
             deadline: None,
             geodesic: true,
+            abandon: None,
         }
     }
 }
@@ -308,6 +354,13 @@ impl Solver<FitProblem, LmState> for BoundedLm {
         }
         let n = p.len();
         let chi2 = lin.chi2();
+        if let Some(a) = self.abandon {
+            if a.gives_up(&self.history, chi2) || a.over_budget(chi2, fp.cost_so_far()) {
+                self.outcome = Some(LmOutcome::Abandoned);
+                self.final_lin = Some(lin);
+                return Ok((state, None));
+            }
+        }
         let dof = fp.n_residuals().saturating_sub(n).max(1) as f64;
         // The tolerance is in units of the *scaled* σ: a misfitting model (χ²_ν ≫ 1) reports σ's
         // scaled by √χ²_ν, so the same fraction of them is a Δχ² larger by χ²_ν. Without the
@@ -319,6 +372,14 @@ impl Solver<FitProblem, LmState> for BoundedLm {
         let dmax = diag.iter().copied().fold(0.0, f64::max).max(1e-300);
         let scale: Vec<f64> = diag.iter().map(|v| v.max(SCALE_FLOOR * dmax)).collect();
         loop {
+            if let Some(a) = self.abandon {
+                // Rejected trials cost simulations too: a raced run stops within its budget.
+                if a.over_budget(chi2, fp.cost_so_far()) {
+                    self.outcome = Some(LmOutcome::Abandoned);
+                    self.final_lin = Some(lin);
+                    return Ok((state, None));
+                }
+            }
             if self.lambda > LAMBDA_MAX {
                 // No step lowers χ². At a minimum whose quadratic model is poor (a flat, curved
                 // valley) the convergence test above can miss; when the undamped step promises
@@ -452,48 +513,60 @@ pub struct LmRun {
     pub lin: Option<Linearisation>,
 }
 
-/// Run bounded LM from `p0` for at most `max_iterations`.
-pub fn solve(
-    problem: &FitProblem,
-    p0: Vec<f64>,
-    max_iterations: usize,
-    chi2_tolerance: f64,
-) -> LmRun {
-    solve_relative(problem, p0, max_iterations, chi2_tolerance, 0.0)
+/// What a run of the solver may do: its budget, its tolerances, and when it gives up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveOptions {
+    /// Most iterations.
+    pub max_iterations: usize,
+    /// Absolute χ² tolerance (in scaled units: [`BoundedLm::chi2_tolerance`]).
+    pub chi2_tolerance: f64,
+    /// Relative χ² tolerance ([`BoundedLm::relative_tolerance`]; 0 for a final fit).
+    pub relative_tolerance: f64,
+    /// Stop at this instant ([`LmOutcome::TimeLimit`]).
+    pub deadline: Option<Instant>,
+    /// Give up when far behind ([`LmOutcome::Abandoned`]).
+    pub abandon: Option<Abandon>,
 }
 
-/// [`solve`] with a relative χ² tolerance as well (see [`BoundedLm::relative_tolerance`]).
-pub fn solve_relative(
-    problem: &FitProblem,
-    p0: Vec<f64>,
-    max_iterations: usize,
-    chi2_tolerance: f64,
-    relative_tolerance: f64,
-) -> LmRun {
-    solve_until(
-        problem,
-        p0,
-        max_iterations,
-        chi2_tolerance,
-        relative_tolerance,
-        None,
-    )
+impl SolveOptions {
+    /// A final fit: `max_iterations` at `chi2_tolerance`, no relative tolerance, no deadline.
+    pub fn new(max_iterations: usize, chi2_tolerance: f64) -> Self {
+        SolveOptions {
+            max_iterations,
+            chi2_tolerance,
+            relative_tolerance: 0.0,
+            deadline: None,
+            abandon: None,
+        }
+    }
+
+    /// The same with a relative tolerance.
+    pub fn relative(self, relative_tolerance: f64) -> Self {
+        SolveOptions {
+            relative_tolerance,
+            ..self
+        }
+    }
+
+    /// The same with a deadline.
+    pub fn until(self, deadline: Option<Instant>) -> Self {
+        SolveOptions { deadline, ..self }
+    }
+
+    /// The same, raced: it gives up as `abandon` says.
+    pub fn raced(self, abandon: Option<Abandon>) -> Self {
+        SolveOptions { abandon, ..self }
+    }
 }
 
-/// [`solve_relative`] that also stops at a wall-clock `deadline` ([`LmOutcome::TimeLimit`]).
-pub fn solve_until(
-    problem: &FitProblem,
-    p0: Vec<f64>,
-    max_iterations: usize,
-    chi2_tolerance: f64,
-    relative_tolerance: f64,
-    deadline: Option<Instant>,
-) -> LmRun {
-    let mut solver = BoundedLm::new(chi2_tolerance);
-    solver.relative_tolerance = relative_tolerance;
-    solver.deadline = deadline;
+/// Run bounded LM from `p0` as `options` say.
+pub fn solve(problem: &FitProblem, p0: Vec<f64>, options: &SolveOptions) -> LmRun {
+    let mut solver = BoundedLm::new(options.chi2_tolerance);
+    solver.relative_tolerance = options.relative_tolerance;
+    solver.deadline = options.deadline;
+    solver.abandon = options.abandon;
     let res = Executor::new(problem.clone(), solver)
-        .configure(|s| s.param(p0.clone()).max_iters(max_iterations as u64))
+        .configure(|s| s.param(p0.clone()).max_iters(options.max_iterations as u64))
         .timer(false)
         .run();
     match res {
@@ -518,5 +591,51 @@ pub fn solve_until(
             history: vec![],
             lin: None,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn history(chi2: &[f64]) -> Vec<IterationRecord> {
+        chi2.iter()
+            .enumerate()
+            .map(|(iteration, &chi2)| IterationRecord {
+                iteration,
+                chi2,
+                lambda: 1e-5,
+            })
+            .collect()
+    }
+
+    /// A crawler far behind gives up; a run that plunges, or is near the best, or has not made its
+    /// steps yet, goes on.
+    #[test]
+    fn abandon_gives_up_only_on_a_hopeless_crawl() {
+        let a = Abandon {
+            after_iterations: 2,
+            best_chi2: 200.0,
+            ratio: 10.0,
+            budget: 8,
+            max_cost: Some(1000),
+        };
+        // 15 458 → 12 669 → 11 558: 58× the best, falling 9 % per step.
+        let crawl = history(&[15_458.0, 12_669.0, 11_558.0]);
+        assert!(a.gives_up(&crawl, 11_558.0));
+        // Only one step made: too early to tell.
+        assert!(!a.gives_up(&crawl[..2], 12_669.0));
+        // Plunging 100× per step: at this rate it passes the best within its budget.
+        let plunge = history(&[1e9, 1e7, 1e5]);
+        assert!(!a.gives_up(&plunge, 1e5));
+        // Within RACE_RATIO of the best, whatever its rate.
+        let near = history(&[2_100.0, 1_950.0, 1_900.0]);
+        assert!(!a.gives_up(&near, 1_900.0));
+        // A run whose χ² rose (rejected steps do not enter the history) is judged at rate 1.
+        assert!(a.gives_up(&history(&[5_000.0, 5_000.0, 5_000.0]), 5_000.0));
+        // Over its step budget while far behind: gives up; near the best, or within it: goes on.
+        assert!(a.over_budget(5_000.0, 1_001));
+        assert!(!a.over_budget(5_000.0, 1_000));
+        assert!(!a.over_budget(1_900.0, 10_000));
     }
 }
