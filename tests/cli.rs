@@ -2,42 +2,12 @@
 //! command and per malformed input, asserting the exit code, the files written and the message.
 
 mod common;
+use common::cli::{capsule_config, code, copy_example, rangefit, stderr, stdout};
 use common::root as manifest;
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// Run `rangefit ARGS…` with `dir` as the working directory.
-fn rangefit(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rangefit"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().expect("exited, not killed")
-}
-
-/// Copy the example shot EX-CAP-01 (toml + csv) into `dir`; the facility is found by name in the
-/// project's `ranges/`.
-fn copy_example(dir: &Path) -> PathBuf {
-    let src = manifest().join("ranges/examples");
-    for f in ["EX-CAP-01.toml", "EX-CAP-01.csv"] {
-        std::fs::copy(src.join(f), dir.join(f)).unwrap();
-    }
-    dir.join("EX-CAP-01.toml")
-}
+use std::path::Path;
+use std::process::Output;
 
 /// Simulate the example capsule spec (optionally with extra TOML appended) into `dir/out`.
 fn simulate(dir: &Path, extra: &str) -> Output {
@@ -46,14 +16,6 @@ fn simulate(dir: &Path, extra: &str) -> Output {
         + extra;
     std::fs::write(dir.join("spec.toml"), text).unwrap();
     rangefit(dir, &["simulate", "spec.toml", "--out", "out"])
-}
-
-/// The model of the example capsule's truth, free (the reference capsule's fit configuration).
-fn capsule_config() -> String {
-    manifest()
-        .join("tests/data/ref-cap-01.fit.toml")
-        .display()
-        .to_string()
 }
 
 #[test]

@@ -4,44 +4,12 @@
 //! first fit, and the bundled facilities are found without the source tree.
 
 mod common;
+use common::cli::{capsule_config, code, copy_example, rangefit, stderr, stdout};
 use common::root;
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-
-fn rangefit(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rangefit"))
-        .args(args)
-        .current_dir(dir)
-        .env_remove("RANGEFIT_RANGES")
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().expect("exited, not killed")
-}
-
-/// EX-CAP-01 (toml + csv) copied into `dir`; its facility `arf-207m` is found by name.
-fn copy_example(dir: &Path) -> PathBuf {
-    let src = root().join("ranges/examples");
-    for f in ["EX-CAP-01.toml", "EX-CAP-01.csv"] {
-        std::fs::copy(src.join(f), dir.join(f)).unwrap();
-    }
-    dir.join("EX-CAP-01.toml")
-}
-
-fn capsule_config() -> String {
-    root()
-        .join("tests/data/ref-cap-01.fit.toml")
-        .display()
-        .to_string()
-}
 
 /// Fit EX-CAP-01 with the capsule's terms into `dir/out`; the fit result's path.
 fn fit_example(dir: &Path) -> PathBuf {
@@ -59,7 +27,7 @@ fn fit_example(dir: &Path) -> PathBuf {
             "-q",
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o.stderr));
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
     dir.join("out/EX-CAP-01.fit.json")
 }
 
@@ -96,7 +64,7 @@ fn a_closed_pipe_loses_no_file() {
             "--report",
         ],
     );
-    let err = text(&o.stderr);
+    let err = stderr(&o);
     assert_eq!(code(&o), 0, "{err}");
     assert!(!err.contains("panicked"), "{err}");
     let out = dir.path().join("out");
@@ -120,7 +88,7 @@ fn a_closed_pipe_loses_no_file() {
     assert_eq!(pngs, 8, "the eight figures");
 
     let o = run_into_closed_pipe(dir.path(), &["stability", "out/EX-CAP-01.fit.json"]);
-    let err = text(&o.stderr);
+    let err = stderr(&o);
     assert_eq!(code(&o), 0, "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.join("EX-CAP-01.stability.json").is_file());
@@ -148,14 +116,9 @@ fn check_rejects_what_fit_rejects() {
 
     let check = rangefit(dir.path(), &["check", "EX-CAP-01.toml"]);
     let fit = rangefit(dir.path(), &["fit", "EX-CAP-01.toml", "--out", "out"]);
-    assert_eq!(code(&fit), 2, "fit rejects it: {}", text(&fit.stderr));
-    assert_eq!(
-        code(&check),
-        1,
-        "check rejects it too: {}",
-        text(&check.stdout)
-    );
-    let err = text(&check.stderr);
+    assert_eq!(code(&fit), 2, "fit rejects it: {}", stderr(&fit));
+    assert_eq!(code(&check), 1, "check rejects it too: {}", stdout(&check));
+    let err = stderr(&check);
     assert!(
         err.contains("EX-CAP-01.toml") && err.contains("z_m"),
         "{err}"
@@ -172,16 +135,12 @@ fn check_rejects_what_fit_rejects() {
         dir.path(),
         &["fit", "EX-CAP-01.toml", "--config", &cfg, "--out", "out"],
     );
-    assert_eq!(code(&fit), 2, "{}", text(&fit.stderr));
-    assert_eq!(code(&check), 1, "{}", text(&check.stdout));
-    assert!(
-        text(&check.stderr).contains("too few"),
-        "{}",
-        text(&check.stderr)
-    );
+    assert_eq!(code(&fit), 2, "{}", stderr(&fit));
+    assert_eq!(code(&check), 1, "{}", stdout(&check));
+    assert!(stderr(&check).contains("too few"), "{}", stderr(&check));
     // And the default model on the same ten stations is fine for both.
     let check = rangefit(dir.path(), &["check", "EX-CAP-01.toml"]);
-    assert_eq!(code(&check), 0, "{}", text(&check.stderr));
+    assert_eq!(code(&check), 0, "{}", stderr(&check));
 }
 
 /// Item 3: each row of a compared table at its own Mach number; rows at Mach numbers the fit does
@@ -200,8 +159,8 @@ fn compare_rows_outside_the_fits_mach_range_get_no_z_score() {
             table.to_str().unwrap(),
         ],
     );
-    assert_eq!(code(&o), 0, "{}", text(&o.stderr));
-    let out = text(&o.stdout);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
     let json: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("out/EX-CAP-01.stability.json")).unwrap(),
     )
@@ -243,8 +202,8 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
     let fit = fit_example(dir.path());
     let stability = |file: &Path| {
         let o = rangefit(dir.path(), &["stability", file.to_str().unwrap()]);
-        assert_eq!(code(&o), 2, "{}", text(&o.stdout));
-        text(&o.stderr)
+        assert_eq!(code(&o), 2, "{}", stdout(&o));
+        stderr(&o)
     };
     let e = stability(&dir.path().join("out/EX-CAP-01.residuals.csv"));
     assert!(
@@ -273,7 +232,7 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
         .replace("count = 2", "count = -2");
     std::fs::write(dir.path().join("p.plan.toml"), plan).unwrap();
     let o = rangefit(dir.path(), &["plan", "p.plan.toml", "--out", "plan"]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert_eq!(code(&o), 2, "{e}");
     assert!(
         e.contains("p.plan.toml") && e.contains("whole number"),
@@ -293,7 +252,7 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
             "out",
         ],
     );
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert_eq!(code(&o), 2, "{e}");
     assert!(
         e.contains("--monte-carlo") && e.contains("whole number"),
@@ -304,7 +263,7 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
     // `-q` still prints the flags of a poor fit (the 4-term default model on this capsule gives a
     // χ²_ν far above 1) on standard error, and the status in words.
     let o = rangefit(dir.path(), &["fit", "EX-CAP-01.toml", "-q", "--out", "q"]);
-    let (out, e) = (text(&o.stdout), text(&o.stderr));
+    let (out, e) = (stdout(&o), stderr(&o));
     assert!(e.contains("warning: EX-CAP-01: [chi2]"), "{e}");
     assert!(out.starts_with("EX-CAP-01: converged, "), "{out}");
     assert_eq!(out.lines().count(), 1, "quiet: the status line only: {out}");
@@ -324,8 +283,8 @@ fn wrong_kind_files_and_bad_numbers_are_named_in_words() {
         .current_dir(root())
         .output()
         .unwrap();
-    let out = text(&ex.stdout);
-    assert!(ex.status.success(), "{}", text(&ex.stderr));
+    let out = stdout(&ex);
+    assert!(ex.status.success(), "{}", stderr(&ex));
     assert!(out.contains(" ± ") && !out.contains("Some("), "{out}");
 }
 
@@ -358,7 +317,7 @@ fn an_unknown_group_member_stops_the_campaign_before_fitting() {
     .unwrap();
     let t = std::time::Instant::now();
     let o = rangefit(dir.path(), &["campaign", "c.campaign.toml", "--out", "out"]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert_eq!(code(&o), 2, "{e}");
     assert!(
         e.contains("c.campaign.toml") && e.contains("group[0].shots") && e.contains("'C-20'"),
@@ -378,8 +337,8 @@ fn bundled_facilities_are_found_without_the_source_tree() {
     let dir = tempfile::tempdir().unwrap();
     copy_example(dir.path());
     let o = rangefit(dir.path(), &["check", "EX-CAP-01.toml"]);
-    let out = text(&o.stdout);
-    assert_eq!(code(&o), 0, "{}", text(&o.stderr));
+    let out = stdout(&o);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(out.contains("(bundled) arf-207m.toml"), "{out}");
     assert!(!out.contains(root().to_str().unwrap()), "{out}");
 
@@ -388,11 +347,7 @@ fn bundled_facilities_are_found_without_the_source_tree() {
     own.push_str("\n# a local copy\n");
     std::fs::write(dir.path().join("arf-207m.toml"), own).unwrap();
     let o = rangefit(dir.path(), &["check", "EX-CAP-01.toml"]);
-    assert!(
-        text(&o.stdout).contains("(./arf-207m.toml)"),
-        "{}",
-        text(&o.stdout)
-    );
+    assert!(stdout(&o).contains("(./arf-207m.toml)"), "{}", stdout(&o));
 
     // An unknown name lists the folders searched and the bundled names.
     let shot = std::fs::read_to_string(dir.path().join("EX-CAP-01.toml"))
@@ -400,7 +355,7 @@ fn bundled_facilities_are_found_without_the_source_tree() {
         .replace("facility = \"arf-207m\"", "facility = \"arf-999m\"");
     std::fs::write(dir.path().join("EX-CAP-01.toml"), shot).unwrap();
     let o = rangefit(dir.path(), &["check", "EX-CAP-01.toml"]);
-    let e = text(&o.stderr);
+    let e = stderr(&o);
     assert!(
         e.contains("arf-999m") && e.contains("bundled with rangefit: arf-207m"),
         "{e}"

@@ -2,6 +2,7 @@
 //! (Each test binary uses only some of them, hence `dead_code` is allowed here.)
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod corpus;
 pub mod spinner;
 pub mod truth;
