@@ -49,23 +49,11 @@ pub fn load_result(path: &Path, accept: Accept) -> anyhow::Result<ResultFile> {
     let is_group = value.get("members").is_some() && value.get("shots").is_some();
     let is_fit = value.get("shot_file").is_some() && value.get("coefficients").is_some();
     if is_group && accept == Accept::FitOrGroup {
-        let g: GroupFitResult = serde_json::from_value(value).map_err(|e| {
-            anyhow::anyhow!(
-                "{}: a group fit result that this rangefit cannot read ({}); rerun the campaign with this version",
-                path.display(),
-                crate::input::error::plain_words(&e.to_string())
-            )
-        })?;
+        let g = read_as(value, path, "a group fit result", "rerun the campaign")?;
         return Ok(ResultFile::Group(Box::new(g)));
     }
     if is_fit {
-        let f: FitResult = serde_json::from_value(value).map_err(|e| {
-            anyhow::anyhow!(
-                "{}: a fit result that this rangefit cannot read ({}); refit the shot with this version",
-                path.display(),
-                crate::input::error::plain_words(&e.to_string())
-            )
-        })?;
+        let f = read_as(value, path, "a fit result", "refit the shot")?;
         return Ok(ResultFile::Fit(Box::new(f)));
     }
     anyhow::bail!(
@@ -74,6 +62,22 @@ pub fn load_result(path: &Path, accept: Accept) -> anyhow::Result<ResultFile> {
         json_kind(&value, path),
         accept.wanted()
     )
+}
+
+/// A recognised result read into its type; a file of an older or newer layout says what to redo.
+fn read_as<T: serde::de::DeserializeOwned>(
+    value: serde_json::Value,
+    path: &Path,
+    kind: &str,
+    remedy: &str,
+) -> anyhow::Result<T> {
+    serde_json::from_value(value).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: {kind} that this rangefit cannot read ({}); {remedy} with this version",
+            path.display(),
+            crate::input::error::plain_words(&e.to_string())
+        )
+    })
 }
 
 /// Read a single fit's result (`report`); a group result is named as the wrong kind.
