@@ -435,6 +435,8 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             &[state],
             &no_reject,
         );
+        // The winner continues on its problem as built, without the race's counter and budgets.
+        let unraced = lay.problem.clone();
         // A later candidate races the best so far, on a step budget set by the best trajectory.
         let racing = config.settings.race_starts;
         let race = best.as_ref().filter(|_| racing).map(|b| Abandon {
@@ -516,11 +518,11 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 && c.is_finite()
                 && best.as_ref().map(|b| c < b.1).unwrap_or(true)
             {
-                best = Some((ci, c, run.p.clone(), lay.problem.clone()));
+                best_cost = lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far());
+                best = Some((ci, c, run.p.clone(), unraced));
                 best_converged = run.outcome == LmOutcome::Converged;
                 history = run.history.clone();
                 best_steps = None;
-                best_cost = lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far());
             }
         }
     }
