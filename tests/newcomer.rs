@@ -93,6 +93,24 @@ fn a_closed_pipe_loses_no_file() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.join("EX-CAP-01.stability.json").is_file());
     assert!(out.join("EX-CAP-01-stability-xi.png").is_file());
+
+    // The README's main job, into a closed pipe: every output and the report.
+    let campaign = root().join("ranges/campaign/capsule.campaign.toml");
+    let o = run_into_closed_pipe(
+        dir.path(),
+        &["campaign", campaign.to_str().unwrap(), "--out", "campaign"],
+    );
+    let err = stderr(&o);
+    assert_eq!(code(&o), 0, "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for f in [
+        "summary.csv",
+        "groups.json",
+        "database.csv",
+        "campaign-report.pdf",
+    ] {
+        assert!(dir.path().join("campaign").join(f).is_file(), "{f} written");
+    }
 }
 
 /// Item 2: `check` runs the checks `fit` makes before fitting. A table without its `z_m` column

@@ -117,6 +117,27 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
     let run = run_campaign(&campaign, options, &progress)?;
     progress.bar.finish_and_clear();
 
+    // The data files and the report side by side, on as many threads as the fits had.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .thread_name(|i| format!("rangefit-report-{i}"))
+        .build()
+        .with_context(|| format!("cannot start {} worker threads", options.jobs))?;
+    let (files, rep) = pool.install(|| {
+        let db = AeroDatabase::build(&run, &campaign.database);
+        rayon::join(
+            || outputs::write_outputs(&run, &db, &args.out),
+            || report::write_campaign_report(&run, &db, &args.out),
+        )
+    });
+    let files = files?;
+    let rep = rep.with_context(|| {
+        format!(
+            "cannot write the campaign report into {}",
+            args.out.display()
+        )
+    })?;
+    // The files first, then the terminal: a reader who stops reading loses nothing.
     for w in &run.warnings {
         errln!("warning: {w}");
     }
@@ -155,26 +176,6 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
         }
     }
 
-    // The data files and the report side by side, on as many threads as the fits had.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .thread_name(|i| format!("rangefit-report-{i}"))
-        .build()
-        .with_context(|| format!("cannot start {} worker threads", options.jobs))?;
-    let (files, rep) = pool.install(|| {
-        let db = AeroDatabase::build(&run, &campaign.database);
-        rayon::join(
-            || outputs::write_outputs(&run, &db, &args.out),
-            || report::write_campaign_report(&run, &db, &args.out),
-        )
-    });
-    let files = files?;
-    let rep = rep.with_context(|| {
-        format!(
-            "cannot write the campaign report into {}",
-            args.out.display()
-        )
-    })?;
     outln!(
         "wrote {} data files and {} report files into {} ({:.1} s, {} jobs)",
         files.len(),
