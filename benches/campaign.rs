@@ -16,7 +16,8 @@
 use rangefit::campaign::{outputs, run_campaign, Campaign, RunOptions, Silent};
 use rangefit::fit::{fit_group, fit_shot, FitConfig};
 use rangefit::input::load_shot;
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -6,7 +6,7 @@
 //! the automatic start point. The shot and configuration are loaded once, outside the timing.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use rangefit::fit::identify::layout;
+use rangefit::fit::build::{ProblemSpec, Stage};
 use rangefit::fit::start::start_points;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::load_shot;
@@ -30,17 +30,19 @@ fn bench_fit(c: &mut Criterion) {
             (Coefficient::Cmqs, 0, 0) => sp.cmqs0,
             _ => 0.0,
         };
-    let lay = layout(
-        &[&shot],
-        &[ctx],
-        &config,
-        config.mach_ref.unwrap_or(2.5),
-        &config.free,
-        &[],
-        &start,
-        &[sp.state],
-        &[BTreeSet::new()],
-    );
+    let lay = ProblemSpec {
+        shots: &[&shot],
+        ctxs: &[ctx],
+        config: &config,
+        mach_ref: config.mach_ref.unwrap_or(2.5),
+    }
+    .build(&Stage {
+        free_terms: &config.free,
+        zero_terms: &[],
+        aero_start: &start,
+        states: &[sp.state],
+        rejected: &[BTreeSet::new()],
+    });
     let (problem, p0) = (lay.problem, lay.p0);
     println!(
         "REF-CAP-01: {} free parameters, {} residuals",

@@ -8,7 +8,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::load_shot;
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

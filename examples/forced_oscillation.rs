@@ -22,7 +22,8 @@ use rangefit::analysis::stability::{analyse, local_from_effective, AnalysisSetti
 use rangefit::fit::{fit_group, fit_shot, FitConfig};
 use rangefit::input::load_shot;
 use rangefit::report::stability::{write_stability, StabilityData};
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -28,6 +28,11 @@ pub fn polyfit(t: &[f64], y: &[f64], deg: usize) -> Option<Vec<f64>> {
     Some((0..k).map(|j| x[j] / ts.powi(j as i32)).collect())
 }
 
+/// The polynomial `c[0] + c[1]·t + c[2]·t² + …` at `t` (Horner's rule), in [`polyfit`]'s order.
+pub fn polyval(c: &[f64], t: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &v| acc * t + v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,16 +12,15 @@
 mod common;
 use common::{root, terms_config_text};
 
-use rangefit::fit::at_solution::at_solution;
+use rangefit::fit::build::at_solution::at_solution;
 use rangefit::fit::config::{FitConfigFile, TermKey};
-use rangefit::fit::monte_carlo::{monte_carlo, MonteCarloSettings};
-use rangefit::fit::select::{select_and_fit, Criterion, SelectSettings};
-use rangefit::fit::whiteness::annotate;
+use rangefit::fit::studies::monte_carlo::{monte_carlo, MonteCarloSettings};
+use rangefit::fit::studies::select::{select_and_fit, Criterion, SelectSettings};
+use rangefit::fit::studies::whiteness::annotate;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::{load_shot, Shot};
-use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec,
-};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::write_shot;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -148,7 +147,7 @@ fn reference_spec(id: &str) -> SimulationSpec {
     spec
 }
 
-/// BIC of a fit as [`select`](rangefit::fit::select) ranks it: `χ² + n ln m`.
+/// BIC of a fit as [`select`](rangefit::fit::studies::select) ranks it: `χ² + n ln m`.
 fn bic(chi2: f64, n_free: usize, m: usize) -> f64 {
     chi2 + n_free as f64 * (m as f64).ln()
 }
@@ -414,9 +413,13 @@ fn monte_carlo_sigma_matches_covariance() {
         }
         let p_fit = fit.initial_state.get("p_rad_s").unwrap_or(0.0);
         for f in &mc.failures {
-            let rep =
-                rangefit::fit::monte_carlo::replica(&shot, &fit, settings.seed, f.replica as u64)
-                    .unwrap();
+            let rep = rangefit::fit::studies::monte_carlo::replica(
+                &shot,
+                &fit,
+                settings.seed,
+                f.replica as u64,
+            )
+            .unwrap();
             let mut cfg = config.clone();
             cfg.mach_ref = Some(fit.mach_ref);
             let r = fit_shot(&rep, &cfg).unwrap();

@@ -11,7 +11,8 @@ use common::root as manifest;
 
 use rangefit::fit::{fit_shot, FitConfig, FitError, FitResult, FitStatus, FlagKind};
 use rangefit::input::{load_shot, Channel, Shot};
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 use std::path::{Path, PathBuf};
 
 /// True values of the linear capsule (the spec's `[aero]`).

@@ -1,11 +1,11 @@
 //! Coloured residuals, Monte Carlo σ and model selection on the reference capsule (short tests of
 //! the default suite; the seeded calibrations are in `tests/calibration_extras.rs`).
 
-use rangefit::fit::at_solution::at_solution;
+use rangefit::fit::build::at_solution::at_solution;
 use rangefit::fit::config::TermKey;
-use rangefit::fit::monte_carlo::{monte_carlo, replica, MonteCarloSettings};
-use rangefit::fit::select::{load_config, select_and_fit, Criterion, SelectSettings};
-use rangefit::fit::whiteness::{annotate, chi2_sf, ljung_box};
+use rangefit::fit::studies::monte_carlo::{monte_carlo, replica, MonteCarloSettings};
+use rangefit::fit::studies::select::{load_config, select_and_fit, Criterion, SelectSettings};
+use rangefit::fit::studies::whiteness::{annotate, chi2_sf, ljung_box};
 use rangefit::fit::{fit_shot, FitConfig, FitResult};
 use rangefit::input::{load_shot, Shot};
 use std::path::PathBuf;

@@ -16,8 +16,8 @@ mod common;
 use common::root as manifest;
 
 use proptest::prelude::*;
-use rangefit::fit::identify::layout;
-use rangefit::fit::problem::{outputs, state_from_params, FitProblem, ParamKind};
+use rangefit::fit::build::{ProblemSpec, Stage};
+use rangefit::fit::core::problem::{outputs, state_from_params, FitProblem, ParamKind};
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::{load_shot, Channel};
 use rangefit::physics::frames::wrap_pi;
@@ -71,17 +71,19 @@ fn reference() -> &'static Reference {
             };
         }
         let aero = fit.aero_model();
-        let lay = layout(
-            &[&shot],
-            &[ctx],
-            &config,
-            fit.mach_ref,
-            &config.free,
-            &[],
-            &|k| aero.term_value(k.coefficient, k.alpha_power, k.mach_power),
-            &[state],
-            &[BTreeSet::new()],
-        );
+        let lay = ProblemSpec {
+            shots: &[&shot],
+            ctxs: &[ctx],
+            config: &config,
+            mach_ref: fit.mach_ref,
+        }
+        .build(&Stage {
+            free_terms: &config.free,
+            zero_terms: &[],
+            aero_start: &|k| aero.term_value(k.coefficient, k.alpha_power, k.mach_power),
+            states: &[state],
+            rejected: &[BTreeSet::new()],
+        });
         let problem = FitProblem {
             jacobian_tolerance: None,
             ..lay.problem

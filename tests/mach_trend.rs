@@ -9,7 +9,7 @@ mod common;
 use common::{root, simulate_spec_file};
 
 use rangefit::campaign::{run_campaign, Campaign, CampaignRun, RunOptions, Silent};
-use rangefit::fit::mach_trend::{trend_tests, TREND_Z_MIN};
+use rangefit::fit::group::mach_trend::{trend_tests, TREND_Z_MIN};
 use rangefit::fit::{FitResult, FitStatus, FlagKind, GroupFitResult};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

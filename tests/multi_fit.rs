@@ -5,7 +5,8 @@ use common::root;
 
 use rangefit::fit::{fit_group, fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 
 /// Truth must lie within this many reported σ (the campaign issue's acceptance).
 const Z_MAX: f64 = 3.0;

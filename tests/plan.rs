@@ -6,7 +6,8 @@
 use rangefit::fit::{fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
 use rangefit::plan::{evaluate, load_plan};
-use rangefit::simulate::synth::{simulate_shot, write_shot};
+use rangefit::simulate::synth::simulate_shot;
+use rangefit::simulate::write::write_shot;
 use rayon::prelude::*;
 use std::path::PathBuf;
 

@@ -79,11 +79,12 @@ fn readme_fit_table_is_what_the_command_prints() {
     );
     let shot = rangefit::input::load_shot(&manifest().join("tests/data/reference/REF-CAP-01.toml"))
         .unwrap();
-    let (config, _) =
-        rangefit::fit::select::load_config(&manifest().join("tests/data/ref-cap-01.fit.toml"))
-            .unwrap();
+    let (config, _) = rangefit::fit::studies::select::load_config(
+        &manifest().join("tests/data/ref-cap-01.fit.toml"),
+    )
+    .unwrap();
     let fit = rangefit::fit::fit_shot(&shot, &config).unwrap();
-    let printed = rangefit::fit::summary::summary_text(&fit);
+    let printed = rangefit::fit::result::summary::summary_text(&fit);
     let printed: Vec<String> = printed
         .lines()
         .map(|l| {

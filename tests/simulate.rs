@@ -9,8 +9,9 @@ use rangefit::input::{load_shot, Channel, Facility, FacilityLocation, Sigma, Sta
 use rangefit::physics::frames::wrap_pi;
 use rangefit::physics::Gas;
 use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec, SynthError, TruthFile,
+    load_spec, resolve_facility, simulate_shot, SimulationSpec, SynthError, TruthFile,
 };
+use rangefit::simulate::write::write_shot;
 use std::path::{Path, PathBuf};
 
 /// Position agreement with the reference rows: 1e-5 m (the noise is 5e-4 m).

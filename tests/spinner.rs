@@ -24,7 +24,8 @@ use rangefit::input::load_shot;
 use rangefit::physics::aero::exponent_key;
 use rangefit::physics::FlightContext;
 use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
-use rangefit::simulate::synth::{resolve_facility, simulate_shot, write_shot, SimulationSpec};
+use rangefit::simulate::synth::{resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::write_shot;
 use rangefit::simulate::{propagate, IntegratorSettings};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -217,7 +218,7 @@ fn twin_spinner_coverage() {
             let (fit, _) = simulate_and_fit(&spec, f.roll, false);
             if only.is_some() {
                 if let Ok(fit) = &fit {
-                    println!("{}", rangefit::fit::summary::summary_text(fit));
+                    println!("{}", rangefit::fit::result::summary::summary_text(fit));
                     println!("{}", fit.candidates_summary().join("\n"));
                     for h in &fit.history {
                         print!("{:.1} ", h.chi2);

@@ -9,7 +9,8 @@ use common::root;
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::load_shot;
-use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
 use std::path::Path;
 
 #[test]
@@ -48,11 +49,22 @@ fn raced_start_keeps_the_winner_and_the_minimum_at_a_fraction_of_the_iterations(
             .any(|c| c.label.contains("abandoned")),
         "without the race no candidate gives up"
     );
-    // Deterministic cost, not wall time: the losers' iterations are cut.
+    // Deterministic cost, not wall time: the losers' iterations are cut, the winner's path
+    // (the fit's own iterations) is the same.
+    let spent = |fit: &rangefit::fit::FitResult| -> usize {
+        let stage1: usize = fit
+            .start
+            .candidates
+            .iter()
+            .filter_map(|c| c.iterations)
+            .sum();
+        stage1 + fit.iterations
+    };
+    assert_eq!(raced.iterations, full.iterations);
     assert!(
-        raced.iterations * 3 / 2 <= full.iterations,
-        "raced {} vs full {} iterations",
-        raced.iterations,
-        full.iterations
+        spent(&raced) * 3 / 2 <= spent(&full),
+        "raced {} vs full {} iterations over the candidates and the fit",
+        spent(&raced),
+        spent(&full)
     );
 }

@@ -26,9 +26,8 @@ use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
 use rangefit::physics::aero::exponent_key;
-use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec,
-};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::write_shot;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;

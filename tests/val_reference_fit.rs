@@ -38,6 +38,14 @@ fn check(id: &str, cfg: &str) -> rangefit::fit::FitResult {
         println!("  flag {}: {}", f.kind, f.message);
     }
     assert_eq!(fit.status, FitStatus::Converged, "{}", fit.message);
+    // The log of the fit (stage 1, its continuation, stage 2): numbered 0, 1, 2, … without a gap
+    // or a repeat, and `iterations` is its last number.
+    let numbers: Vec<usize> = fit.history.iter().map(|h| h.iteration).collect();
+    assert_eq!(
+        numbers,
+        (0..=fit.iterations).collect::<Vec<_>>(),
+        "{id}: history numbering"
+    );
     let mut worst: f64 = 0.0;
     for (coef, terms) in &truth.case.aero {
         for [v, a, b] in terms {
@@ -65,7 +73,7 @@ fn check(id: &str, cfg: &str) -> rangefit::fit::FitResult {
     if let Some(st) = &fit.stability {
         print!("{}", {
             let mut s = String::new();
-            rangefit::fit::summary::stability_text(&mut s, st);
+            rangefit::fit::result::summary::stability_text(&mut s, st);
             s
         });
     }

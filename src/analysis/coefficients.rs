@@ -14,7 +14,7 @@
 //! looked up by term key, and by the short name (`Cma1`) as well for files that used it.
 
 use crate::fit::config::TermKey;
-use crate::fit::multi::GroupFitResult;
+use crate::fit::result::group::GroupFitResult;
 use crate::fit::result::{CoefficientEstimate, Correlation};
 use crate::fit::FitResult;
 use crate::physics::Coefficient;

@@ -141,7 +141,7 @@ pub struct CampaignFile {
     pub database: DatabaseFile,
     /// Model selection for the group fits (as a fit configuration's `[select]`).
     #[serde(default)]
-    pub select: Option<crate::fit::select::SelectFile>,
+    pub select: Option<crate::fit::studies::select::SelectFile>,
     /// Run the whiteness test (and the colour-corrected σ's) on every single fit, as
     /// `rangefit fit` does; off by default: it costs about a quarter of a capsule fit per shot.
     #[serde(default)]
@@ -242,8 +242,8 @@ pub struct Campaign {
     /// Database grid.
     pub database: DatabaseFile,
     /// Model selection applied to the group fits (`[select]`), if any.
-    pub select: Option<crate::fit::select::SelectSettings>,
-    /// Whether every single fit gets the whiteness test (`fit::whiteness`).
+    pub select: Option<crate::fit::studies::select::SelectSettings>,
+    /// Whether every single fit gets the whiteness test (`fit::studies::whiteness`).
     pub whiteness: bool,
 }
 
@@ -402,7 +402,9 @@ impl Campaign {
         }
         let select = match &file.select {
             None => None,
-            Some(f) => Some(crate::fit::select::settings_from_file(f, path, None)?),
+            Some(f) => Some(crate::fit::studies::select::settings_from_file(
+                f, path, None,
+            )?),
         };
         Ok(Campaign {
             select,

@@ -13,8 +13,8 @@
 
 use super::database::{csv_field, AeroDatabase};
 use super::run::{CampaignRun, GroupOrigin, Outcome};
+use crate::fit::result::summary::residual_csv;
 use crate::fit::result::{CoefficientEstimate, ResidualRms};
-use crate::fit::summary::residual_csv;
 use crate::output::write_atomic;
 use crate::report::file_stem;
 use serde::{Deserialize, Serialize};

@@ -646,9 +646,9 @@ fn fit_record(rec: &mut ShotRecord, campaign: &Campaign) {
         Ok(mut fit) => {
             // The whiteness test and the colour-corrected σ's, as `rangefit fit` gives them.
             if campaign.whiteness {
-                let used = crate::fit::at_solution::chosen_config(cfg, &fit);
-                if let Some(sol) = crate::fit::at_solution::at_solution(shot, &used, &fit) {
-                    crate::fit::whiteness::annotate(&mut fit, &sol);
+                let used = crate::fit::build::at_solution::chosen_config(cfg, &fit);
+                if let Some(sol) = crate::fit::build::at_solution::at_solution(shot, &used, &fit) {
+                    crate::fit::studies::whiteness::annotate(&mut fit, &sol);
                 }
             }
             rec.outcome = if fit.status.is_success() {
@@ -694,7 +694,7 @@ fn rule_groups(k: usize, rule: &GroupRule, records: &[&ShotRecord]) -> Vec<Plann
 fn fit_planned<'r>(
     g: PlannedGroup,
     by_id: &dyn Fn(&str) -> Option<&'r ShotRecord>,
-    select: Option<&crate::fit::select::SelectSettings>,
+    select: Option<&crate::fit::studies::select::SelectSettings>,
 ) -> GroupRecord {
     let mut rec = GroupRecord {
         name: g.name,
@@ -730,9 +730,13 @@ fn fit_planned<'r>(
     let starts: Vec<Option<FitResult>> = members.into_iter().map(|(_, f)| f).collect();
     let fitted = match select {
         // `[select]` of the campaign: model selection over the group's joint problem.
-        Some(sel) => {
-            crate::fit::select::select_group(&rec.name, &shots, &g.config.config, &starts, sel)
-        }
+        Some(sel) => crate::fit::studies::select::select_group(
+            &rec.name,
+            &shots,
+            &g.config.config,
+            &starts,
+            sel,
+        ),
         None => fit_group(&rec.name, &shots, &g.config.config, &starts),
     };
     match fitted {

@@ -1,7 +1,7 @@
 //! `rangefit check SHOT.toml… [--config FIT.toml]`: every check `rangefit fit` makes of its
 //! inputs, without fitting.
 
-use crate::fit::select::load_config;
+use crate::fit::studies::select::load_config;
 use crate::fit::{check_inputs, FitConfig};
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,11 +1,11 @@
 //! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]
 //! [--select [--criterion bic|pse]] [--monte-carlo N [--seed S] [--jobs J]]`
 
-use crate::fit::at_solution::{at_solution, chosen_config};
-use crate::fit::monte_carlo::{monte_carlo, MonteCarloSettings};
-use crate::fit::select::{load_config, select_and_fit, Criterion};
-use crate::fit::summary::{residual_csv, summary_text};
-use crate::fit::whiteness::annotate;
+use crate::fit::build::at_solution::{at_solution, chosen_config};
+use crate::fit::result::summary::{residual_csv, summary_text};
+use crate::fit::studies::monte_carlo::{monte_carlo, MonteCarloSettings};
+use crate::fit::studies::select::{load_config, select_and_fit, Criterion};
+use crate::fit::studies::whiteness::annotate;
 use crate::fit::{fit_shot, FitConfig};
 use crate::output::write_atomic;
 use anyhow::Context;

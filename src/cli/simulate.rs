@@ -1,7 +1,8 @@
 //! `rangefit simulate SPEC.toml --out DIR [--seed N]`: simulate a shot from a spec (truth plus
 //! seeded noise) and write `<id>.toml`, `<id>.csv` and `<id>.truth.json` into `DIR`.
 
-use crate::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+use crate::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use crate::simulate::write::write_shot;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -167,7 +167,7 @@ pub struct FitSettings {
     pub stage1_iterations: usize,
     /// Race the start candidates: a later candidate gives up when it is far behind the best
     /// one and its progress cannot catch up, and its trajectories get a step budget set by the
-    /// best one's (`fit::identify::RACE_RATIO`, `CANDIDATE_STEP_FACTOR`). Default true; false
+    /// best one's (`fit::single::RACE_RATIO`, `CANDIDATE_STEP_FACTOR`). Default true; false
     /// runs every candidate's staged fit to its full budget (same winner, slower tail).
     pub race_starts: bool,
     /// Fit the spin rate even when roll is not measured (it is then seen only through the
@@ -181,7 +181,7 @@ pub struct FitSettings {
     pub chi2_tolerance: f64,
     /// Wall-clock budget of one shot's fit (all stages), s: the solver stops with status
     /// `time_limit` when it runs out. Default 60: a backstop only (a typical shot takes 0.1–3 s;
-    /// a fit that cannot converge stops earlier at the no-progress test, `fit::solver`).
+    /// a fit that cannot converge stops earlier at the no-progress test, `fit::core::solver`).
     pub time_limit_s: f64,
 }
 

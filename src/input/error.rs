@@ -77,7 +77,7 @@ pub enum InputError {
         "{}: field 'facility': no facility file '{value}.toml' found; searched: {}; bundled with rangefit: {}",
         path.display(),
         list_paths(searched),
-        crate::input::facility::bundled_names().join(", ")
+        bundled.join(", ")
     )]
     FacilityNotFound {
         /// The shot file (or, from [`crate::input::find_facility`] alone, the shot's folder).
@@ -86,6 +86,8 @@ pub enum InputError {
         value: String,
         /// The folders searched, in order.
         searched: Vec<PathBuf>,
+        /// The facilities bundled with rangefit (`input::facility::BUNDLED`), offered instead.
+        bundled: Vec<&'static str>,
     },
 }
 

@@ -280,6 +280,7 @@ pub fn find_facility(value: &str, shot_dir: &Path) -> Result<FacilityLocation, I
         path: shot_dir.to_path_buf(),
         value: value.to_string(),
         searched,
+        bundled: bundled_names(),
     })
 }
 

@@ -45,11 +45,15 @@ pub fn load_shot(path: &Path) -> Result<Shot, InputError> {
     // The facility.
     let location = find_facility(&facility_value, shot_dir).map_err(|e| match e {
         InputError::FacilityNotFound {
-            value, searched, ..
+            value,
+            searched,
+            bundled,
+            ..
         } => InputError::FacilityNotFound {
             path: path.to_path_buf(),
             value,
             searched,
+            bundled,
         },
         other => other,
     })?;

@@ -2,11 +2,11 @@
 //! Cramér–Rao bound at the stated measurement σ's, `Cov = (JᵀWJ)⁻¹`, with the model's exact
 //! sensitivities `J` along the simulated (noise-free) planned flight (Bard, *Nonlinear Parameter
 //! Estimation*, 1974, §7-5; for ballistic ranges: Chapman & Kirk, *AIAA J.* 8(4), 1970 — the same
-//! information matrix the fit inverts, [`crate::fit::uncertainty`]).
+//! information matrix the fit inverts, [`crate::fit::core::uncertainty`]).
 //!
 //! A plan file names a facility, a body, the expected coefficients and the terms to be fitted,
 //! and the planned shots; for each shot and for the multiple fit of all of them (shared terms, own
-//! initial states: [`crate::fit::multi`]) every term gets a predicted σ, and a term is flagged as
+//! initial states: [`crate::fit::group`]) every term gets a predicted σ, and a term is flagged as
 //! not identified when its predicted σ exceeds |expected value| or the information matrix is
 //! near-singular (condition > [`CONDITION_LIMIT`]). Sweeps give the predicted σ of each damping
 //! and nonlinear term vs the initial amplitude and vs the number of shots.
@@ -17,10 +17,10 @@ pub mod file;
 
 pub use file::load_plan;
 
+use crate::fit::build::{ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, TermKey};
-use crate::fit::identify::layout;
-use crate::fit::problem::ParamKind;
-use crate::fit::uncertainty::covariance;
+use crate::fit::core::problem::ParamKind;
+use crate::fit::core::uncertainty::covariance;
 use crate::input::{Facility, Observation, Shot};
 use crate::physics::frames::euler_from_quat;
 use crate::physics::{AeroModel, Atmosphere, BodyProperties, FlightContext};
@@ -32,8 +32,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
 /// The plan flags a near-singular direction at the fit's threshold
-/// ([`crate::fit::identify::report_singular`]).
-pub use crate::fit::uncertainty::CONDITION_LIMIT;
+/// ([`crate::fit::assess::report_singular`]).
+pub use crate::fit::core::uncertainty::CONDITION_LIMIT;
 
 /// Why a plan cannot be evaluated.
 #[derive(Debug, thiserror::Error)]
@@ -231,18 +231,20 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
     };
     let states: Vec<[f64; 12]> = flights.iter().map(|f| f.state).collect();
     let rejected = vec![BTreeSet::new(); flights.len()];
-    let lay = layout(
-        &shots,
-        &ctxs,
-        &plan.config,
-        plan.aero.mach_ref,
-        &free,
-        &[],
-        &truth,
-        &states,
-        &rejected,
-    );
-    let problem = crate::fit::problem::FitProblem {
+    let lay = ProblemSpec {
+        shots: &shots,
+        ctxs: &ctxs,
+        config: &plan.config,
+        mach_ref: plan.aero.mach_ref,
+    }
+    .build(&Stage {
+        free_terms: &free,
+        zero_terms: &[],
+        aero_start: &truth,
+        states: &states,
+        rejected: &rejected,
+    });
+    let problem = crate::fit::core::problem::FitProblem {
         jacobian_tolerance: None,
         ..lay.problem
     };

@@ -8,7 +8,7 @@
 use super::kit::axes::{Area, Backend, DrawError, Drawn};
 use super::kit::{Figure, Placement};
 use super::style;
-use crate::fit::monte_carlo::MonteCarloTerm;
+use crate::fit::result::studies::MonteCarloTerm;
 use crate::fit::FitResult;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -27,7 +27,6 @@ pub use super::spec::{
     DEFAULT_T_MAX_S,
 };
 pub use super::validate::resolve_facility;
-pub use super::write::{table_text, write_shot, Written};
 
 use crate::input::{Channel, Facility, Sigma};
 use crate::physics::eom::flow_angles;

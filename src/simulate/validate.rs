@@ -161,11 +161,15 @@ impl SimulationSpec {
 pub fn resolve_facility(spec: &SimulationSpec) -> Result<Facility, SynthError> {
     let location = find_facility(&spec.facility, &spec.dir()).map_err(|e| match e {
         InputError::FacilityNotFound {
-            value, searched, ..
+            value,
+            searched,
+            bundled,
+            ..
         } => InputError::FacilityNotFound {
             path: spec.display_path(),
             value,
             searched,
+            bundled,
         },
         other => other,
     })?;

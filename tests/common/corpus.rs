@@ -11,9 +11,8 @@ use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::FitConfig;
 use rangefit::input::{load_shot, Shot};
 use rangefit::simulate::spec::InitialStateFile;
-use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec,
-};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::write_shot;
 use std::path::Path;
 
 /// Seed offset of the random initial conditions (apart from the noise seed `k`).

@@ -7,9 +7,8 @@ pub mod corpus;
 pub mod spinner;
 pub mod truth;
 
-use rangefit::simulate::synth::{
-    load_spec, resolve_facility, simulate_shot, write_shot, SimulationSpec, Written,
-};
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::{write_shot, Written};
 use std::path::{Path, PathBuf};
 
 /// The crate root (where `Cargo.toml`, `ranges/` and `tests/data/` are).

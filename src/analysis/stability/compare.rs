@@ -6,9 +6,8 @@
 //! *effective* damping at that amplitude (normalisation `qD/2V`), comparable with
 //! `C_mqs,eff(A, M)` of the fit.
 
-use super::result::StabilitySource;
+use super::result::{ComparisonRow, StabilitySource};
 use super::EffectivePoint;
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// A bad comparison table; names the file, line and column.
@@ -154,35 +153,6 @@ pub fn load_table(path: &Path) -> Result<Vec<CompareRow>, CompareError> {
         message: format!("cannot read: {e}"),
     })?;
     parse_table(&text, path)
-}
-
-/// One compared point.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ComparisonRow {
-    /// Mach number.
-    pub mach: f64,
-    /// Amplitude, deg.
-    pub amplitude_deg: f64,
-    /// The table's source text.
-    pub source: String,
-    /// The table's effective damping.
-    pub cmqs_table: f64,
-    /// Its 1σ, if given.
-    pub cmqs_table_sigma: Option<f64>,
-    /// The fit's `C_mqs,eff` there.
-    pub cmqs_fit: f64,
-    /// Its 1σ.
-    pub cmqs_fit_sigma: Option<f64>,
-    /// Fit − table.
-    pub difference: f64,
-    /// The difference in units of the combined σ `√(σ_fit² + σ_table²)` (`None` without σ).
-    pub difference_sigma: Option<f64>,
-    /// The point lies beyond the fit's data.
-    pub extrapolated: bool,
-    /// The row's Mach number lies outside the fit's Mach range: the fit says nothing there, so
-    /// the row gets no z-score (`difference_sigma` is null) and figures leave it out.
-    #[serde(default)]
-    pub outside_mach_range: bool,
 }
 
 /// Compare a table with a fit, each row at its own Mach number and amplitude. A row whose Mach

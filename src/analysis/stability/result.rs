@@ -1,10 +1,9 @@
 //! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in the
 //! README, "Dynamic stability").
 
-use super::compare::ComparisonRow;
 use super::{LimitCycle, StabilityBody, StabilityModel};
 use crate::analysis::coefficients::FittedCoefficients;
-use crate::fit::multi::GroupFitResult;
+use crate::fit::result::group::GroupFitResult;
 use crate::fit::FitResult;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -325,4 +324,33 @@ impl StabilityResult {
         }
         s
     }
+}
+
+/// One compared point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComparisonRow {
+    /// Mach number.
+    pub mach: f64,
+    /// Amplitude, deg.
+    pub amplitude_deg: f64,
+    /// The table's source text.
+    pub source: String,
+    /// The table's effective damping.
+    pub cmqs_table: f64,
+    /// Its 1σ, if given.
+    pub cmqs_table_sigma: Option<f64>,
+    /// The fit's `C_mqs,eff` there.
+    pub cmqs_fit: f64,
+    /// Its 1σ.
+    pub cmqs_fit_sigma: Option<f64>,
+    /// Fit − table.
+    pub difference: f64,
+    /// The difference in units of the combined σ `√(σ_fit² + σ_table²)` (`None` without σ).
+    pub difference_sigma: Option<f64>,
+    /// The point lies beyond the fit's data.
+    pub extrapolated: bool,
+    /// The row's Mach number lies outside the fit's Mach range: the fit says nothing there, so
+    /// the row gets no z-score (`difference_sigma` is null) and figures leave it out.
+    #[serde(default)]
+    pub outside_mach_range: bool,
 }

@@ -224,7 +224,7 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
                 + 20.0,
         );
         doc.heading(&format!("Group {}: shared terms", g.name));
-        // The members' agreement before the joint fit (fit::group_start::Consistency).
+        // The members' agreement before the joint fit (fit::result::group::Consistency).
         let consistency = r.consistency.map_or(String::new(), |c| {
             format!(
                 " Members' single fits about their information-weighted mean: \u{3c7}\u{b2} = {:.1} \

@@ -28,7 +28,7 @@
 //!    `λ_F − λ_S = P(2T − H)/(φ'_F − φ'_S)`, `T = ρS/(2m)(C_Nα − C_A) + ρSD² C_npα/(4 I_xx)`
 //!    ([`coefficients_from_arms`]), and `C_lp` from the measured spin decay.
 
-use super::config::FitConfig;
+use crate::fit::config::FitConfig;
 use crate::input::{Channel, Shot};
 use crate::physics::frames::wrap_pi;
 use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
@@ -91,15 +91,11 @@ pub enum StartError {
 }
 
 /// Least-squares polynomial fitting lives in [`crate::numeric`]; re-exported for callers here.
-pub use crate::numeric::polyfit;
+pub use crate::numeric::{polyfit, polyval};
 
 mod roll;
 use roll::choose_roll;
 pub use roll::{unwrap_roll, RollFit, MAX_SPIN_RATIO};
-
-fn polyval(c: &[f64], t: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &v| acc * t + v)
-}
 
 fn polyder(c: &[f64]) -> Vec<f64> {
     c.iter()

@@ -2,8 +2,7 @@
 //! (many turns between stations are normal for a spin-stabilised shell), and choosing the spin
 //! among the aliases the roll data allow when no spin is configured.
 
-use super::polyval;
-use crate::numeric::polyfit;
+use crate::numeric::{polyfit, polyval};
 use crate::physics::frames::wrap_pi;
 
 /// Largest spin considered when the roll data alone must set it, as `pD/V` (spin-stabilised shells

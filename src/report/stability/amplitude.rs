@@ -1,10 +1,11 @@
 //! Effective damping and ξ vs oscillation amplitude, one curve per Mach number with its 1σ band
 //! (the Damping and Xi figures).
 
-use super::*;
+use super::data::*;
 use crate::analysis::stability::StabilityModel;
 use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
 use crate::report::style::{self, fill, stroke};
+use plotters::prelude::*;
 use plotters::style::RGBColor;
 
 /// Effective damping (`xi = false`) or ξ (`xi = true`) vs amplitude, one curve per Mach.

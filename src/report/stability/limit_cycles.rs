@@ -1,8 +1,9 @@
 //! The limit-cycle amplitude vs Mach number with its ±1σ band (the LimitCycles figure).
 
-use super::*;
+use super::data::*;
 use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
 use crate::report::style::{self, fill, font, stroke};
+use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// The limit-cycle branches on a fine Mach grid over the analysed span: `(mach, A*, σ, stable)`

@@ -1,7 +1,8 @@
 //! Writing the stability analysis: PNG figures, `<id>.stability.json` / `.csv`, and the PDF
 //! section of the shot and campaign reports.
 
-use super::{StabilityData, StabilityFigure};
+use super::data::StabilityData;
+use super::StabilityFigure;
 use crate::analysis::stability::result::StabilitySource;
 use crate::report::data::ReportData;
 use crate::report::kit::document::{BODY, MARGIN_X, SMALL};

@@ -2,12 +2,13 @@
 //! the α_t figure) and the groups' limit cycles with the shots' predicted envelopes (on the
 //! campaign amplitude-growth figure).
 
+use super::data::*;
 use super::limit_cycles::branches;
-use super::*;
 use crate::analysis::stability::result::StabilitySource;
 use crate::report::data::ReportData;
 use crate::report::kit::axes::{extent, DrawError};
 use crate::report::style::{self, fill, font, stroke};
+use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::RGBColor;
 

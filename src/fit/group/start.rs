@@ -19,8 +19,9 @@
 //! iterations re-phasing them. The joint problem is nonlinear, so this is a start, not the answer;
 //! the caller compares it with the simpler starts by χ².
 
-use super::config::{StateParam, TermKey};
-use super::result::FitResult;
+use crate::fit::config::{StateParam, TermKey};
+use crate::fit::result::group::Consistency;
+use crate::fit::result::FitResult;
 use nalgebra::{DMatrix, DVector};
 
 /// Largest |M_ref − M_ref,group| at which two reference Mach numbers count as the same (they are
@@ -37,40 +38,6 @@ pub struct InformationStart {
     pub states: Vec<[f64; 12]>,
     /// How well the members' single fits agree on the shared terms.
     pub consistency: Consistency,
-}
-
-/// The members' agreement on the shared terms before the group is fitted:
-/// χ² = Σ_i (θ_i − θ*)ᵀ C_i⁻¹ (θ_i − θ*) on k·(n − 1) degrees of freedom (k terms, n members),
-/// χ²-distributed when one set of terms describes every member and the σ's are right (the
-/// consistency test of combined independent estimates, e.g. Brandt, *Data Analysis*, 4th ed.,
-/// Springer 2014, §9.2).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Consistency {
-    /// The χ² of the single-fit estimates about θ*.
-    pub chi2: f64,
-    /// Its degrees of freedom, k·(n − 1).
-    pub dof: usize,
-    /// The χ² as a standard normal deviate (Wilson–Hilferty cube-root transformation, Wilson &
-    /// Hilferty, *PNAS* 17, 1931): beyond [`INCONSISTENT_Z`] the members disagree.
-    pub z: f64,
-}
-
-/// Wilson–Hilferty z beyond which the members' single fits disagree: 5 is a one-sided p of 3e-7,
-/// far beyond the test's own approximation error and the scatter of a consistent group.
-pub const INCONSISTENT_Z: f64 = 5.0;
-
-impl Consistency {
-    fn new(chi2: f64, dof: usize) -> Self {
-        let nu = dof.max(1) as f64;
-        let a = 2.0 / (9.0 * nu);
-        let z = ((chi2.max(0.0) / nu).cbrt() - (1.0 - a)) / a.sqrt();
-        Consistency { chi2, dof, z }
-    }
-
-    /// Whether the members disagree beyond [`INCONSISTENT_Z`].
-    pub fn inconsistent(&self) -> bool {
-        self.dof > 0 && self.z > INCONSISTENT_Z
-    }
 }
 
 /// One member's estimate of the shared terms, with what conditioning its state needs.

@@ -1,14 +1,14 @@
 //! The identification problem rebuilt at a fit's solution, from the result alone: the same
-//! parameter layout as [`fit_shot`](super::identify::fit_shot) (free terms in the result's order,
+//! parameter layout as [`fit_shot`](crate::fit::single::fit_shot) (free terms in the result's order,
 //! then the free initial-state components), the same rejected cells, the accurate Jacobian.
 //!
-//! Used after a fit by the coloured-residual covariance ([`super::whiteness`]), the Monte Carlo
-//! replicas ([`super::monte_carlo`]) and the warm starts of model selection ([`super::select`]).
+//! Used after a fit by the coloured-residual covariance ([`crate::fit::studies::whiteness`]), the Monte Carlo
+//! replicas ([`crate::fit::studies::monte_carlo`]) and the warm starts of model selection ([`crate::fit::studies::select`]).
 
-use super::config::{FitConfig, TermKey, STATE_NAMES};
-use super::identify::layout;
-use super::problem::{FitProblem, Linearisation};
-use super::result::FitResult;
+use crate::fit::build::{ProblemSpec, Stage};
+use crate::fit::config::{FitConfig, TermKey, STATE_NAMES};
+use crate::fit::core::problem::{FitProblem, Linearisation};
+use crate::fit::result::FitResult;
 use crate::input::{Channel, Shot};
 use crate::physics::FlightContext;
 use std::collections::BTreeSet;
@@ -85,17 +85,19 @@ pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<A
     let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
     let free = free_terms(fit);
     let value = |k: &TermKey| fit.term(&k.key()).map(|c| c.value).unwrap_or(0.0);
-    let lay = layout(
-        &[shot],
-        &[ctx],
+    let lay = ProblemSpec {
+        shots: &[shot],
+        ctxs: &[ctx],
         config,
-        fit.mach_ref,
-        &free,
-        &[],
-        &value,
-        &[state_of(fit)],
-        &[rejected_cells(fit)],
-    );
+        mach_ref: fit.mach_ref,
+    }
+    .build(&Stage {
+        free_terms: &free,
+        zero_terms: &[],
+        aero_start: &value,
+        states: &[state_of(fit)],
+        rejected: &[rejected_cells(fit)],
+    });
     let problem = FitProblem {
         jacobian_tolerance: None,
         ..lay.problem

@@ -31,11 +31,13 @@
 //! The chosen model is then fitted from the automatic start like any other fit; its result carries
 //! the `selection` block.
 
-use super::at_solution::{rejected_cells, state_of};
-use super::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
-use super::identify::{fit_shot, layout, FitError};
-use super::result::FitResult;
-use super::solver::{solve, LmOutcome, SolveOptions};
+use crate::fit::build::at_solution::{rejected_cells, state_of};
+use crate::fit::build::{ProblemSpec, Stage};
+use crate::fit::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
+use crate::fit::core::solver::{solve, LmOutcome, SolveOptions};
+use crate::fit::result::studies::{ModelRecord, Selection};
+use crate::fit::result::FitResult;
+use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
 use crate::physics::aero::parse_exponent_key;
 use crate::physics::{Coefficient, FlightContext};
@@ -109,41 +111,6 @@ fn requires(k: &TermKey, lower: &TermKey) -> bool {
     k.coefficient == lower.coefficient
         && ((k.mach_power == lower.mach_power && lower.alpha_power < k.alpha_power)
             || (k.alpha_power == lower.alpha_power && lower.mach_power < k.mach_power))
-}
-
-/// One model evaluated.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ModelRecord {
-    /// Free terms of the model.
-    pub terms: Vec<String>,
-    /// χ² at the stated σ's (`None` when the model could not be simulated).
-    pub chi2: Option<f64>,
-    /// Free parameters (terms + state).
-    pub n_free: usize,
-    /// The criterion's value (`None` when the model's fit did not converge: never chosen).
-    pub criterion_value: Option<f64>,
-    /// Partial F of the term by which it differs from the model it was reached from.
-    pub f: Option<f64>,
-    /// How it was reached (`start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
-    pub step: String,
-    /// Whether its fit converged (a model whose fit did not is never chosen).
-    pub converged: bool,
-}
-
-/// The `selection` block of a fit result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Selection {
-    /// `bic` or `pse`.
-    pub criterion: String,
-    /// Whether the hierarchy of powers was enforced.
-    #[serde(default)]
-    pub hierarchical: bool,
-    /// Keys of the chosen model's free terms.
-    pub chosen: Vec<String>,
-    /// Candidates offered.
-    pub candidates: Vec<String>,
-    /// Every model fitted, in the order evaluated.
-    pub models: Vec<ModelRecord>,
 }
 
 /// Resolve a `[select]` table; `path` names the file in errors.
@@ -258,17 +225,19 @@ impl Stepper<'_> {
             .copied()
             .filter(|k| terms.contains(k))
             .collect();
-        let lay = layout(
-            &self.shots,
-            &self.ctxs,
-            &self.config,
-            self.mach_ref,
-            &list,
-            &[],
-            &|k| from.values.get(k).copied().unwrap_or(0.0),
-            &from.states,
-            &self.rejected,
-        );
+        let lay = ProblemSpec {
+            shots: &self.shots,
+            ctxs: &self.ctxs,
+            config: &self.config,
+            mach_ref: self.mach_ref,
+        }
+        .build(&Stage {
+            free_terms: &list,
+            zero_terms: &[],
+            aero_start: &|k| from.values.get(k).copied().unwrap_or(0.0),
+            states: &from.states,
+            rejected: &self.rejected,
+        });
         let run = solve(
             &lay.problem,
             lay.p0.clone(),
@@ -490,7 +459,7 @@ pub fn select_and_fit(
 }
 
 fn fitted_of(
-    coefficients: &[super::result::CoefficientEstimate],
+    coefficients: &[crate::fit::result::CoefficientEstimate],
     states: Vec<[f64; 12]>,
 ) -> Fitted {
     Fitted {
@@ -509,15 +478,15 @@ fn fitted_of(
 
 /// Model selection for a multiple fit (a campaign group): the same search over the joint problem
 /// of `shots` (shared terms, own states), then the chosen model fitted with
-/// [`fit_group`](super::multi::fit_group). The `selection` block is put on every member's result.
+/// [`fit_group`](crate::fit::group::fit_group). The `selection` block is put on every member's result.
 pub fn select_group(
     name: &str,
     shots: &[&Shot],
     config: &FitConfig,
     singles: &[Option<FitResult>],
     settings: &SelectSettings,
-) -> Result<super::multi::GroupFitResult, FitError> {
-    let base = super::multi::fit_group(name, shots, config, singles)?;
+) -> Result<crate::fit::result::group::GroupFitResult, FitError> {
+    let base = crate::fit::group::fit_group(name, shots, config, singles)?;
     let mut cfg = config.clone();
     cfg.mach_ref = Some(base.mach_ref);
     let mut st = Stepper {
@@ -539,7 +508,7 @@ pub fn select_group(
     let (chosen, models) = stepwise(&mut st, config, settings, start);
     let mut final_cfg = cfg;
     final_cfg.free = chosen.clone();
-    let mut group = super::multi::fit_group(name, shots, &final_cfg, singles)?;
+    let mut group = crate::fit::group::fit_group(name, shots, &final_cfg, singles)?;
     let sel = selection_block(settings, &chosen, models);
     for m in &mut group.members {
         m.selection = Some(sel.clone());

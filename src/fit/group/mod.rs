@@ -6,18 +6,21 @@
 //! One joint weighted least-squares problem with the same solver. The Jacobian is block-sparse
 //! (each shot's residuals depend on the shared terms and its own state only): it is computed block
 //! by block, so its cost grows linearly with the number of shots; the step and the covariance
-//! eliminate each shot's states by Schur complement on the shared block ([`super::schur`]), and the
+//! eliminate each shot's states by Schur complement on the shared block ([`crate::fit::core::schur`]), and the
 //! members' results share one linearisation and one covariance at the solution.
 
-use super::assemble::{assemble_member, Solved};
-use super::config::{FitConfig, StateParam, TermKey};
-use super::group_start::Consistency;
-use super::identify::{fit_shot, layout, FitError};
-use super::result::*;
-use super::solver::{solve, SolveOptions};
+pub mod mach_trend;
+pub mod start;
+
+use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
+use crate::fit::build::{ProblemSpec, Stage};
+use crate::fit::config::{FitConfig, StateParam, TermKey};
+use crate::fit::core::solver::{solve, SolveOptions};
+use crate::fit::result::group::GroupFitResult;
+use crate::fit::result::*;
+use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
 use crate::physics::FlightContext;
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::time::Instant;
 
@@ -30,55 +33,6 @@ pub const GROUP_STAGE_RATIO: f64 = 2.0;
 /// A start of the joint fit: its name, the shared terms (in the order of the free terms) and the
 /// members' states (SI).
 type StartCandidate = (&'static str, Vec<f64>, Vec<[f64; 12]>);
-
-/// The result of a multiple fit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GroupFitResult {
-    /// Tool name and version.
-    pub tool: String,
-    /// Group name.
-    pub name: String,
-    /// Shot ids of the group.
-    pub shots: Vec<String>,
-    /// How the fit ended.
-    pub status: FitStatus,
-    /// Status in words.
-    pub message: String,
-    /// Solver iterations.
-    pub iterations: usize,
-    /// Reference Mach number.
-    pub mach_ref: f64,
-    /// χ² over all shots.
-    pub chi2: f64,
-    /// Residual count.
-    pub n_residuals: usize,
-    /// Free parameters (shared terms + every shot's state).
-    pub n_free: usize,
-    /// Degrees of freedom.
-    pub dof: usize,
-    /// χ²/dof.
-    pub reduced_chi2: f64,
-    /// The shared aerodynamic terms.
-    pub coefficients: Vec<CoefficientEstimate>,
-    /// Correlation of the shared terms.
-    pub correlation: Correlation,
-    /// Group-level diagnostics.
-    pub flags: Vec<Flag>,
-    /// Mach range over all stations.
-    pub mach_range: [f64; 2],
-    /// α_t range over all stations, deg.
-    pub alpha_t_range_deg: [f64; 2],
-    /// Reynolds range over all stations.
-    pub reynolds_range: [f64; 2],
-    /// Per shot: its state, residuals and ranges under the shared terms.
-    pub members: Vec<FitResult>,
-    /// How well the members' single fits agreed on the shared terms before the group was fitted
-    /// (absent when a member's fit gave no covariance of them).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub consistency: Option<Consistency>,
-    /// Wall time, s.
-    pub elapsed_s: f64,
-}
 
 /// Whether a fit result holds a value of every initial-state parameter.
 fn has_every_state(fit: &FitResult) -> bool {
@@ -155,17 +109,19 @@ pub fn fit_group(
     // The shared terms held at a start, the members' states at theirs: the problem of stage 1
     // below, and the χ² by which the starts are compared.
     let held_at = |terms: &dyn Fn(&TermKey) -> f64, states: &[[f64; 12]]| {
-        let mut held = layout(
+        let mut held = ProblemSpec {
             shots,
-            &ctxs,
+            ctxs: &ctxs,
             config,
             mach_ref,
-            &[],
-            &[],
-            terms,
+        }
+        .build(&Stage {
+            free_terms: &[],
+            zero_terms: &[],
+            aero_start: terms,
             states,
-            &rejected,
-        );
+            rejected: &rejected,
+        });
         held.problem
             .aero_terms
             .extend(config.free.iter().map(|k| (*k, None, terms(k))));
@@ -179,7 +135,7 @@ pub fn fit_group(
     // Start candidates: the inverse-variance mean with the single-fit states, and the
     // information-weighted mean with the states conditioned on it (module `group_start`), with
     // and without that shift. The smallest χ² wins; ties keep the first.
-    let info = super::group_start::information_start(&starts, &config.free, mach_ref);
+    let info = crate::fit::group::start::information_start(&starts, &config.free, mach_ref);
     let consistency = info.as_ref().map(|i| i.consistency);
     let mut candidates: Vec<StartCandidate> = vec![(
         "inverse-variance mean",
@@ -241,7 +197,7 @@ pub fn fit_group(
         );
         if staged.lin.is_some() {
             (0..shots.len())
-                .map(|b| super::identify::block_state(&held.problem, b, &staged.p))
+                .map(|b| held.problem.state_params(b, &staged.p))
                 .collect()
         } else {
             state_start
@@ -249,17 +205,19 @@ pub fn fit_group(
     } else {
         state_start
     };
-    let lay = layout(
+    let lay = ProblemSpec {
         shots,
-        &ctxs,
+        ctxs: &ctxs,
         config,
         mach_ref,
-        &config.free,
-        &[],
-        &aero_start,
-        &state_start,
-        &rejected,
-    );
+    }
+    .build(&Stage {
+        free_terms: &config.free,
+        zero_terms: &[],
+        aero_start: &aero_start,
+        states: &state_start,
+        rejected: &rejected,
+    });
     let run = solve(
         &lay.problem,
         lay.p0.clone(),
@@ -278,24 +236,26 @@ pub fn fit_group(
     };
     // One exact linearisation and one (Schur) covariance for all members.
     let solved = Solved::new(&lay.problem, &run.p);
+    let mut log = FitLog::default();
+    log.push(&run);
+    let solution = Solution {
+        problem: &lay.problem,
+        run: &run,
+        log: &log,
+        start: &start,
+        t0,
+    };
     let members: Vec<FitResult> = shots
         .iter()
         .enumerate()
         .map(|(b, shot)| {
-            assemble_member(
+            let member = Member {
                 shot,
-                config,
-                &lay.problem,
-                &run,
-                run.iterations,
-                run.history.clone(),
-                start.clone(),
-                &rejected[b],
-                &ctxs[b],
-                t0,
-                b,
-                solved.as_ref(),
-            )
+                ctx: &ctxs[b],
+                rejected: &rejected[b],
+                block: b,
+            };
+            assemble_member(config, &solution, &member, solved.as_ref())
         })
         .collect();
     let first = members.first().cloned();
@@ -342,7 +302,9 @@ pub fn fit_group(
         }
     }
     // Members that disagree with the shared model in a trend with Mach (module `mach_trend`).
-    flags.extend(super::mach_trend::mach_trend_flag(&starts, &first));
+    flags.extend(crate::fit::group::mach_trend::mach_trend_flag(
+        &starts, &first,
+    ));
     if !matches!(first.status, FitStatus::Converged) {
         // Members that disagree beyond their σ's give the joint problem many poor local minima
         // (e.g. one pitch frequency for shots whose frequencies differ): say so, it is the cause.
@@ -372,7 +334,7 @@ pub fn fit_group(
         shots: shots.iter().map(|s| s.id.clone()).collect(),
         status: first.status,
         message: first.message.clone(),
-        iterations: run.iterations,
+        iterations: log.iterations(),
         mach_ref,
         chi2: first.chi2,
         n_residuals: first.n_residuals,
@@ -389,11 +351,4 @@ pub fn fit_group(
         consistency,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
-}
-
-impl GroupFitResult {
-    /// The estimate of a shared term by config key (`Cmqs.a2`).
-    pub fn term_estimate(&self, key: &str) -> Option<&CoefficientEstimate> {
-        self.coefficients.iter().find(|c| c.key == key)
-    }
 }

@@ -9,9 +9,9 @@
 //! eq. 3.16). The solver knows nothing of ballistics: it sees a [`FitProblem`] as residuals and a
 //! Jacobian.
 
-use super::problem::{FitProblem, Linearisation};
-use super::result::IterationRecord;
-use super::schur::{bounded_step, NormalEquations};
+use crate::fit::core::problem::{FitProblem, Linearisation};
+use crate::fit::core::schur::{bounded_step, NormalEquations};
+use crate::fit::result::IterationRecord;
 use argmin::core::{
     Executor, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV,
 };
@@ -170,7 +170,7 @@ pub(super) fn qp_step(
     lambda: f64,
     scale: &[f64],
 ) -> Option<Vec<f64>> {
-    // A multiple fit: by Schur complement on the shared block (super::schur); the dense QP
+    // A multiple fit: by Schur complement on the shared block (crate::fit::core::schur); the dense QP
     // only if that fails.
     let dense;
     let (h, g): (&DMatrix<f64>, &[f64]) = match ne {

@@ -21,16 +21,16 @@
 //! measured cell; the replicas are collected in order, so the block is identical whatever the
 //! number of threads.
 
-use super::config::FitConfig;
-use super::identify::fit_shot;
-use super::result::{FitResult, FitStatus};
+use crate::fit::config::FitConfig;
+use crate::fit::result::studies::{MonteCarlo, MonteCarloTerm, RefitFailure};
+use crate::fit::result::FitResult;
+use crate::fit::single::fit_shot;
 use crate::input::{Channel, Shot};
 use crate::physics::frames::wrap_pi;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Settings of a Monte Carlo run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,79 +41,6 @@ pub struct MonteCarloSettings {
     pub seed: u64,
     /// Threads (rayon); 0 = rayon's default (all cores).
     pub jobs: usize,
-}
-
-/// Read a number written as `null` (serde_json writes NaN so, e.g. the σ of fewer than two
-/// converged refits) back as NaN.
-fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Option::<f64>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
-}
-
-/// One term of the Monte Carlo block.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MonteCarloTerm {
-    /// Term key (`Cm.a1`).
-    pub key: String,
-    /// Fitted value (the truth of the replicas).
-    pub value: f64,
-    /// Mean over the converged refits.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub mean: f64,
-    /// `mean − value`.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub bias: f64,
-    /// Standard deviation over the converged refits.
-    #[serde(deserialize_with = "nan_if_null")]
-    pub sigma_mc: f64,
-    /// Robust standard deviation of the converged refits, `1.4826 × MAD` (the σ of a Gaussian;
-    /// Huber & Ronchetti, *Robust Statistics*, 2nd ed., 2009, §5.1): beside `sigma_mc`, it tells a
-    /// spread inflated by a few outlying refits (a heavy-tailed, non-linear term) from a uniformly
-    /// wider one. Absent in files of older versions.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sigma_robust: Option<f64>,
-    /// The fit's covariance σ (χ²_ν-scaled), for comparison.
-    pub sigma: Option<f64>,
-    /// Every converged refit's estimate, replica order (for the histogram).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub samples: Vec<f64>,
-}
-
-/// A replica whose refit did not converge (its estimates are left out of the statistics).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RefitFailure {
-    /// Replica index (its noise stream).
-    pub replica: usize,
-    /// How the refit ended (`None`: it could not be set up, see `message`).
-    pub status: Option<FitStatus>,
-    /// The refit's message (or the set-up error).
-    pub message: String,
-    /// The start candidate the refit came from.
-    #[serde(default, skip_serializing_if = "String::is_empty")]
-    pub start: String,
-    /// The refit's reduced χ² (absent when it could not be set up).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reduced_chi2: Option<f64>,
-}
-
-/// The `monte_carlo` block of a fit result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MonteCarlo {
-    /// Replicas.
-    pub n: usize,
-    /// Replicas whose refit converged.
-    pub converged: usize,
-    /// Seed.
-    pub seed: u64,
-    /// Noise standard deviation per channel (x_mm, y_mm, z_mm, pitch_deg, yaw_deg, roll_deg;
-    /// null = not measured): the RMS over the channel's cells of the stated σ × √χ²_ν.
-    pub noise: [Option<f64>; 6],
-    /// Per free term.
-    pub terms: Vec<MonteCarloTerm>,
-    /// The refits that did not converge, replica order (absent in files of older versions).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub failures: Vec<RefitFailure>,
-    /// Wall time of the run, s.
-    pub elapsed_s: f64,
 }
 
 /// Scale of the stated σ's in the replicas: `√χ²_ν = √(χ²/(m − n))`, the factor the

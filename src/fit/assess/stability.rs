@@ -5,10 +5,10 @@
 //! `g(p)`, `σ_g² = ∇gᵀ C ∇g` with `C` the scaled covariance of the free, non-bound parameters; the
 //! gradient is taken by central differences of step [`DELTA_STEP_SIGMAS`]·σ_i per parameter.
 
-use super::problem::{FitProblem, ParamKind};
-use super::result::{FitResult, Stability, ValueSigma};
-use super::start::GYROSCOPIC_PHASE_MIN_RAD;
-use super::uncertainty::Covariance;
+use crate::fit::core::problem::{FitProblem, ParamKind};
+use crate::fit::core::uncertainty::Covariance;
+use crate::fit::result::{FitResult, Stability, ValueSigma};
+use crate::fit::start::GYROSCOPIC_PHASE_MIN_RAD;
 use crate::physics::linear_theory::{
     mccoy_terms, modes, planar, stability_condition_met, LinearCoefficients, LinearFlight,
 };

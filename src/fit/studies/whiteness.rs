@@ -33,13 +33,13 @@
 //! `m/(m − n)` (m residuals, n parameters) so that for white residuals the result is the usual
 //! χ²_ν-scaled covariance. Its square-root diagonal is `sigma_colored`.
 
-use super::at_solution::AtSolution;
-use super::problem::ParamKind;
-use super::result::{FitResult, Flag};
-use super::uncertainty::covariance;
+use crate::fit::build::at_solution::AtSolution;
+use crate::fit::core::problem::ParamKind;
+use crate::fit::core::uncertainty::covariance;
+use crate::fit::result::studies::{ChannelWhiteness, Whiteness};
+use crate::fit::result::{FitResult, Flag};
 use crate::input::Channel;
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 /// Family-wise false-alarm level of the whiteness flag over all channels of a fit: 5 % (so that
 /// correct-model fits are flagged in about one in twenty shots).
@@ -48,46 +48,6 @@ pub const FAMILY_ALPHA: f64 = 0.05;
 /// Fewest residuals in a channel for the test to be run (below it `ρ̂_k` is too noisy to mean
 /// anything: at n = 8 its standard error is already 0.35).
 pub const MIN_RESIDUALS: usize = 8;
-
-/// The test of one channel.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ChannelWhiteness {
-    /// Channel column name (`x_m`, `pitch_deg`, …).
-    pub channel: String,
-    /// Residuals in the sequence.
-    pub n: usize,
-    /// Lags in the statistic.
-    pub lags: usize,
-    /// Lag-1 autocorrelation of the weighted residuals.
-    pub rho1: f64,
-    /// Ljung–Box statistic.
-    pub q: f64,
-    /// P(Q_null ≥ q) under white measurement noise, from [`NULL_REPLICAS`] projected noise
-    /// vectors (the p-value the test uses).
-    pub p_value: f64,
-    /// P(χ²(lags) ≥ q), the textbook asymptotic p-value (for comparison: it ignores the fit).
-    #[serde(default)]
-    pub p_value_asymptotic: f64,
-    /// Whether the channel passes at the per-channel level.
-    pub white: bool,
-}
-
-/// The whiteness block of a fit result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Whiteness {
-    /// Test used, in words.
-    pub test: String,
-    /// Family-wise level over the channels.
-    pub alpha: f64,
-    /// Per-channel level (`alpha / channels tested`).
-    pub alpha_channel: f64,
-    /// Per channel.
-    pub channels: Vec<ChannelWhiteness>,
-    /// Whether every channel passes.
-    pub white: bool,
-    /// Lag truncation `L` of the corrected covariance (in stations).
-    pub covariance_lags: usize,
-}
 
 /// White-noise vectors of the null distribution: resolution 1/2000 = 5e-4, 20× below the
 /// per-channel level of 0.01.

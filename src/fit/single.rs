@@ -1,19 +1,17 @@
 //! Fitting one shot: build the problem, start automatically, solve in stages, assess.
 
-use super::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
-use super::problem::{Cell, FitProblem, Param, ParamKind, ShotBlock};
-use super::result::*;
-use super::solver::{solve, Abandon, LmOutcome, LmRun, SolveOptions};
-use super::start::{check_channels, start_points, StartError, StartPoint};
+use crate::fit::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
+use crate::fit::core::problem::FitProblem;
+use crate::fit::core::solver::{solve, Abandon, LmOutcome, LmRun, SolveOptions};
+use crate::fit::result::*;
+use crate::fit::start::{check_channels, start_points, StartError, StartPoint};
 use crate::input::{Channel, Shot};
 use crate::physics::{Coefficient, FlightContext};
-use crate::simulate::IntegratorSettings;
 use std::collections::BTreeSet;
 use std::time::Instant;
 
-pub(crate) use super::assemble::assemble;
-use super::assemble::failed_result;
-pub use super::assemble::{fill_stations, report_singular, state_to_result_unit};
+use crate::fit::assess::{assemble, failed_result, outlier_threshold, FitLog, Member, Solution};
+use crate::fit::build::{cells_of, free_states, ProblemSpec, Stage};
 
 /// Why a fit could not be set up (bad input for the requested model). A fit that runs but does not
 /// converge is a [`FitStatus`], not an error.
@@ -55,13 +53,6 @@ pub enum FitError {
     },
 }
 
-/// Integrator tolerance of the Jacobian while iterating: 1e-5 gives sensitivities to ~1e-3
-/// relative (trajectory errors ~2e-4 m, ~4e-3° on the reference capsule, by the measured tenfold
-/// per decade), ample for the step direction at a fraction of the steps of the residual model;
-/// the minimum is set by the accurate residuals and the covariance uses the exact Jacobian
-/// (twin calibration identical to the 1e-6 setting).
-pub const JACOBIAN_TOLERANCE: f64 = 1e-5;
-
 /// Relative χ² tolerance of the staged (linear-terms) fit: it only supplies the start of the final
 /// fit, which converges to the absolute tolerance. The linear model misfits a nonlinear body by
 /// χ²_ν ~ 10–50, so its last iterations crawl by 1e-5 relative each toward a minimum that stage 2
@@ -94,29 +85,10 @@ pub const CANDIDATE_STEP_FACTOR: usize = 10;
 pub const CANDIDATE_STEP_FLOOR: usize = 2_000;
 /// A later start candidate still more than [`RACE_RATIO`] times behind the best one gives up
 /// once its run has cost this many times the best candidate's run, in integration steps
-/// ([`crate::fit::problem::FitProblem::cost`]: deterministic, unlike wall time). A candidate that
+/// ([`crate::fit::core::problem::FitProblem::cost`]: deterministic, unlike wall time). A candidate that
 /// wins reaches its basin within a step or two, long before; one that stays far behind while its
 /// trial points need many rejected, slow simulations (spinner twins: a wrong S_g < 0 arm) is cut.
 pub const CANDIDATE_COST_FACTOR: usize = 5;
-
-/// Outlier threshold in units of the stated σ: `k·√max(1, χ²_ν)`, i.e. k of the *scaled* σ, so
-/// that a model that misfits everywhere (χ²_ν ≫ 1, itself flagged) does not flag every station.
-pub fn outlier_threshold(k: f64, reduced_chi2: f64) -> f64 {
-    if reduced_chi2.is_finite() {
-        k * reduced_chi2.max(1.0).sqrt()
-    } else {
-        k
-    }
-}
-
-/// Which state components are free for this shot.
-pub fn free_states(shot: &Shot, config: &FitConfig) -> [bool; 12] {
-    let roll_measured = shot.count(Channel::Roll) >= 2;
-    let mut f = [true; 12];
-    f[6] = roll_measured;
-    f[9] = roll_measured || config.settings.fit_roll;
-    f
-}
 
 /// The linear terms a staged start fits first; a tricyclic (spinning) start adds the Magnus slope
 /// and the roll damping, which set the arms' damping rates and the roll advance.
@@ -148,151 +120,6 @@ fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
         (Coefficient::Clp, 0) => sp.clp.unwrap_or(0.0),
         _ => 0.0,
     }
-}
-
-/// The measured cells of a shot, minus rejected ones, as residual cells.
-pub fn cells_of(shot: &Shot, rejected: &BTreeSet<(usize, Channel)>) -> Vec<Cell> {
-    let mut cells = vec![];
-    for (i, o) in shot.observations.iter().enumerate() {
-        for c in Channel::ALL {
-            if let Some(v) = o.get(c) {
-                if !rejected.contains(&(i, c)) {
-                    cells.push(Cell {
-                        time_index: i,
-                        channel: c,
-                        value: v,
-                        sigma: o.sigma[c.index()],
-                    });
-                }
-            }
-        }
-    }
-    cells
-}
-
-/// Parameter layout for a set of shots sharing aero terms.
-pub struct Layout {
-    /// The problem (parameters, blocks).
-    pub problem: FitProblem,
-    /// Starting parameter vector.
-    pub p0: Vec<f64>,
-}
-
-/// Build a problem over `shots` with aero terms `free_terms` free (others of the config held,
-/// `zero_terms` held at 0), starting from `aero_start` and each shot's `state_start`.
-#[allow(clippy::too_many_arguments)]
-pub fn layout(
-    shots: &[&Shot],
-    ctxs: &[FlightContext],
-    config: &FitConfig,
-    mach_ref: f64,
-    free_terms: &[TermKey],
-    zero_terms: &[TermKey],
-    aero_start: &dyn Fn(&TermKey) -> f64,
-    state_start: &[[f64; 12]],
-    rejected: &[BTreeSet<(usize, Channel)>],
-) -> Layout {
-    let mut params = vec![];
-    let mut p0 = vec![];
-    let mut aero_terms = vec![];
-    for k in free_terms {
-        let (lo, hi) = config
-            .bounds
-            .iter()
-            .find(|b| b.0 == *k)
-            .map(|b| (b.1, b.2))
-            .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-        aero_terms.push((*k, Some(params.len()), 0.0));
-        p0.push(aero_start(k).clamp(lo, hi));
-        params.push(Param {
-            name: k.key(),
-            kind: ParamKind::Aero(*k),
-            lower: lo,
-            upper: hi,
-        });
-    }
-    for k in zero_terms {
-        aero_terms.push((*k, None, 0.0));
-    }
-    for (k, v) in &config.fixed {
-        aero_terms.push((*k, None, *v));
-    }
-    let multi = shots.len() > 1;
-    let mut blocks = vec![];
-    for (b, shot) in shots.iter().enumerate() {
-        let free = free_states(shot, config);
-        let mut base = state_start[b];
-        let mut state_param = [None; 12];
-        for i in 0..12 {
-            if !free[i] {
-                // Held: the configured value (deg for angles) or the start's.
-                if let Some(v) = config.initial.get(STATE_NAMES[i]) {
-                    base[i] = StateParam::ALL[i].to_si(*v);
-                }
-                continue;
-            }
-            state_param[i] = Some(params.len());
-            p0.push(base[i]);
-            let name = if multi {
-                format!("{}:{}", shot.id, STATE_NAMES[i])
-            } else {
-                STATE_NAMES[i].to_string()
-            };
-            params.push(Param {
-                name,
-                kind: ParamKind::State { block: b, index: i },
-                lower: f64::NEG_INFINITY,
-                upper: f64::INFINITY,
-            });
-        }
-        blocks.push(ShotBlock {
-            id: shot.id.clone(),
-            ctx: ctxs[b],
-            times_s: shot.observations.iter().map(|o| o.t_s).collect(),
-            stations: shot
-                .observations
-                .iter()
-                .map(|o| o.station.clone())
-                .collect(),
-            cells: cells_of(shot, &rejected[b]),
-            state_base: base,
-            state_param,
-        });
-    }
-    let mut constraints = vec![];
-    for (row, le) in &config.constraints {
-        let mut r = vec![];
-        for (k, w) in row {
-            if let Some(i) = free_terms.iter().position(|f| f == k) {
-                r.push((i, *w));
-            }
-        }
-        if !r.is_empty() {
-            constraints.push((r, *le));
-        }
-    }
-    let problem = FitProblem {
-        mach_ref,
-        aero_terms,
-        params,
-        blocks,
-        constraints,
-        integrator: IntegratorSettings {
-            tolerance: config.settings.integrator_tolerance,
-            // A real flight needs ~10³ steps; a trial point needing 50× more is a diverging
-            // model, rejected by the solver as a failed step rather than integrated at length.
-            max_steps: 50_000,
-            ..Default::default()
-        },
-        jacobian_tolerance: Some(JACOBIAN_TOLERANCE),
-        cost: None,
-    };
-    Layout { problem, p0 }
-}
-
-/// The 12 state values of block `b` at `p`.
-pub fn block_state(problem: &FitProblem, b: usize, p: &[f64]) -> [f64; 12] {
-    problem.state_params(b, p)
 }
 
 /// Mean Mach number over the stations, estimated from the start (V decays as e^{−ρSC_A s/(2m)}).
@@ -397,8 +224,8 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let mut best_steps: Option<usize> = None;
     // Integration steps the best candidate's staged fit cost (the later candidates' budget).
     let mut best_cost: Option<usize> = None;
-    let mut iterations = 0;
-    let mut history = vec![];
+    // The winning candidate's stage-1 run opens the fit's log.
+    let mut log = FitLog::default();
     let best_ss = starts
         .iter()
         .map(|s| s.epicyclic_ss)
@@ -413,6 +240,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 ),
                 wavelength_m: sp.wavelength_m,
                 chi2_stage1: None,
+                iterations: None,
             });
             continue;
         }
@@ -424,17 +252,19 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 }
             }
         }
-        let mut lay = layout(
-            &[shot],
-            &[ctx],
+        let mut lay = ProblemSpec {
+            shots: &[shot],
+            ctxs: &[ctx],
             config,
             mach_ref,
-            &stage1_terms,
-            &later_terms,
-            &|k| start_value(k, sp),
-            &[state],
-            &no_reject,
-        );
+        }
+        .build(&Stage {
+            free_terms: &stage1_terms,
+            zero_terms: &later_terms,
+            aero_start: &|k| start_value(k, sp),
+            states: &[state],
+            rejected: &no_reject,
+        });
         // The winner continues on its problem as built, without the race's counter and budgets.
         let unraced = lay.problem.clone();
         // A later candidate races the best so far, on a step budget set by the best trajectory.
@@ -484,7 +314,6 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 .raced(race),
             )
         };
-        iterations += run.iterations;
         let chi2 = run.lin.as_ref().map(|l| l.chi2()).or_else(|| {
             lay.problem
                 .residuals(&run.p)
@@ -512,6 +341,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             label,
             wavelength_m: sp.wavelength_m,
             chi2_stage1: chi2,
+            iterations: Some(run.iterations),
         });
         if let Some(c) = chi2 {
             if run.outcome != LmOutcome::Abandoned
@@ -521,7 +351,8 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 best_cost = lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far());
                 best = Some((ci, c, run.p.clone(), unraced));
                 best_converged = run.outcome == LmOutcome::Converged;
-                history = run.history.clone();
+                log = FitLog::default();
+                log.push(&run);
                 best_steps = None;
             }
         }
@@ -564,43 +395,35 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             .relative(STAGE1_RELATIVE_TOLERANCE)
             .until(deadline),
         );
-        iterations += run1.iterations;
-        let off1 = history.len();
-        history.extend(run1.history.iter().skip(1).map(|h| IterationRecord {
-            iteration: h.iteration + off1,
-            ..h.clone()
-        }));
+        log.push(&run1);
         run1.p
     };
 
     // Stage 2: every free term, from the stage-1 point.
-    let state1 = block_state(&prob1, 0, &p1);
+    let state1 = prob1.state_params(0, &p1);
     let aero1 = prob1.aero(&p1);
     let aero_start = |k: &TermKey| aero1.term_value(k.coefficient, k.alpha_power, k.mach_power);
     let mut rejected = vec![BTreeSet::new()];
-    let mut lay = layout(
-        &[shot],
-        &[ctx],
+    let mut lay = ProblemSpec {
+        shots: &[shot],
+        ctxs: &[ctx],
         config,
         mach_ref,
-        &free_terms,
-        &[],
-        &aero_start,
-        &[state1],
-        &rejected,
-    );
+    }
+    .build(&Stage {
+        free_terms: &free_terms,
+        zero_terms: &[],
+        aero_start: &aero_start,
+        states: &[state1],
+        rejected: &rejected,
+    });
     let final_options = SolveOptions::new(
         config.settings.max_iterations,
         config.settings.chi2_tolerance,
     )
     .until(deadline);
     let mut run = solve(&lay.problem, lay.p0.clone(), &final_options);
-    iterations += run.iterations;
-    let offset = history.len();
-    history.extend(run.history.iter().map(|h| IterationRecord {
-        iteration: h.iteration + offset,
-        ..h.clone()
-    }));
+    log.push(&run);
 
     // Outlier rejection: drop the worst cell beyond the threshold and refit, while allowed.
     if config.settings.reject_outliers {
@@ -619,35 +442,38 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             }
             let Some(cell) = wi else { break };
             rejected[0].insert(cell);
-            let st = block_state(&lay.problem, 0, &run.p);
+            let st = lay.problem.state_params(0, &run.p);
             let am = lay.problem.aero(&run.p);
             let a_start = |k: &TermKey| am.term_value(k.coefficient, k.alpha_power, k.mach_power);
-            lay = layout(
-                &[shot],
-                &[ctx],
+            lay = ProblemSpec {
+                shots: &[shot],
+                ctxs: &[ctx],
                 config,
                 mach_ref,
-                &free_terms,
-                &[],
-                &a_start,
-                &[st],
-                &rejected,
-            );
+            }
+            .build(&Stage {
+                free_terms: &free_terms,
+                zero_terms: &[],
+                aero_start: &a_start,
+                states: &[st],
+                rejected: &rejected,
+            });
             run = solve(&lay.problem, lay.p0.clone(), &final_options);
-            iterations += run.iterations;
+            log.push(&run);
         }
     }
-    Ok(assemble(
+    let solution = Solution {
+        problem: &lay.problem,
+        run: &run,
+        log: &log,
+        start: &start_info(winner),
+        t0: t_start,
+    };
+    let member = Member {
         shot,
-        config,
-        &lay.problem,
-        &run,
-        iterations,
-        history,
-        start_info(winner),
-        &rejected[0],
-        &ctx,
-        t_start,
-        0,
-    ))
+        ctx: &ctx,
+        rejected: &rejected[0],
+        block: 0,
+    };
+    Ok(assemble(config, &solution, &member))
 }

@@ -7,7 +7,7 @@
 //! ([`crate::simulate::replay`]), up to [`MAX_LANES`] parameters at a time: the exact derivative of the
 //! discretised model, no difference steps to tune.
 
-use super::config::{TermKey, STATE_NAMES};
+use crate::fit::config::{TermKey, STATE_NAMES};
 use crate::input::Channel;
 use crate::physics::frames::{euler_from_quat, quat_from_euler, wrap_pi};
 use crate::physics::scalar::Scalar;
@@ -102,7 +102,7 @@ pub struct FitProblem {
     pub jacobian_tolerance: Option<f64>,
     /// When set, every simulation adds its integration steps here (a dual-number replay its
     /// steps once per pass; a simulation stopped at `max_steps` that many): the deterministic
-    /// cost of a run, by which raced start candidates are budgeted (`fit::identify`).
+    /// cost of a run, by which raced start candidates are budgeted (`fit::single`).
     pub cost: Option<Arc<AtomicUsize>>,
 }
 

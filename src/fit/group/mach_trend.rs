@@ -28,7 +28,7 @@
 //! names the trending terms with their remedy: a Mach term on each (`Cm.a1m1`, `CN.a1m1`…) or
 //! narrower Mach bins.
 
-use super::result::{CoefficientEstimate, FitResult, Flag, FlagKind};
+use crate::fit::result::{CoefficientEstimate, FitResult, Flag, FlagKind};
 use crate::physics::aero::exponent_key;
 use crate::physics::Coefficient;
 

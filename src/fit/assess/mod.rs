@@ -1,20 +1,31 @@
 //! Assembling a [`FitResult`] from a solved problem: the covariance and its σ's, intervals and
 //! correlation, terms at a bound, near-singular directions, the flags with their remedies, and the
-//! per-station residuals. Split from [`super::identify`], which runs the stages of a fit.
+//! per-station residuals. Split from [`crate::fit::single`], which runs the stages of a fit.
 
-use super::config::{FitConfig, StateParam, STATE_NAMES};
-use super::identify::outlier_threshold;
-use super::problem::{outputs, FitProblem, Linearisation, ParamKind};
-use super::result::*;
-use super::schur::{ArrowCovariance, Arrowhead};
-use super::solver::{LmOutcome, LmRun, NO_PROGRESS_ITERATIONS};
-use super::uncertainty::{covariance, t_quantile_975, Covariance};
+pub mod stability;
+
+use crate::fit::config::{FitConfig, StateParam, STATE_NAMES};
+use crate::fit::core::problem::{outputs, FitProblem, Linearisation, ParamKind};
+use crate::fit::core::schur::{ArrowCovariance, Arrowhead};
+use crate::fit::core::solver::{LmOutcome, LmRun, NO_PROGRESS_ITERATIONS};
+use crate::fit::core::uncertainty::{covariance, t_quantile_975, Covariance};
+use crate::fit::result::*;
 use crate::input::{Channel, Shot};
 use crate::physics::eom::flow_angles;
 use crate::physics::frames::wrap_pi;
 use crate::physics::FlightContext;
 use std::collections::BTreeSet;
 use std::time::Instant;
+
+/// Outlier threshold in units of the stated σ: `k·√max(1, χ²_ν)`, i.e. k of the *scaled* σ, so
+/// that a model that misfits everywhere (χ²_ν ≫ 1, itself flagged) does not flag every station.
+pub fn outlier_threshold(k: f64, reduced_chi2: f64) -> f64 {
+    if reduced_chi2.is_finite() {
+        k * reduced_chi2.max(1.0).sqrt()
+    } else {
+        k
+    }
+}
 
 fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo) -> FitResult {
     let _ = ctx;
@@ -58,7 +69,7 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
     }
 }
 
-pub(super) fn failed_result(
+pub(crate) fn failed_result(
     shot: &Shot,
     _config: &FitConfig,
     mach_ref: f64,
@@ -111,7 +122,7 @@ enum CovSource {
 
 /// What every member result of a solved problem shares, computed once: the exact linearisation
 /// at the solution and the information matrix (for a multiple fit its Schur-complement inverse,
-/// [`super::schur`], so that assembling all members costs one linearisation and is linear in the
+/// [`crate::fit::core::schur`], so that assembling all members costs one linearisation and is linear in the
 /// number of shots).
 #[derive(Debug, Clone)]
 pub(crate) struct Solved {
@@ -225,58 +236,100 @@ impl Solved {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-/// Assemble the result of block `block` of a solved problem (the whole fit when single).
-pub(crate) fn assemble(
-    shot: &Shot,
-    config: &FitConfig,
-    problem: &FitProblem,
-    run: &LmRun,
-    iterations: usize,
+/// The iterations of a fit over all its solver runs, numbered by one rule: the log opens with the
+/// first run's start (iteration 0), and each run adds its accepted steps after its own start,
+/// numbered on from the log's last record (a run's start is where the previous run ended, or that
+/// point rebuilt for the next stage: recorded once). [`FitLog::iterations`] is the last number, so
+/// the result's `iterations` is what its `history` shows. The start candidates that lose are not
+/// in the log (their stage-1 χ² is in the result's `start` block).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FitLog {
     history: Vec<IterationRecord>,
-    start: StartInfo,
-    rejected: &BTreeSet<(usize, Channel)>,
-    ctx: &FlightContext,
-    t0: Instant,
-    block: usize,
-) -> FitResult {
-    let solved = Solved::new(problem, &run.p);
-    assemble_member(
-        shot,
-        config,
-        problem,
-        run,
-        iterations,
-        history,
-        start,
-        rejected,
-        ctx,
-        t0,
-        block,
-        solved.as_ref(),
-    )
 }
 
-#[allow(clippy::too_many_arguments)]
+impl FitLog {
+    /// Add a solver run.
+    pub fn push(&mut self, run: &LmRun) {
+        let skip = usize::from(!self.history.is_empty());
+        let base = self.iterations();
+        for (k, h) in run.history.iter().skip(skip).enumerate() {
+            self.history.push(IterationRecord {
+                iteration: if skip == 0 { k } else { base + k + 1 },
+                ..h.clone()
+            });
+        }
+    }
+
+    /// Accepted steps recorded.
+    pub fn iterations(&self) -> usize {
+        self.history.last().map_or(0, |h| h.iteration)
+    }
+
+    /// The records, iteration 0 first.
+    pub fn history(&self) -> &[IterationRecord] {
+        &self.history
+    }
+}
+
+/// A solved problem and how it was reached: the problem, the solver's last run, the log of the
+/// whole fit, the start and when the fit began.
+pub(crate) struct Solution<'a> {
+    /// The problem solved (one block per shot).
+    pub problem: &'a FitProblem,
+    /// The last solver run (its point is the solution).
+    pub run: &'a LmRun,
+    /// Every run of the fit.
+    pub log: &'a FitLog,
+    /// How the fit was started.
+    pub start: &'a StartInfo,
+    /// When the fit began (its elapsed time).
+    pub t0: Instant,
+}
+
+/// One shot of a solved problem: its block and what the result reports of it.
+pub(crate) struct Member<'a> {
+    /// The shot.
+    pub shot: &'a Shot,
+    /// Its flight context.
+    pub ctx: &'a FlightContext,
+    /// Its rejected cells.
+    pub rejected: &'a BTreeSet<(usize, Channel)>,
+    /// Its block in the problem.
+    pub block: usize,
+}
+
+/// Assemble the result of one member of a solved problem (the whole fit when single).
+pub(crate) fn assemble(config: &FitConfig, solution: &Solution, member: &Member) -> FitResult {
+    let solved = Solved::new(solution.problem, &solution.run.p);
+    assemble_member(config, solution, member, solved.as_ref())
+}
+
 /// [`assemble`] from the shared part `solved` computed once for all members ([`Solved::new`];
 /// `None` when the model could not be simulated at the solution).
 pub(crate) fn assemble_member(
-    shot: &Shot,
     config: &FitConfig,
-    problem: &FitProblem,
-    run: &LmRun,
-    iterations: usize,
-    history: Vec<IterationRecord>,
-    start: StartInfo,
-    rejected: &BTreeSet<(usize, Channel)>,
-    ctx: &FlightContext,
-    t0: Instant,
-    block: usize,
+    solution: &Solution,
+    member: &Member,
     solved: Option<&Solved>,
 ) -> FitResult {
+    let Solution {
+        problem,
+        run,
+        log,
+        start,
+        t0,
+    } = *solution;
+    let Member {
+        shot,
+        ctx,
+        rejected,
+        block,
+    } = *member;
+    let iterations = log.iterations();
+    let start = start.clone();
     let mut r = base_result(shot, problem.mach_ref, ctx, start);
     r.iterations = iterations;
-    r.history = history;
+    r.history = log.history().to_vec();
     let p = &run.p;
     let Some(solved) = solved else {
         r.message = "the model could not be simulated at the solution".into();
@@ -412,7 +465,7 @@ pub(crate) fn assemble_member(
     // Residuals per station and ranges.
     let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
     fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
-    r.stability = super::stability::stability_block(problem, p, &cov, block, &r);
+    r.stability = crate::fit::assess::stability::stability_block(problem, p, &cov, block, &r);
     r.status = match run.outcome {
         LmOutcome::Converged if cov.singular => FitStatus::Singular,
         LmOutcome::Converged => FitStatus::Converged,
@@ -432,7 +485,7 @@ pub(crate) fn assemble_member(
         FitStatus::SimulationFailed => "the model could not be simulated".into(),
         FitStatus::NoProgress => format!(
             "stopped: χ² fell by less than {:.0e} relative over {NO_PROGRESS_ITERATIONS} iterations while χ²_ν = {:.2} (far above the noise): a wrong basin",
-            super::solver::NO_PROGRESS_RELATIVE,
+            crate::fit::core::solver::NO_PROGRESS_RELATIVE,
             r.reduced_chi2
         ),
         FitStatus::TimeLimit => format!(
@@ -463,7 +516,7 @@ pub(crate) fn assemble_member(
         // χ²_ν beyond 1 ± 4·sqrt(2/ν) (4σ of its sampling distribution) means the stated σ's or the
         // model do not describe the data.
         let band = 4.0 * (2.0 / r.dof as f64).sqrt();
-        if r.reduced_chi2 > super::solver::HOPELESS_REDUCED_CHI2 {
+        if r.reduced_chi2 > crate::fit::core::solver::HOPELESS_REDUCED_CHI2 {
             r.flags.push(Flag {
                 kind: FlagKind::Chi2,
                 message: format!(
@@ -609,4 +662,44 @@ pub fn fill_stations(
     r.mach_range = mach;
     r.reynolds_range = re;
     r.alpha_t_range_deg = al;
+}
+
+#[cfg(test)]
+mod log_tests {
+    use super::*;
+
+    fn run(chi2: &[f64]) -> LmRun {
+        LmRun {
+            p: vec![],
+            outcome: LmOutcome::Converged,
+            iterations: chi2.len(),
+            history: chi2
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| IterationRecord {
+                    iteration: k,
+                    chi2: c,
+                    lambda: 1e-3,
+                })
+                .collect(),
+            lin: None,
+        }
+    }
+
+    /// Runs stitched into one log: the first run's start, then each run's steps after its own
+    /// start, numbered on; `iterations` is the last number; an empty run adds nothing.
+    #[test]
+    fn the_log_numbers_every_step_once() {
+        let mut log = FitLog::default();
+        log.push(&run(&[]));
+        assert_eq!(log.iterations(), 0);
+        log.push(&run(&[100.0, 50.0, 40.0]));
+        log.push(&run(&[40.0, 30.0]));
+        log.push(&run(&[28.0, 27.0, 26.5]));
+        let numbers: Vec<usize> = log.history().iter().map(|h| h.iteration).collect();
+        let chi2: Vec<f64> = log.history().iter().map(|h| h.chi2).collect();
+        assert_eq!(numbers, [0, 1, 2, 3, 4, 5]);
+        assert_eq!(chi2, [100.0, 50.0, 40.0, 30.0, 27.0, 26.5]);
+        assert_eq!(log.iterations(), 5);
+    }
 }

@@ -21,10 +21,10 @@
 //! ed., 2013, §3.2.11 / eq. for the Schur complement):
 //! `C_aa = S⁻¹` (at λ = 0), `C_ab = −C_aa H_ab H_bb⁻¹`, `C_bb = H_bb⁻¹ + H_bb⁻¹ H_abᵀ C_aa H_ab H_bb⁻¹`,
 //! each inverse taken by [`scaled_inverse`] (the pseudo-inverse treatment of
-//! [`super::uncertainty::covariance`]).
+//! [`crate::fit::core::uncertainty::covariance`]).
 
-use super::problem::{FitProblem, Linearisation, Param, ParamKind};
-use super::uncertainty::{scaled_inverse, Covariance};
+use crate::fit::core::problem::{FitProblem, Linearisation, Param, ParamKind};
+use crate::fit::core::uncertainty::{scaled_inverse, Covariance};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -331,7 +331,7 @@ impl Arrowhead {
     /// The blocks of `(JᵀJ)⁻¹` over the shared parameters `keep` (a subset of
     /// [`Arrowhead::shared`], e.g. those not at a bound) and every block's own parameters; the
     /// left-out shared parameters are held (their rows and columns removed, as
-    /// [`super::uncertainty::covariance`] does with its index set).
+    /// [`crate::fit::core::uncertainty::covariance`] does with its index set).
     pub fn covariance(&self, keep: &[usize]) -> ArrowCovariance {
         let sel: Vec<usize> = keep
             .iter()
@@ -494,7 +494,7 @@ pub struct ArrowCovariance {
 
 impl ArrowCovariance {
     /// Condition number and weakest direction of the whole scaled matrix `D⁻¹HD⁻¹`
-    /// (`D = diag(H)^½`), as [`super::uncertainty::covariance`] reports them for a dense matrix:
+    /// (`D = diag(H)^½`), as [`crate::fit::core::uncertainty::covariance`] reports them for a dense matrix:
     /// its largest eigenvalue by the Lanczos method on it, its smallest as the inverse of the
     /// largest of `D H⁻¹ D` (`H⁻¹` applied through the Schur blocks; `inv_b` = `H_bb⁻¹`,
     /// `w` = `H_ab H_bb⁻¹`).
@@ -642,7 +642,7 @@ impl ArrowCovariance {
 
 /// The bounded step `min ½dᵀSd + g_sᵀd` over the parameters `idx` subject to their bounds and
 /// the linear constraints at `p`: Cholesky when nothing bounds the step, clarabel otherwise. The
-/// shared block of a group's Schur step, and the dense step of [`super::solver`] (all
+/// shared block of a group's Schur step, and the dense step of [`crate::fit::core::solver`] (all
 /// parameters).
 pub(super) fn bounded_step(
     params: &[Param],
@@ -735,7 +735,7 @@ pub(super) fn bounded_step(
 mod tests_support {
     use super::*;
     use crate::fit::config::TermKey;
-    use crate::fit::uncertainty::covariance;
+    use crate::fit::core::uncertainty::covariance;
 
     /// Agreement of the Schur and dense solutions that only rounding separates.
     pub(super) const EXACT_REL: f64 = 1e-9;
@@ -962,7 +962,7 @@ mod tests {
 mod singular_tests {
     use super::tests_support::*;
     use super::*;
-    use crate::fit::uncertainty::covariance;
+    use crate::fit::core::uncertainty::covariance;
 
     /// A state with no influence on the data: singular as in the dense treatment, the same
     /// pseudo-inverse for the rest, and that state named as the weakest direction.
@@ -999,12 +999,13 @@ mod singular_tests {
 mod group_tests {
     use super::tests_support::*;
     use super::*;
+    use crate::fit::build::{ProblemSpec, Stage};
     use crate::fit::config::{FitConfig, TermKey};
-    use crate::fit::identify::layout;
-    use crate::fit::solver::qp_step;
+    use crate::fit::core::solver::qp_step;
     use crate::input::load_shot;
     use crate::physics::FlightContext;
-    use crate::simulate::synth::{load_spec, resolve_facility, simulate_shot, write_shot};
+    use crate::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+    use crate::simulate::write::write_shot;
     use std::collections::BTreeSet;
     use std::path::PathBuf;
 
@@ -1073,17 +1074,19 @@ mod group_tests {
         };
         let refs: Vec<_> = shots.iter().collect();
         let rejected = vec![BTreeSet::new(); shots.len()];
-        let lay = layout(
-            &refs,
-            &ctxs,
-            &config,
-            2.5,
-            &config.free,
-            &[],
-            &truth,
-            &states,
-            &rejected,
-        );
+        let lay = ProblemSpec {
+            shots: &refs,
+            ctxs: &ctxs,
+            config: &config,
+            mach_ref: 2.5,
+        }
+        .build(&Stage {
+            free_terms: &config.free,
+            zero_terms: &[],
+            aero_start: &truth,
+            states: &states,
+            rejected: &rejected,
+        });
         GroupSetup {
             problem: lay.problem,
             p0: lay.p0,
@@ -1135,9 +1138,9 @@ mod group_tests {
     /// information matrix (the assembly before the Schur path) at the same solution.
     #[test]
     fn group_members_from_schur_equal_dense_assembly() {
-        use crate::fit::assemble::{assemble_member, Solved};
+        use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
+        use crate::fit::core::solver::{solve, SolveOptions};
         use crate::fit::result::StartInfo;
-        use crate::fit::solver::{solve, SolveOptions};
         let g = group_setup();
         let run = solve(
             &g.problem,
@@ -1151,24 +1154,26 @@ mod group_tests {
             candidates: vec![],
             winner: 0,
         };
-        let t0 = std::time::Instant::now();
+        let mut log = FitLog::default();
+        log.push(&run);
+        let solution = Solution {
+            problem: &g.problem,
+            run: &run,
+            log: &log,
+            start: &start,
+            t0: std::time::Instant::now(),
+        };
+        let no_rejection = BTreeSet::new();
         let mut worst = 0.0f64;
         for b in 0..g.shots.len() {
             let member = |solved: &Solved| {
-                let r = assemble_member(
-                    &g.shots[b],
-                    &g.config,
-                    &g.problem,
-                    &run,
-                    run.iterations,
-                    run.history.clone(),
-                    start.clone(),
-                    &BTreeSet::new(),
-                    &g.ctxs[b],
-                    t0,
-                    b,
-                    Some(solved),
-                );
+                let one = Member {
+                    shot: &g.shots[b],
+                    ctx: &g.ctxs[b],
+                    rejected: &no_rejection,
+                    block: b,
+                };
+                let r = assemble_member(&g.config, &solution, &one, Some(solved));
                 serde_json::to_value(&r).unwrap()
             };
             // Below 1e-12 (e.g. a zero spin's rounding) numbers are compared absolutely.

@@ -1,5 +1,9 @@
 //! The result of a fit, as written to `<id>.fit.json` (schema documented in the README).
 
+pub mod group;
+pub mod studies;
+pub mod summary;
+
 use crate::physics::{AeroModel, Atmosphere, BodyProperties, Coefficient, Term};
 use serde::{Deserialize, Serialize};
 
@@ -76,7 +80,7 @@ pub struct CoefficientEstimate {
     /// Estimate on a bound (left out of the covariance).
     pub at_bound: bool,
     /// 1-σ corrected for coloured (autocorrelated) residuals (Morelli & Klein, AIAA 95-3499;
-    /// [`crate::fit::whiteness`]); absent in results written before it existed.
+    /// [`crate::fit::studies::whiteness`]); absent in results written before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_colored: Option<f64>,
 }
@@ -206,7 +210,7 @@ pub enum FlagKind {
     /// The residuals are not white (correlated along the stations): σ's are optimistic.
     ColoredResiduals,
     /// A multiple fit whose members disagree with the shared model in a trend with Mach: the model
-    /// needs Mach terms, or the group a narrower Mach bin ([`crate::fit::mach_trend`]).
+    /// needs Mach terms, or the group a narrower Mach bin ([`crate::fit::group::mach_trend`]).
     MachTrend,
     /// A kind this version does not know (read from a newer file).
     #[serde(other)]
@@ -256,6 +260,11 @@ pub struct StartCandidate {
     pub wavelength_m: f64,
     /// χ² after the staged (linear-terms) fit from this candidate.
     pub chi2_stage1: Option<f64>,
+    /// Solver iterations of that staged fit (absent for a candidate screened out, and in files
+    /// of older versions): the cost of the candidates that lose, which the fit's `iterations`
+    /// and `history` (the winner's path) leave out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
 }
 
 /// How the fit was started.
@@ -343,7 +352,7 @@ pub struct Stability {
     pub message: String,
 }
 
-/// The result of fitting one shot (or a group of shots, see `fit::multi`).
+/// The result of fitting one shot (or a group of shots, see `fit::group`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitResult {
     /// Tool name and version.
@@ -407,15 +416,15 @@ pub struct FitResult {
     /// Linear-theory stability at the mean Mach number (absent in files of older versions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stability: Option<Stability>,
-    /// Residual whiteness test per channel ([`crate::fit::whiteness`]); optional.
+    /// Residual whiteness test per channel ([`crate::fit::studies::whiteness`]); optional.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub whiteness: Option<crate::fit::whiteness::Whiteness>,
-    /// Model-structure selection that chose this fit's terms ([`crate::fit::select`]); optional.
+    pub whiteness: Option<studies::Whiteness>,
+    /// Model-structure selection that chose this fit's terms ([`crate::fit::studies::select`]); optional.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub selection: Option<crate::fit::select::Selection>,
-    /// Monte Carlo (parametric bootstrap) σ's ([`crate::fit::monte_carlo`]); optional.
+    pub selection: Option<studies::Selection>,
+    /// Monte Carlo (parametric bootstrap) σ's ([`crate::fit::studies::monte_carlo`]); optional.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub monte_carlo: Option<crate::fit::monte_carlo::MonteCarlo>,
+    pub monte_carlo: Option<studies::MonteCarlo>,
 }
 
 impl FitResult {

@@ -1,6 +1,6 @@
 //! Text summaries and the per-station residual table of a fit.
 
-use super::result::{FitResult, Stability, ValueSigma};
+use crate::fit::result::{FitResult, Stability, ValueSigma};
 use crate::input::Channel;
 use std::fmt::Write;
 
