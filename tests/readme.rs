@@ -1,5 +1,6 @@
-//! The README stays true: the shot it shows as a template under "Inputs" is the bundled
-//! `ranges/examples/EX-HFF-01` shot, line for line, and that shot loads.
+//! The README and the user guide stay true: the shot `docs/shot-file.md` shows as a template is
+//! the bundled `ranges/examples/EX-HFF-01` shot, line for line, and that shot loads; the fit table
+//! on the front page is what the command it names prints.
 
 use std::path::PathBuf;
 
@@ -9,7 +10,7 @@ fn manifest() -> PathBuf {
 
 /// The fenced block of language `lang` that follows the heading `heading`.
 fn block_after(text: &str, heading: &str, lang: &str) -> String {
-    let start = text.find(heading).expect("heading in README");
+    let start = text.find(heading).expect("heading on the page");
     let rest = &text[start..];
     let open = format!("```{lang}\n");
     let b = rest.find(&open).expect("fenced block") + open.len();
@@ -18,30 +19,30 @@ fn block_after(text: &str, heading: &str, lang: &str) -> String {
 }
 
 #[test]
-fn readme_inputs_match_the_bundled_shot() {
-    let readme = std::fs::read_to_string(manifest().join("README.md")).unwrap();
-    let heading = "## Inputs: what a shot looks like";
-    let toml_shown = block_after(&readme, heading, "toml");
-    let csv_shown = block_after(&readme, heading, "csv");
+fn shot_file_page_matches_the_bundled_shot() {
+    let page = std::fs::read_to_string(manifest().join("docs/shot-file.md")).unwrap();
+    let heading = "# The shot file: what a shot looks like";
+    let toml_shown = block_after(&page, heading, "toml");
+    let csv_shown = block_after(&page, heading, "csv");
     let dir = manifest().join("ranges/examples");
     let toml_file = std::fs::read_to_string(dir.join("EX-HFF-01.toml")).unwrap();
     let csv_file = std::fs::read_to_string(dir.join("EX-HFF-01.csv")).unwrap();
     let file_lines: Vec<&str> = toml_file.lines().map(str::trim).collect();
     for line in toml_shown.lines() {
-        // The README annotates lines with comments; the content before the comment is the file's.
+        // The page annotates lines with comments; the content before the comment is the file's.
         let content = line.split('#').next().unwrap().trim();
         if content.is_empty() {
             continue;
         }
         assert!(
             file_lines.contains(&content),
-            "README shows `{content}`, not in EX-HFF-01.toml"
+            "docs/shot-file.md shows `{content}`, not in EX-HFF-01.toml"
         );
     }
     for line in csv_shown.lines() {
         assert!(
             csv_file.lines().any(|l| l == line),
-            "README shows `{line}`, not in EX-HFF-01.csv"
+            "docs/shot-file.md shows `{line}`, not in EX-HFF-01.csv"
         );
     }
     let shot = rangefit::input::load_shot(&dir.join("EX-HFF-01.toml")).expect("the template loads");
