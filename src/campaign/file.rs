@@ -306,13 +306,25 @@ impl Campaign {
         shots.sort();
         shots.dedup();
 
-        let load = |rel: &Option<String>,
+        // The configuration named by field `name` (`fallback` when none is); one that is not
+        // there is an error of the campaign file, which names it.
+        let load = |name: String,
+                    rel: &Option<String>,
                     fallback: &ConfigSource|
          -> Result<ConfigSource, CampaignError> {
             match rel {
                 None => Ok(fallback.clone()),
                 Some(r) => {
                     let p = dir.join(r);
+                    if !p.is_file() {
+                        return Err(field(
+                            name,
+                            format!(
+                                "expected an existing fit configuration, found no file at '{}' (from \"{r}\", relative to the campaign file)",
+                                p.display()
+                            ),
+                        ));
+                    }
                     Ok(ConfigSource {
                         config: FitConfig::load(&p)?,
                         path: Some(p),
@@ -324,10 +336,13 @@ impl Campaign {
             config: FitConfig::default(),
             path: None,
         };
-        let config = load(&file.config, &builtin)?;
+        let config = load("config".into(), &file.config, &builtin)?;
         let mut overrides = BTreeMap::new();
         for (id, o) in &file.overrides {
-            overrides.insert(id.clone(), load(&o.config, &config)?);
+            overrides.insert(
+                id.clone(),
+                load(format!("override.\"{id}\".config"), &o.config, &config)?,
+            );
         }
         let mut groups: Vec<GroupSpec> = Vec::new();
         for (i, g) in file.group.iter().enumerate() {
@@ -358,7 +373,7 @@ impl Campaign {
             groups.push(GroupSpec {
                 name: g.name.clone(),
                 shots: g.shots.clone(),
-                config: load(&g.config, &config)?,
+                config: load(format!("group[{i}].config"), &g.config, &config)?,
             });
         }
         let mut rules = Vec::new();
@@ -385,7 +400,7 @@ impl Campaign {
                 mach_bin_width: r.mach_bin_width,
                 mach_bin_origin: r.mach_bin_origin,
                 min_shots: r.min_shots,
-                config: load(&r.config, &config)?,
+                config: load(format!("group_rule[{i}].config"), &r.config, &config)?,
             });
         }
         let db = file.database;
