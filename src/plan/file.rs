@@ -32,7 +32,8 @@
 use super::Plan;
 use crate::fit::config::{FitConfig, FitConfigFile};
 use crate::input::error::read_text;
-use crate::input::{find_facility, load_facility_at, InputError};
+use crate::input::facility::is_facility_path;
+use crate::input::{find_facility, load_facility_at, FacilityLocation, InputError};
 use crate::physics::{Atmosphere, BodyProperties};
 use crate::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use crate::simulate::synth::{AtmosphereSpec, ModelSpec, SigmaSpec, SimulationSpec};
@@ -118,7 +119,31 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let facility = load_facility_at(&find_facility(&f.facility, dir)?)?;
+    // As a shot file's facility (`input::shot`): a name not found, or a path with no file, is an
+    // error of the plan file's field.
+    let location = find_facility(&f.facility, dir).map_err(|e| match e {
+        InputError::FacilityNotFound {
+            value, searched, ..
+        } => InputError::FacilityNotFound {
+            path: path.to_path_buf(),
+            value,
+            searched,
+        },
+        other => other,
+    })?;
+    if let FacilityLocation::File(p) = &location {
+        if is_facility_path(&f.facility) && !p.is_file() {
+            return Err(field(
+                "facility",
+                format!(
+                    "expected an existing facility file, found no file at '{}' (from \"{}\", relative to the plan file)",
+                    p.display(),
+                    f.facility
+                ),
+            ));
+        }
+    }
+    let facility = load_facility_at(&location)?;
     if f.shot.is_empty() {
         return Err(field("shot", "expected at least one [[shot]]".into()));
     }
