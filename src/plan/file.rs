@@ -174,7 +174,13 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         fixed: f.fixed.clone(),
         ..FitConfigFile::default()
     };
-    let config = FitConfig::from_file(cfg_file, path).map_err(|e| field("terms", e.message))?;
+    // The configuration's messages start with their field (`terms.Cm: …`, `fixed."Clp.a0": …`,
+    // `mach_ref: …`): that field of the plan file.
+    let config =
+        FitConfig::from_file(cfg_file, path).map_err(|e| match e.message.split_once(": ") {
+            Some((name, m)) if !name.is_empty() && !name.contains(' ') => field(name, m.into()),
+            _ => field("terms", e.message),
+        })?;
     let body = BodyProperties {
         mass_kg: f.model.mass_kg,
         diameter_m: f.model.diameter_m,
