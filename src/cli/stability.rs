@@ -32,16 +32,57 @@ pub struct StabilityArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Read a fit or group result.
+/// Read a fit or group result; a range or body value the analysis cannot use (a file edited by
+/// hand) is an error naming the file and the field.
 pub fn load_source(path: &Path) -> anyhow::Result<(StabilitySource, String)> {
-    match load_result(path, Accept::FitOrGroup)? {
+    let (src, stem, member) = match load_result(path, Accept::FitOrGroup)? {
         ResultFile::Group(g) => {
             let src = StabilitySource::of_group(&g)
                 .with_context(|| format!("{}: the group has no member shots", path.display()))?;
-            Ok((src, group_slug(&g.name)))
+            (src, group_slug(&g.name), "members[0].")
         }
-        ResultFile::Fit(f) => Ok((StabilitySource::of_fit(&f), file_stem(&f.shot))),
+        ResultFile::Fit(f) => (StabilitySource::of_fit(&f), file_stem(&f.shot), ""),
+    };
+    check_source(&src, path, member)?;
+    Ok((src, stem))
+}
+
+/// The numbers the analysis spans or divides by: the Mach and α_t ranges finite and ordered, the
+/// body's m, D, I_y and the air density finite and > 0. `member` prefixes the fields of the body
+/// and the air (a group's are those of its first member).
+fn check_source(src: &StabilitySource, path: &Path, member: &str) -> anyhow::Result<()> {
+    for (name, [lo, hi]) in [
+        ("mach_range", src.mach_range),
+        ("alpha_t_range_deg", src.alpha_t_range_deg),
+    ] {
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+            bail!(
+                "{}: field '{name}': expected [lowest, highest] with 0 ≤ lowest ≤ highest, found [{lo}, {hi}]",
+                path.display()
+            );
+        }
     }
+    let b = &src.model.body;
+    for (name, v) in [
+        ("mass_kg", b.mass_kg),
+        ("diameter_m", b.diameter_m),
+        ("iyy_kg_m2", b.iyy_kg_m2),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!(
+                "{}: field '{member}body.{name}': expected a number > 0, found {v}",
+                path.display()
+            );
+        }
+    }
+    let rho = src.model.density_kg_m3;
+    if !(rho.is_finite() && rho > 0.0) {
+        bail!(
+            "{}: field '{member}atmosphere': the air density it gives is {rho} kg/m³, expected a number > 0",
+            path.display()
+        );
+    }
+    Ok(())
 }
 
 /// Run the analysis and write its files.

@@ -122,7 +122,8 @@ pub struct AnalysisSettings {
 /// The default Mach grid: `n` points evenly from the low to the high end of `range`, rounded to
 /// 1e-3 but kept inside the range (the ends are the range's own values).
 pub fn default_machs(range: [f64; 2], n: usize) -> Vec<f64> {
-    let r = |v: f64| ((v * 1000.0).round() / 1000.0).clamp(range[0], range[1]);
+    // `max`/`min`, not `clamp`: a reversed or NaN range gives odd points, not a panic.
+    let r = |v: f64| ((v * 1000.0).round() / 1000.0).max(range[0]).min(range[1]);
     if n < 2 || (range[1] - range[0]).abs() < 1e-6 {
         return vec![r(0.5 * (range[0] + range[1]))];
     }
