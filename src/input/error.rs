@@ -161,7 +161,7 @@ impl InputError {
 /// so on. Used on every TOML and JSON parse error the user sees.
 pub fn plain_words(message: &str) -> String {
     // Longest first, so `expected a map` is not half-replaced by `map`.
-    const WORDS: [(&str, &str); 22] = [
+    const WORDS: [(&str, &str); 24] = [
         ("expected usize", "expected a whole number ≥ 0"),
         ("expected u64", "expected a whole number ≥ 0"),
         ("expected u32", "expected a whole number ≥ 0"),
@@ -173,6 +173,7 @@ pub fn plain_words(message: &str) -> String {
         ("expected f32", "expected a number"),
         ("expected a boolean", "expected true or false"),
         ("expected a sequence", "expected an array"),
+        ("expected string or map", "expected a text or a table"),
         ("expected a map", "expected a table"),
         ("expected map", "expected a table"),
         ("expected struct ", "expected a table "),
@@ -182,6 +183,7 @@ pub fn plain_words(message: &str) -> String {
         ("invalid type: integer", "invalid type: the whole number"),
         ("invalid type: string", "invalid type: the text"),
         ("invalid type: boolean", "invalid type: the boolean"),
+        ("invalid value: map", "invalid value: a table"),
         ("invalid value: integer", "invalid value: the whole number"),
         ("invalid value: floating point", "invalid value: the number"),
     ];
