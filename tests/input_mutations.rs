@@ -17,7 +17,7 @@ use rangefit::analysis::stability::{analyse, AnalysisSettings};
 use rangefit::campaign::Campaign;
 use rangefit::cli::stability::load_source;
 use rangefit::fit::config::FitConfig;
-use rangefit::fit::select::load_config;
+use rangefit::fit::studies::select::load_config;
 use rangefit::plan::load_plan;
 use std::fmt::Display;
 use std::path::PathBuf;
@@ -898,13 +898,8 @@ fn names_file<T, E: Display>(result: Result<T, E>, file: &str) -> Result<(), Tes
             file,
             msg
         );
-        // Not asserted for the `[select]` table of a fit configuration: `fit::select::load_config`
-        // gives its serde message without `plain_words` (`select: invalid type: sequence, expected
-        // a string`), a fix for the owner of `src/fit/` (issue 21 item 7).
-        if !msg.contains(": select: ") {
-            let found = rust_words(&msg);
-            prop_assert!(found.is_empty(), "the message says {:?}: {}", found, msg);
-        }
+        let found = rust_words(&msg);
+        prop_assert!(found.is_empty(), "the message says {:?}: {}", found, msg);
     }
     Ok(())
 }

@@ -125,8 +125,9 @@ fn mach_trend_flag_fires_without_mach_terms() {
             .expect("Cm.a1 is tested");
         // With two members the weighted slope's z is (d₂ − d₁)/√(σ₁² + σ₂²) in closed form.
         if let [a, b] = cm.members.as_slice() {
-            let z2 =
-                ((b.2 - b.4) - (a.2 - a.4)) / (a.3 * a.3 + b.3 * b.3).sqrt() * (b.1 - a.1).signum();
+            let z2 = ((b.single - b.group) - (a.single - a.group))
+                / (a.sigma * a.sigma + b.sigma * b.sigma).sqrt()
+                * (b.mach - a.mach).signum();
             assert!(
                 (cm.z - z2).abs() <= Z_CLOSED_FORM_TOLERANCE * z2.abs(),
                 "{} vs {z2}",

@@ -22,7 +22,6 @@ use rangefit::fit::start::unwrap_roll;
 use rangefit::fit::{fit_shot, FitResult, FitStatus};
 use rangefit::input::load_shot;
 use rangefit::physics::aero::exponent_key;
-use rangefit::physics::FlightContext;
 use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
 use rangefit::simulate::synth::{resolve_facility, simulate_shot, SimulationSpec};
 use rangefit::simulate::write::write_shot;
@@ -56,7 +55,7 @@ fn simulate_and_fit_with(
     let dir = tempfile::tempdir().unwrap();
     let written = write_shot(&synthetic, spec, &facility, dir.path()).unwrap();
     let shot = load_shot(&written.shot).unwrap();
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let ctx = shot.flight_context();
     let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
     let t_first = shot.observations[0].t_s;
     let prop = propagate(

@@ -346,83 +346,18 @@ pub fn run_campaign(
     let mut warnings = Vec::new();
 
     // 1. Load.
-    let loaded: Vec<Result<Shot, String>> =
-        map_in_order(jobs, "rangefit-load", &campaign.shots, |p: &PathBuf| {
-            load_shot(p).map_err(|e| e.to_string())
-        })
-        .map_err(pool_error)?;
-    let load_s = t0.elapsed().as_secs_f64();
-    let mut first_of_id: BTreeMap<String, usize> = BTreeMap::new();
-    let mut records: Vec<ShotRecord> = Vec::with_capacity(loaded.len());
-    for (i, (path, r)) in campaign.shots.iter().zip(loaded).enumerate() {
-        let file = campaign.display_path(path);
-        let mut rec = ShotRecord {
-            path: path.clone(),
-            file,
-            shot: None,
-            config_path: None,
-            fit: None,
-            outcome: Outcome::InvalidInput,
-            message: String::new(),
-        };
-        match r {
-            Err(e) => rec.message = e,
-            Ok(shot) => {
-                if let Some(&j) = first_of_id.get(&shot.id) {
-                    rec.message = format!(
-                        "{}: field 'id': shot id '{}' is also the id of {}",
-                        path.display(),
-                        shot.id,
-                        campaign.shots[j].display()
-                    );
-                } else {
-                    first_of_id.insert(shot.id.clone(), i);
-                    rec.config_path = campaign.config_for(&shot.id).path.clone();
-                    rec.shot = Some(shot);
-                }
-            }
-        }
-        records.push(rec);
-    }
+    let (records, first_of_id, load_s) = load_records(campaign, jobs, t0)?;
     let unloaded = records.iter().filter(|r| r.shot.is_none()).count();
     warnings.extend(campaign.check_group_members(&first_of_id, unloaded)?);
-    for id in campaign.overrides.keys() {
-        if !first_of_id.contains_key(id) {
-            warnings.push(format!(
-                "{}: field 'override.\"{id}\"': no shot of the campaign has this id",
-                campaign.path.display()
-            ));
-        }
-    }
+    warnings.extend(override_warnings(campaign, &first_of_id));
 
     // 2. The explicit groups and what they wait for.
-    let mut names = BTreeMap::new();
-    let explicit: Vec<PlannedGroup> = campaign
-        .groups
-        .iter()
-        .map(|g| PlannedGroup {
-            name: unique_name(&mut names, g.name.clone()),
-            origin: GroupOrigin::Explicit,
-            shots: g.shots.clone(),
-            config: g.config.clone(),
-        })
-        .collect();
-    // Per shot: the explicit groups it is a member of (each once); per group: members to wait for.
-    let mut unlocks: Vec<Vec<usize>> = vec![vec![]; records.len()];
-    let mut pending = vec![0usize; explicit.len()];
-    for (k, g) in explicit.iter().enumerate() {
-        let mut members: Vec<usize> = g
-            .shots
-            .iter()
-            .filter_map(|id| first_of_id.get(id).copied())
-            .collect();
-        members.sort_unstable();
-        members.dedup();
-        pending[k] = members.len();
-        for i in members {
-            unlocks[i].push(k);
-        }
-    }
+    let ExplicitPlan {
+        names,
+        groups: explicit,
+        unlocks,
+        pending,
+    } = plan_explicit(campaign, &first_of_id, records.len());
     // Stations of the members of a group (its priority: the cost of a fit grows with them).
     let observations: Vec<usize> = records
         .iter()
@@ -500,35 +435,9 @@ pub fn run_campaign(
         initial.extend(rule_groups_now(&mut lock()));
     }
     let groups_out: Mutex<BTreeMap<usize, GroupRecord>> = Mutex::new(BTreeMap::new());
-    // Every fit runs inside one pool of `jobs` threads, so the data parallelism inside a fit (the
-    // Jacobian's passes, a group's members) shares the same `jobs` cores instead of starting the
-    // global pool beside the workers: `--jobs 1` is one thread, `--jobs 2` two.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .thread_name(|i| format!("rangefit-fit-{i}"))
-        .build()
-        .map_err(|e| RunError::Pool {
-            jobs,
-            message: e.to_string(),
-        })?;
-    // While enough single fits remain to keep the other workers busy, a task gains nothing from
-    // parallelism inside it and loses to work stealing (a fit waits for a Jacobian pass that a
-    // busy neighbour stole: each single fit took 20 % longer on 2 jobs than on 1); such a task
-    // runs on its worker's own one-thread pool. The tail (the last shots, and the groups after
-    // them) uses the shared pool, where a group's members and passes spread over idle threads.
+    // The shared pool of `jobs` threads and each worker's own one-thread pool (`fit_pools`).
+    let (pool, solo_pools) = fit_pools(jobs)?;
     let unstarted = AtomicUsize::new(n_fits);
-    let solo_pools: Vec<rayon::ThreadPool> = (0..jobs)
-        .map(|i| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(1)
-                .thread_name(move |_| format!("rangefit-solo-{i}"))
-                .build()
-        })
-        .collect::<Result<_, _>>()
-        .map_err(|e| RunError::Pool {
-            jobs,
-            message: e.to_string(),
-        })?;
     let t1 = Instant::now();
     run_tasks(jobs, "rangefit-campaign", initial, |me, task, queue| {
         use std::sync::atomic::Ordering::Relaxed;
@@ -636,6 +545,157 @@ pub fn run_campaign(
     })
 }
 
+/// The campaign's explicit groups, named uniquely, and what the scheduler needs of them.
+struct ExplicitPlan {
+    /// How often each group name is used so far (rule groups named later continue it).
+    names: BTreeMap<String, usize>,
+    /// The groups.
+    groups: Vec<PlannedGroup>,
+    /// Per shot: the explicit groups it is a member of (each once).
+    unlocks: Vec<Vec<usize>>,
+    /// Per group: the members (that loaded) to wait for.
+    pending: Vec<usize>,
+}
+
+fn plan_explicit(
+    campaign: &Campaign,
+    first_of_id: &BTreeMap<String, usize>,
+    n_records: usize,
+) -> ExplicitPlan {
+    let mut names = BTreeMap::new();
+    let explicit: Vec<PlannedGroup> = campaign
+        .groups
+        .iter()
+        .map(|g| PlannedGroup {
+            name: unique_name(&mut names, g.name.clone()),
+            origin: GroupOrigin::Explicit,
+            shots: g.shots.clone(),
+            config: g.config.clone(),
+        })
+        .collect();
+    let mut unlocks: Vec<Vec<usize>> = vec![vec![]; n_records];
+    let mut pending = vec![0usize; explicit.len()];
+    for (k, g) in explicit.iter().enumerate() {
+        let mut members: Vec<usize> = g
+            .shots
+            .iter()
+            .filter_map(|id| first_of_id.get(id).copied())
+            .collect();
+        members.sort_unstable();
+        members.dedup();
+        pending[k] = members.len();
+        for i in members {
+            unlocks[i].push(k);
+        }
+    }
+    ExplicitPlan {
+        names,
+        groups: explicit,
+        unlocks,
+        pending,
+    }
+}
+
+/// Every shot file of the campaign loaded (in parallel, in order), as a record each: a shot that
+/// does not load, or repeats an earlier shot's id, is a record of invalid input. Also the index of
+/// the first shot of each id and the time the loading took (s, from `t0`).
+#[allow(clippy::type_complexity)]
+fn load_records(
+    campaign: &Campaign,
+    jobs: usize,
+    t0: Instant,
+) -> Result<(Vec<ShotRecord>, BTreeMap<String, usize>, f64), RunError> {
+    let loaded: Vec<Result<Shot, String>> =
+        map_in_order(jobs, "rangefit-load", &campaign.shots, |p: &PathBuf| {
+            load_shot(p).map_err(|e| e.to_string())
+        })
+        .map_err(|e| RunError::Pool {
+            jobs,
+            message: e.to_string(),
+        })?;
+    let load_s = t0.elapsed().as_secs_f64();
+    let mut first_of_id: BTreeMap<String, usize> = BTreeMap::new();
+    let mut records: Vec<ShotRecord> = Vec::with_capacity(loaded.len());
+    for (i, (path, r)) in campaign.shots.iter().zip(loaded).enumerate() {
+        let file = campaign.display_path(path);
+        let mut rec = ShotRecord {
+            path: path.clone(),
+            file,
+            shot: None,
+            config_path: None,
+            fit: None,
+            outcome: Outcome::InvalidInput,
+            message: String::new(),
+        };
+        match r {
+            Err(e) => rec.message = e,
+            Ok(shot) => {
+                if let Some(&j) = first_of_id.get(&shot.id) {
+                    rec.message = format!(
+                        "{}: field 'id': shot id '{}' is also the id of {}",
+                        path.display(),
+                        shot.id,
+                        campaign.shots[j].display()
+                    );
+                } else {
+                    first_of_id.insert(shot.id.clone(), i);
+                    rec.config_path = campaign.config_for(&shot.id).path.clone();
+                    rec.shot = Some(shot);
+                }
+            }
+        }
+        records.push(rec);
+    }
+    Ok((records, first_of_id, load_s))
+}
+
+/// A warning for each `[override."id"]` that names no shot of the campaign.
+fn override_warnings(campaign: &Campaign, first_of_id: &BTreeMap<String, usize>) -> Vec<String> {
+    campaign
+        .overrides
+        .keys()
+        .filter(|id| !first_of_id.contains_key(*id))
+        .map(|id| {
+            format!(
+                "{}: field 'override.\"{id}\"': no shot of the campaign has this id",
+                campaign.path.display()
+            )
+        })
+        .collect()
+}
+
+/// The pools the fits run in: one of `jobs` threads shared by the tail of the campaign, and a
+/// one-thread pool per worker (see `run_campaign`).
+fn fit_pools(jobs: usize) -> Result<(rayon::ThreadPool, Vec<rayon::ThreadPool>), RunError> {
+    let pool_error = |e: rayon::ThreadPoolBuildError| RunError::Pool {
+        jobs,
+        message: e.to_string(),
+    };
+    // Every fit runs inside one pool of `jobs` threads, so the data parallelism inside a fit (the
+    // Jacobian's passes, a group's members) shares the same `jobs` cores instead of starting the
+    // global pool beside the workers: `--jobs 1` is one thread, `--jobs 2` two.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("rangefit-fit-{i}"))
+        .build()
+        .map_err(pool_error)?;
+    // While enough single fits remain to keep the other workers busy, a task gains nothing from
+    // parallelism inside it and loses to work stealing (a fit waits for a Jacobian pass that a
+    // busy neighbour stole: each single fit took 20 % longer on 2 jobs than on 1); such a task
+    // runs on its worker's own one-thread pool. The tail (the last shots, and the groups after
+    // them) uses the shared pool, where a group's members and passes spread over idle threads.
+    let solo = (0..jobs)
+        .map(|i| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(move |_| format!("rangefit-solo-{i}"))
+                .build()
+        })
+        .collect::<Result<_, _>>()
+        .map_err(pool_error)?;
+    Ok((pool, solo))
+}
+
 /// Fit the loaded shot of `rec` with its configuration and record how it ended.
 fn fit_record(rec: &mut ShotRecord, campaign: &Campaign) {
     let Some(shot) = &rec.shot else {
@@ -646,10 +706,7 @@ fn fit_record(rec: &mut ShotRecord, campaign: &Campaign) {
         Ok(mut fit) => {
             // The whiteness test and the colour-corrected σ's, as `rangefit fit` gives them.
             if campaign.whiteness {
-                let used = crate::fit::build::at_solution::chosen_config(cfg, &fit);
-                if let Some(sol) = crate::fit::build::at_solution::at_solution(shot, &used, &fit) {
-                    crate::fit::studies::whiteness::annotate(&mut fit, &sol);
-                }
+                crate::fit::studies::whiteness::test_fit(shot, cfg, &mut fit);
             }
             rec.outcome = if fit.status.is_success() {
                 Outcome::Converged

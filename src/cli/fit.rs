@@ -1,11 +1,10 @@
 //! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]
 //! [--select [--criterion bic|pse]] [--monte-carlo N [--seed S] [--jobs J]]`
 
-use crate::fit::build::at_solution::{at_solution, chosen_config};
 use crate::fit::result::summary::{residual_csv, summary_text};
 use crate::fit::studies::monte_carlo::{monte_carlo, MonteCarloSettings};
 use crate::fit::studies::select::{load_config, select_and_fit, Criterion};
-use crate::fit::studies::whiteness::annotate;
+use crate::fit::studies::whiteness::test_fit;
 use crate::fit::{fit_shot, FitConfig};
 use crate::output::write_atomic;
 use anyhow::Context;
@@ -120,11 +119,8 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
                 continue;
             }
         };
-        // The chosen model's configuration (selection changes the free terms).
-        let used = chosen_config(&config, &fit);
-        if let Some(sol) = at_solution(&shot, &used, &fit) {
-            annotate(&mut fit, &sol);
-        }
+        // The whiteness test at the chosen model's configuration (selection changes the terms).
+        let used = test_fit(&shot, &config, &mut fit);
         if let Some(n) = args.monte_carlo {
             if fit.status.is_success() {
                 let bar = progress(n, "refits");

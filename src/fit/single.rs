@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use std::time::Instant;
 
 use crate::fit::assess::{assemble, failed_result, outlier_threshold, FitLog, Member, Solution};
-use crate::fit::build::{cells_of, free_states, ProblemSpec, Stage};
+use crate::fit::build::{cells_of, free_states, Built, ProblemSpec, Stage};
 
 /// Why a fit could not be set up (bad input for the requested model). A fit that runs but does not
 /// converge is a [`FitStatus`], not an error.
@@ -187,63 +187,191 @@ fn check_counts(shot: &Shot, config: &FitConfig) -> Result<(), FitError> {
 }
 
 /// Fit one shot with a configuration. `Err` only for a fit that cannot be set up.
+///
+/// The stages: the automatic start's candidates race their staged fits of the linear terms
+/// ([`ShotFit::race`]); the winner continues to convergence ([`ShotFit::continue_winner`]); every
+/// free term is fitted from there ([`ShotFit::final_stage`]), cells beyond the outlier threshold
+/// are rejected one at a time ([`ShotFit::reject_outliers`]); the result is assessed
+/// ([`assemble`]).
 pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> {
     let t_start = Instant::now();
     let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
-    let shot_name = shot.path.display().to_string();
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let ctx = shot.flight_context();
     let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
-        shot: shot_name.clone(),
+        shot: shot.path.display().to_string(),
         source,
     })?;
     check_counts(shot, config)?;
-    let n_cells = cells_of(shot, &BTreeSet::new()).len();
-    let free_terms = config.free.clone();
-    let free = free_states(shot, config);
     let mach_ref = config
         .mach_ref
         .unwrap_or_else(|| (mean_mach(shot, &ctx, &starts[0]) * 100.0).round() / 100.0);
-    let gyroscopic = starts[0].gyroscopic;
-    let stage1_terms: Vec<TermKey> = free_terms
-        .iter()
-        .copied()
-        .filter(|k| is_stage1(k, gyroscopic))
-        .collect();
-    let later_terms: Vec<TermKey> = free_terms
-        .iter()
-        .copied()
-        .filter(|k| !is_stage1(k, gyroscopic))
-        .collect();
-    let no_reject = vec![BTreeSet::new()];
+    let fit = ShotFit {
+        shot: std::slice::from_ref(&shot),
+        ctx: [ctx],
+        config,
+        mach_ref,
+        deadline,
+    };
+    let race = fit.race(&starts);
+    // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
+    let method = if starts.iter().any(|sp| sp.gyroscopic) {
+        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
+    } else {
+        "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
+    };
+    let start_info = |winner: usize| StartInfo {
+        method: method.into(),
+        candidates: race.candidates.clone(),
+        winner,
+    };
+    let Some(best) = race.best else {
+        return Ok(failed_result(
+            shot,
+            config,
+            mach_ref,
+            &ctx,
+            start_info(0),
+            "the model could not be simulated from any start",
+            t_start,
+        ));
+    };
+    let winner = best.index;
+    let (prob1, p1, mut log) = fit.continue_winner(best);
+    let (mut lay, mut run) = fit.final_stage(&prob1, &p1, &mut log);
+    let mut rejected = vec![BTreeSet::new()];
+    if config.settings.reject_outliers {
+        fit.reject_outliers(&mut lay, &mut run, &mut rejected, &mut log);
+    }
+    let solution = Solution {
+        problem: &lay.problem,
+        run: &run,
+        log: &log,
+        start: &start_info(winner),
+        t0: t_start,
+    };
+    let member = Member {
+        shot,
+        ctx: &ctx,
+        rejected: &rejected[0],
+        block: 0,
+    };
+    Ok(assemble(config, &solution, &member))
+}
 
-    // Stage 1 from every candidate: linear terms + state; the rest held at zero.
-    let mut candidates = vec![];
-    let mut best: Option<(usize, f64, Vec<f64>, FitProblem)> = None;
-    let mut best_converged = false;
-    // Integration steps of the best candidate's trajectory (the later candidates' step budget).
-    let mut best_steps: Option<usize> = None;
-    // Integration steps the best candidate's staged fit cost (the later candidates' budget).
-    let mut best_cost: Option<usize> = None;
-    // The winning candidate's stage-1 run opens the fit's log.
-    let mut log = FitLog::default();
-    let best_ss = starts
-        .iter()
-        .map(|s| s.epicyclic_ss)
-        .fold(f64::INFINITY, f64::min);
-    for (ci, sp) in starts.iter().enumerate() {
-        if ci > 0 && sp.epicyclic_ss > CANDIDATE_SCREEN * best_ss {
-            candidates.push(StartCandidate {
-                label: format!(
-                    "{} (screened out: epicyclic residual {:.0}× the best)",
-                    sp.label,
-                    sp.epicyclic_ss / best_ss
-                ),
-                wavelength_m: sp.wavelength_m,
-                chi2_stage1: None,
-                iterations: None,
-            });
-            continue;
+/// What the stages of one shot's fit share: the shot and its flight context (as the one-block
+/// [`ProblemSpec`] takes them), the configuration, M_ref and the deadline.
+struct ShotFit<'a> {
+    shot: &'a [&'a Shot],
+    ctx: [FlightContext; 1],
+    config: &'a FitConfig,
+    mach_ref: f64,
+    deadline: Option<Instant>,
+}
+
+/// The best start candidate of the race so far.
+struct Best {
+    /// Its index among the start points.
+    index: usize,
+    /// Its staged χ².
+    chi2: f64,
+    /// Where its staged fit ended.
+    p: Vec<f64>,
+    /// Its staged problem as built (without the race's step cap and cost counter).
+    problem: FitProblem,
+    /// Whether its staged fit converged.
+    converged: bool,
+    /// Integration steps its staged fit cost (the later candidates' budget).
+    cost: Option<usize>,
+    /// Its run, which opens the fit's log.
+    log: FitLog,
+}
+
+/// The race of the start candidates: each one's line in the result, and the winner.
+struct Race {
+    candidates: Vec<StartCandidate>,
+    best: Option<Best>,
+}
+
+impl ShotFit<'_> {
+    fn spec(&self) -> ProblemSpec<'_> {
+        ProblemSpec {
+            shots: self.shot,
+            ctxs: &self.ctx,
+            config: self.config,
+            mach_ref: self.mach_ref,
         }
+    }
+
+    /// Options of a final-stage solve: the configured iterations and tolerance, the deadline.
+    fn final_options(&self) -> SolveOptions {
+        SolveOptions::new(
+            self.config.settings.max_iterations,
+            self.config.settings.chi2_tolerance,
+        )
+        .until(self.deadline)
+    }
+
+    /// Stage 1 from every candidate: the linear terms and the state, the rest held at zero. A
+    /// candidate whose epicyclic fit is [`CANDIDATE_SCREEN`] times worse than the best is not
+    /// tried; later candidates race the best so far ([`Abandon`]).
+    fn race(&self, starts: &[StartPoint]) -> Race {
+        let gyroscopic = starts[0].gyroscopic;
+        let (stage1_terms, later_terms): (Vec<TermKey>, Vec<TermKey>) = self
+            .config
+            .free
+            .iter()
+            .copied()
+            .partition(|k| is_stage1(k, gyroscopic));
+        let mut race = Race {
+            candidates: vec![],
+            best: None,
+        };
+        // Integration steps of the best candidate's trajectory (the later candidates' step budget).
+        let mut best_steps: Option<usize> = None;
+        let best_ss = starts
+            .iter()
+            .map(|s| s.epicyclic_ss)
+            .fold(f64::INFINITY, f64::min);
+        for (ci, sp) in starts.iter().enumerate() {
+            if ci > 0 && sp.epicyclic_ss > CANDIDATE_SCREEN * best_ss {
+                race.candidates.push(StartCandidate {
+                    label: format!(
+                        "{} (screened out: epicyclic residual {:.0}× the best)",
+                        sp.label,
+                        sp.epicyclic_ss / best_ss
+                    ),
+                    wavelength_m: sp.wavelength_m,
+                    chi2_stage1: None,
+                    iterations: None,
+                });
+                continue;
+            }
+            let (candidate, better) = self.run_candidate(
+                (ci, sp),
+                (&stage1_terms, &later_terms),
+                race.best.as_ref(),
+                &mut best_steps,
+            );
+            race.candidates.push(candidate);
+            if let Some(b) = better {
+                race.best = Some(b);
+                best_steps = None;
+            }
+        }
+        race
+    }
+
+    /// One candidate's staged fit, racing `best`: its line in the result, and itself when it is
+    /// the new best.
+    fn run_candidate(
+        &self,
+        (ci, sp): (usize, &StartPoint),
+        (stage1_terms, later_terms): (&[TermKey], &[TermKey]),
+        best: Option<&Best>,
+        best_steps: &mut Option<usize>,
+    ) -> (StartCandidate, Option<Best>) {
+        let config = self.config;
+        let free = free_states(self.shot[0], config);
         let mut state = sp.state;
         for (i, name) in STATE_NAMES.iter().enumerate() {
             if free[i] {
@@ -252,41 +380,36 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 }
             }
         }
-        let mut lay = ProblemSpec {
-            shots: &[shot],
-            ctxs: &[ctx],
-            config,
-            mach_ref,
-        }
-        .build(&Stage {
-            free_terms: &stage1_terms,
-            zero_terms: &later_terms,
+        let mut lay = self.spec().build(&Stage {
+            free_terms: stage1_terms,
+            zero_terms: later_terms,
             aero_start: &|k| start_value(k, sp),
             states: &[state],
-            rejected: &no_reject,
+            rejected: &[BTreeSet::new()],
         });
         // The winner continues on its problem as built, without the race's counter and budgets.
         let unraced = lay.problem.clone();
         // A later candidate races the best so far, on a step budget set by the best trajectory.
         let racing = config.settings.race_starts;
-        let race = best.as_ref().filter(|_| racing).map(|b| Abandon {
+        let race = best.filter(|_| racing).map(|b| Abandon {
             after_iterations: RACE_AFTER_ITERATIONS,
-            best_chi2: b.1,
+            best_chi2: b.chi2,
             ratio: RACE_RATIO,
             budget: config.settings.stage1_iterations,
-            max_cost: best_cost.map(|c| CANDIDATE_COST_FACTOR * c.max(1)),
+            max_cost: b.cost.map(|c| CANDIDATE_COST_FACTOR * c.max(1)),
         });
         if racing {
             lay.problem.cost = Some(Default::default());
         }
-        if let (None, Some(b), true) = (best_steps, &best, racing) {
+        if let (None, Some(b), true) = (*best_steps, best, racing) {
             // Simulated once per new best, and only when a later candidate races it.
-            best_steps =
-                b.3.evaluate(&b.2)
-                    .ok()
-                    .map(|e| e.records.iter().map(|r| r.len()).sum::<usize>());
+            *best_steps = b
+                .problem
+                .evaluate(&b.p)
+                .ok()
+                .map(|e| e.records.iter().map(|r| r.len()).sum::<usize>());
         }
-        if let Some(steps) = best_steps {
+        if let Some(steps) = *best_steps {
             lay.problem.integrator.max_steps = lay
                 .problem
                 .integrator
@@ -310,7 +433,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                     config.settings.chi2_tolerance,
                 )
                 .relative(STAGE1_RELATIVE_TOLERANCE)
-                .until(deadline)
+                .until(self.deadline)
                 .raced(race),
             )
         };
@@ -320,119 +443,94 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
                 .ok()
                 .map(|r| r.iter().map(|v| v * v).sum())
         });
-        let label = match (run.outcome, &race) {
-            (LmOutcome::Abandoned, Some(r)) => format!(
-                "{} (abandoned after {} iterations at {:.0}× the best χ²)",
-                sp.label,
-                run.history.len().saturating_sub(1),
-                chi2.unwrap_or(f64::NAN) / r.best_chi2
-            ),
-            (LmOutcome::SimulationFailed, _) if run.iterations == 0 => format!(
-                "{} (not simulated: {})",
-                sp.label,
-                lay.problem
-                    .evaluate(&lay.p0)
-                    .err()
-                    .map_or("the model failed".to_string(), |e| e.to_string())
-            ),
-            _ => sp.label.clone(),
-        };
-        candidates.push(StartCandidate {
+        let label = candidate_label(sp, &run, race.as_ref(), chi2, &lay);
+        let candidate = StartCandidate {
             label,
             wavelength_m: sp.wavelength_m,
             chi2_stage1: chi2,
             iterations: Some(run.iterations),
-        });
-        if let Some(c) = chi2 {
-            if run.outcome != LmOutcome::Abandoned
+        };
+        let better = chi2.filter(|&c| {
+            run.outcome != LmOutcome::Abandoned
                 && c.is_finite()
-                && best.as_ref().map(|b| c < b.1).unwrap_or(true)
-            {
-                best_cost = lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far());
-                best = Some((ci, c, run.p.clone(), unraced));
-                best_converged = run.outcome == LmOutcome::Converged;
-                log = FitLog::default();
-                log.push(&run);
-                best_steps = None;
+                && best.map(|b| c < b.chi2).unwrap_or(true)
+        });
+        let new_best = better.map(|c| {
+            let mut log = FitLog::default();
+            log.push(&run);
+            Best {
+                index: ci,
+                chi2: c,
+                cost: lay.problem.cost.as_ref().map(|_| lay.problem.cost_so_far()),
+                converged: run.outcome == LmOutcome::Converged,
+                p: run.p,
+                problem: unraced,
+                log,
             }
-        }
+        });
+        (candidate, new_best)
     }
-    // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
-    let method = if starts.iter().any(|sp| sp.gyroscopic) {
-        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
-    } else {
-        "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
-    };
-    let start_info = |winner: usize| StartInfo {
-        method: method.into(),
-        candidates: candidates.clone(),
-        winner,
-    };
-    let Some((winner, _, p1, prob1)) = best else {
-        return Ok(failed_result(
-            shot,
-            config,
-            mach_ref,
-            &ctx,
-            start_info(0),
-            "the model could not be simulated from any start",
-            t_start,
-        ));
-    };
 
-    // The winner continues its staged fit to convergence before the nonlinear terms are freed
-    // (unless its candidate run already converged: continuing would only re-linearise).
-    let p1 = if best_converged {
-        p1
-    } else {
+    /// The winner continues its staged fit to convergence before the nonlinear terms are freed
+    /// (unless its candidate run already converged: continuing would only re-linearise).
+    fn continue_winner(&self, best: Best) -> (FitProblem, Vec<f64>, FitLog) {
+        let Best {
+            p,
+            problem,
+            mut log,
+            converged,
+            ..
+        } = best;
+        if converged {
+            return (problem, p, log);
+        }
         let run1 = solve(
-            &prob1,
-            p1,
+            &problem,
+            p,
             &SolveOptions::new(
-                config.settings.max_iterations,
-                config.settings.chi2_tolerance,
+                self.config.settings.max_iterations,
+                self.config.settings.chi2_tolerance,
             )
             .relative(STAGE1_RELATIVE_TOLERANCE)
-            .until(deadline),
+            .until(self.deadline),
         );
         log.push(&run1);
-        run1.p
-    };
-
-    // Stage 2: every free term, from the stage-1 point.
-    let state1 = prob1.state_params(0, &p1);
-    let aero1 = prob1.aero(&p1);
-    let aero_start = |k: &TermKey| aero1.term_value(k.coefficient, k.alpha_power, k.mach_power);
-    let mut rejected = vec![BTreeSet::new()];
-    let mut lay = ProblemSpec {
-        shots: &[shot],
-        ctxs: &[ctx],
-        config,
-        mach_ref,
+        (problem, run1.p, log)
     }
-    .build(&Stage {
-        free_terms: &free_terms,
-        zero_terms: &[],
-        aero_start: &aero_start,
-        states: &[state1],
-        rejected: &rejected,
-    });
-    let final_options = SolveOptions::new(
-        config.settings.max_iterations,
-        config.settings.chi2_tolerance,
-    )
-    .until(deadline);
-    let mut run = solve(&lay.problem, lay.p0.clone(), &final_options);
-    log.push(&run);
 
-    // Outlier rejection: drop the worst cell beyond the threshold and refit, while allowed.
-    if config.settings.reject_outliers {
-        let max_rej = (config.settings.max_rejected_fraction * n_cells as f64).floor() as usize;
+    /// Stage 2: every free term, from the stage-1 point.
+    fn final_stage(&self, prob1: &FitProblem, p1: &[f64], log: &mut FitLog) -> (Built, LmRun) {
+        let state1 = prob1.state_params(0, p1);
+        let aero1 = prob1.aero(p1);
+        let aero_start = |k: &TermKey| aero1.term_value(k.coefficient, k.alpha_power, k.mach_power);
+        let lay = self.spec().build(&Stage {
+            free_terms: &self.config.free,
+            zero_terms: &[],
+            aero_start: &aero_start,
+            states: &[state1],
+            rejected: &[BTreeSet::new()],
+        });
+        let run = solve(&lay.problem, lay.p0.clone(), &self.final_options());
+        log.push(&run);
+        (lay, run)
+    }
+
+    /// Outlier rejection: drop the worst cell beyond the threshold and refit, while allowed.
+    fn reject_outliers(
+        &self,
+        lay: &mut Built,
+        run: &mut LmRun,
+        rejected: &mut [BTreeSet<(usize, Channel)>],
+        log: &mut FitLog,
+    ) {
+        let settings = &self.config.settings;
+        let n_cells = cells_of(self.shot[0], &BTreeSet::new()).len();
+        let max_rej = (settings.max_rejected_fraction * n_cells as f64).floor() as usize;
         while rejected[0].len() < max_rej {
             let Some(lin) = run.lin.as_ref() else { break };
             let (mut worst, mut wi) = (0.0, None);
             let dof = lin.r.len().saturating_sub(lay.problem.n_params()).max(1);
-            let thr = outlier_threshold(config.settings.outlier_sigma, lin.chi2() / dof as f64);
+            let thr = outlier_threshold(settings.outlier_sigma, lin.chi2() / dof as f64);
             for (k, c) in lay.problem.blocks[0].cells.iter().enumerate() {
                 let z = lin.r[k].abs();
                 if z > thr && z > worst {
@@ -445,35 +543,43 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             let st = lay.problem.state_params(0, &run.p);
             let am = lay.problem.aero(&run.p);
             let a_start = |k: &TermKey| am.term_value(k.coefficient, k.alpha_power, k.mach_power);
-            lay = ProblemSpec {
-                shots: &[shot],
-                ctxs: &[ctx],
-                config,
-                mach_ref,
-            }
-            .build(&Stage {
-                free_terms: &free_terms,
+            *lay = self.spec().build(&Stage {
+                free_terms: &self.config.free,
                 zero_terms: &[],
                 aero_start: &a_start,
                 states: &[st],
-                rejected: &rejected,
+                rejected,
             });
-            run = solve(&lay.problem, lay.p0.clone(), &final_options);
-            log.push(&run);
+            *run = solve(&lay.problem, lay.p0.clone(), &self.final_options());
+            log.push(run);
         }
     }
-    let solution = Solution {
-        problem: &lay.problem,
-        run: &run,
-        log: &log,
-        start: &start_info(winner),
-        t0: t_start,
-    };
-    let member = Member {
-        shot,
-        ctx: &ctx,
-        rejected: &rejected[0],
-        block: 0,
-    };
-    Ok(assemble(config, &solution, &member))
+}
+
+/// A candidate's line in the result: its start point's label, and why it stopped when the race
+/// abandoned it or its start could not be simulated.
+fn candidate_label(
+    sp: &StartPoint,
+    run: &LmRun,
+    race: Option<&Abandon>,
+    chi2: Option<f64>,
+    lay: &Built,
+) -> String {
+    match (run.outcome, race) {
+        (LmOutcome::Abandoned, Some(r)) => format!(
+            "{} (abandoned after {} iterations at {:.0}× the best χ²)",
+            sp.label,
+            run.history.len().saturating_sub(1),
+            chi2.unwrap_or(f64::NAN) / r.best_chi2
+        ),
+        (LmOutcome::SimulationFailed, _) if run.iterations == 0 => format!(
+            "{} (not simulated: {})",
+            sp.label,
+            lay.problem
+                .evaluate(&lay.p0)
+                .err()
+                .map_or("the model failed".to_string(), |e| e.to_string())
+        ),
+        _ => sp.label.clone(),
+    }
 }

@@ -91,6 +91,27 @@ pub enum InputError {
     },
 }
 
+impl InputError {
+    /// A facility not found, reported as an error of the file that named it (a shot, a spec, a
+    /// plan) instead of the folder searched; any other error as it is.
+    pub fn named_by(self, file: PathBuf) -> InputError {
+        match self {
+            InputError::FacilityNotFound {
+                value,
+                searched,
+                bundled,
+                ..
+            } => InputError::FacilityNotFound {
+                path: file,
+                value,
+                searched,
+                bundled,
+            },
+            other => other,
+        }
+    }
+}
+
 fn list_paths(paths: &[PathBuf]) -> String {
     let v: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
     v.join(", ")
@@ -163,7 +184,7 @@ impl InputError {
 /// so on. Used on every TOML and JSON parse error the user sees.
 pub fn plain_words(message: &str) -> String {
     // Longest first, so `expected a map` is not half-replaced by `map`.
-    const WORDS: [(&str, &str); 24] = [
+    const WORDS: [(&str, &str); 26] = [
         ("expected usize", "expected a whole number ≥ 0"),
         ("expected u64", "expected a whole number ≥ 0"),
         ("expected u32", "expected a whole number ≥ 0"),
@@ -188,6 +209,12 @@ pub fn plain_words(message: &str) -> String {
         ("invalid value: map", "invalid value: a table"),
         ("invalid value: integer", "invalid value: the whole number"),
         ("invalid value: floating point", "invalid value: the number"),
+        // An enum given as a table (`criterion = { bic = 1 }`): serde reads the key as the choice.
+        (
+            "invalid type: unit variant",
+            "invalid type: a table naming a choice",
+        ),
+        ("expected string only", "expected a text"),
     ];
     let mut out = message.to_string();
     for (from, to) in WORDS {

@@ -165,6 +165,11 @@ pub struct Shot {
 }
 
 impl Shot {
+    /// The flight context of the shot: its body in its air, with its facility's gravity.
+    pub fn flight_context(&self) -> crate::physics::FlightContext {
+        crate::physics::FlightContext::new(&self.body, &self.atmosphere, self.facility.gravity_m_s2)
+    }
+
     /// Number of observations that measure `c`.
     pub fn count(&self, c: Channel) -> usize {
         self.observations

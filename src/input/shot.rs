@@ -43,20 +43,8 @@ pub fn load_shot(path: &Path) -> Result<Shot, InputError> {
     let sigma_ang = optional_positive(path, "sigma.angle_deg", sigma_file.angle_deg)?;
 
     // The facility.
-    let location = find_facility(&facility_value, shot_dir).map_err(|e| match e {
-        InputError::FacilityNotFound {
-            value,
-            searched,
-            bundled,
-            ..
-        } => InputError::FacilityNotFound {
-            path: path.to_path_buf(),
-            value,
-            searched,
-            bundled,
-        },
-        other => other,
-    })?;
+    let location =
+        find_facility(&facility_value, shot_dir).map_err(|e| e.named_by(path.to_path_buf()))?;
     let facility_path = location.display_path();
     if matches!(&location, FacilityLocation::File(p) if is_facility_path(&facility_value) && !p.is_file())
     {

@@ -121,16 +121,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         .unwrap_or(Path::new("."));
     // As a shot file's facility (`input::shot`): a name not found, or a path with no file, is an
     // error of the plan file's field.
-    let location = find_facility(&f.facility, dir).map_err(|e| match e {
-        InputError::FacilityNotFound {
-            value, searched, ..
-        } => InputError::FacilityNotFound {
-            path: path.to_path_buf(),
-            value,
-            searched,
-        },
-        other => other,
-    })?;
+    let location = find_facility(&f.facility, dir).map_err(|e| e.named_by(path.to_path_buf()))?;
     if let FacilityLocation::File(p) = &location {
         if is_facility_path(&f.facility) && !p.is_file() {
             return Err(field(

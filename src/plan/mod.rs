@@ -220,10 +220,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
 /// fit), at the true values.
 pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Prediction {
     let shots: Vec<&Shot> = flights.iter().map(|f| &f.shot).collect();
-    let ctxs: Vec<FlightContext> = shots
-        .iter()
-        .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
-        .collect();
+    let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
     let free = plan.config.free.clone();
     let truth = |k: &TermKey| {
         plan.aero
@@ -244,10 +241,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
         states: &states,
         rejected: &rejected,
     });
-    let problem = crate::fit::core::problem::FitProblem {
-        jacobian_tolerance: None,
-        ..lay.problem
-    };
+    let problem = lay.problem.exact();
     let mut flags = vec![];
     let mut terms: Vec<PredictedTerm> = free
         .iter()

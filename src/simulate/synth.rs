@@ -181,8 +181,38 @@ pub fn simulate_shot(
     facility: &Facility,
 ) -> Result<SyntheticShot, SynthError> {
     spec.validate()?;
+    let stations = stations_used(spec, facility)?;
+    let (missing, outliers) = special_cells(spec, facility, &stations)?;
+    let sigma = Sigma {
+        position_m: spec
+            .sigma
+            .and_then(|s| s.position_m)
+            .unwrap_or(facility.sigma.position_m),
+        angle_rad: spec
+            .sigma
+            .and_then(|s| s.angle_deg)
+            .map_or(facility.sigma.angle_rad, f64::to_radians),
+    };
+    let (ctx, truth) = fly(spec, facility, &stations)?;
+    let rows = measure(spec, &sigma, &truth, &missing, &outliers);
+    Ok(SyntheticShot {
+        id: spec.id.clone(),
+        facility_name: facility.name.clone(),
+        sigma,
+        measure_roll: spec.measure_roll,
+        rows,
+        truth,
+        rho_kg_m3: ctx.density_kg_m3,
+        speed_of_sound_m_s: ctx.speed_of_sound_m_s,
+    })
+}
 
-    // Stations used, in downrange order.
+/// The stations a spec uses, in downrange order (all of the facility's, or those it lists), the
+/// initial state upstream of the first.
+fn stations_used<'f>(
+    spec: &SimulationSpec,
+    facility: &'f Facility,
+) -> Result<Vec<&'f crate::input::Station>, SynthError> {
     let stations: Vec<&crate::input::Station> = match &spec.stations {
         None => facility.stations.iter().collect(),
         Some(ids) => {
@@ -229,7 +259,17 @@ pub fn simulate_shot(
         ));
     }
 
-    // Missing cells and outliers, checked against the stations used.
+    Ok(stations)
+}
+
+/// The spec's missing cells and outliers `(station index, channel[, offset])`, checked against the
+/// stations used.
+#[allow(clippy::type_complexity)]
+fn special_cells(
+    spec: &SimulationSpec,
+    facility: &Facility,
+    stations: &[&crate::input::Station],
+) -> Result<(HashSet<(usize, Channel)>, Vec<(usize, Channel, f64)>), SynthError> {
     let index_of = |field: &str, id: &str| -> Result<usize, SynthError> {
         stations
             .iter()
@@ -277,17 +317,15 @@ pub fn simulate_shot(
         outliers.push((i, c, o.offset));
     }
 
-    // The flight.
-    let sigma = Sigma {
-        position_m: spec
-            .sigma
-            .and_then(|s| s.position_m)
-            .unwrap_or(facility.sigma.position_m),
-        angle_rad: spec
-            .sigma
-            .and_then(|s| s.angle_deg)
-            .map_or(facility.sigma.angle_rad, f64::to_radians),
-    };
+    Ok((missing, outliers))
+}
+
+/// The flight through the stations: the flight context, and the true state at each station.
+fn fly(
+    spec: &SimulationSpec,
+    facility: &Facility,
+    stations: &[&crate::input::Station],
+) -> Result<(FlightContext, Vec<TruthRow>), SynthError> {
     if spec.atmosphere.relative_humidity.is_some() && facility.gas != Gas::DRY_AIR {
         return Err(spec.err(
             "atmosphere.relative_humidity",
@@ -359,7 +397,18 @@ pub fn simulate_shot(
         })
         .collect();
 
-    // Noise: six draws per station in table order, always (see the module page).
+    Ok((ctx, truth))
+}
+
+/// The measured table: the truth plus noise, six draws per station in table order, always (see
+/// the module page), then the missing cells dropped and the outliers offset.
+fn measure(
+    spec: &SimulationSpec,
+    sigma: &Sigma,
+    truth: &[TruthRow],
+    missing: &HashSet<(usize, Channel)>,
+    outliers: &[(usize, Channel, f64)],
+) -> Vec<MeasuredRow> {
     let pos_noise = Normal::new(0.0, sigma.position_m).expect("σ > 0 checked");
     let ang_noise = Normal::new(0.0, sigma.angle_rad.to_degrees()).expect("σ > 0 checked");
     let mut noise_rng = ChaCha8Rng::seed_from_u64(spec.seed);
@@ -401,7 +450,7 @@ pub fn simulate_shot(
         }
         rows.push(row);
     }
-    for &(i, c, offset) in &outliers {
+    for &(i, c, offset) in outliers {
         let slot = rows[i].slot(c);
         if let Some(v) = slot {
             *v = if c.is_angle() {
@@ -412,16 +461,7 @@ pub fn simulate_shot(
         }
     }
 
-    Ok(SyntheticShot {
-        id: spec.id.clone(),
-        facility_name: facility.name.clone(),
-        sigma,
-        measure_roll: spec.measure_roll,
-        rows,
-        truth,
-        rho_kg_m3: ctx.density_kg_m3,
-        speed_of_sound_m_s: ctx.speed_of_sound_m_s,
-    })
+    rows
 }
 
 fn body_of(m: &ModelSpec) -> BodyProperties {

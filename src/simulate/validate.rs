@@ -159,20 +159,8 @@ impl SimulationSpec {
 /// Find and load the spec's facility, as a shot file's facility is found (conventions.md §6):
 /// a name is looked up from the spec's folder, a `.toml` path is relative to it.
 pub fn resolve_facility(spec: &SimulationSpec) -> Result<Facility, SynthError> {
-    let location = find_facility(&spec.facility, &spec.dir()).map_err(|e| match e {
-        InputError::FacilityNotFound {
-            value,
-            searched,
-            bundled,
-            ..
-        } => InputError::FacilityNotFound {
-            path: spec.display_path(),
-            value,
-            searched,
-            bundled,
-        },
-        other => other,
-    })?;
+    let location =
+        find_facility(&spec.facility, &spec.dir()).map_err(|e| e.named_by(spec.display_path()))?;
     if let FacilityLocation::File(path) = &location {
         if !path.is_file() {
             return Err(spec.err(

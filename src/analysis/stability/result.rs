@@ -1,5 +1,5 @@
-//! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in the
-//! README, "Dynamic stability").
+//! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in
+//! `docs/stability.md`).
 
 use super::{LimitCycle, StabilityBody, StabilityModel};
 use crate::analysis::coefficients::FittedCoefficients;

@@ -93,21 +93,13 @@ pub fn state_to_result_unit(i: usize, v: f64) -> f64 {
     StateParam::ALL[i].from_si(v)
 }
 
-/// Relative closeness to a bound that counts as "at the bound".
-const AT_BOUND_REL: f64 = 1e-7;
-
-fn at_bound(v: f64, lo: f64, hi: f64) -> bool {
-    let near = |b: f64| b.is_finite() && (v - b).abs() <= AT_BOUND_REL * (1.0 + b.abs());
-    near(lo) || near(hi)
-}
-
 /// Whether each parameter of `problem` is at one of its bounds at `p`.
 fn bound_flags(problem: &FitProblem, p: &[f64]) -> Vec<bool> {
     problem
         .params
         .iter()
         .zip(p)
-        .map(|(q, v)| at_bound(*v, q.lower, q.upper))
+        .map(|(q, v)| q.at_bound(*v))
         .collect()
 }
 
@@ -135,11 +127,7 @@ impl Solved {
     /// Linearise `problem` exactly (the accurate Jacobian) at `p` and prepare the covariance;
     /// `None` when the model cannot be simulated there.
     pub(crate) fn new(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let exact = FitProblem {
-            jacobian_tolerance: None,
-            ..problem.clone()
-        };
-        let lin = exact.linearise(p).ok()?;
+        let lin = problem.exact().linearise(p).ok()?;
         let bound = bound_flags(problem, p);
         let arrow = if problem.blocks.len() > 1 {
             Arrowhead::new(problem, &lin)
@@ -161,11 +149,7 @@ impl Solved {
     /// before the Schur path; for tests).
     #[cfg(test)]
     pub(crate) fn new_dense(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let exact = FitProblem {
-            jacobian_tolerance: None,
-            ..problem.clone()
-        };
-        let lin = exact.linearise(p).ok()?;
+        let lin = problem.exact().linearise(p).ok()?;
         let h = lin.normal_equations(problem.n_params()).0;
         Some(Solved {
             bound: bound_flags(problem, p),
@@ -357,23 +341,60 @@ pub(crate) fn assemble_member(
             1.0
         },
     );
-    let t975 = t_quantile_975(r.dof);
-    let pos = |i: usize| cov.index.iter().position(|&k| k == i);
-    let sig = |i: usize, crb: bool| {
-        pos(i).map(|k| {
-            if crb {
-                cov.crb[(k, k)].max(0.0).sqrt()
-            } else {
-                cov.scaled[(k, k)].max(0.0).sqrt()
-            }
-        })
-    };
+    fill_coefficients(&mut r, problem, p, bound, &cov);
+    fill_state(&mut r, problem, p, block, &cov);
+    fill_correlation(
+        &mut r,
+        problem,
+        &cov,
+        block,
+        config.settings.correlation_threshold,
+    );
+    report_singular(&mut r, &cov, problem);
 
-    // Coefficients: free terms then held ones.
-    for (k, idx, held) in &problem.aero_terms {
-        let (value, sigma, crb, fixed, atb) = match idx {
-            Some(i) => (p[*i], sig(*i, false), sig(*i, true), false, bound[*i]),
-            None => (*held, None, None, true, false),
+    // Residuals per station and ranges.
+    let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
+    fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
+    r.stability = crate::fit::assess::stability::stability_block(problem, p, &cov, block, &r);
+    fill_status(&mut r, run.outcome, cov.singular, iterations, config);
+    chi2_flags(&mut r);
+    r.elapsed_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// The scaled (or, with `crb`, the unscaled Cramér–Rao) σ of parameter `i`; `None` when the
+/// covariance leaves it out (at a bound).
+fn sigma_of(cov: &Covariance, i: usize, crb: bool) -> Option<f64> {
+    cov.index.iter().position(|&k| k == i).map(|k| {
+        if crb {
+            cov.crb[(k, k)].max(0.0).sqrt()
+        } else {
+            cov.scaled[(k, k)].max(0.0).sqrt()
+        }
+    })
+}
+
+/// The coefficients, free terms then held ones, with their σ's and 95 % intervals; a flag for
+/// each term at a bound.
+fn fill_coefficients(
+    r: &mut FitResult,
+    problem: &FitProblem,
+    p: &[f64],
+    bound: &[bool],
+    cov: &Covariance,
+) {
+    let t975 = t_quantile_975(r.dof);
+    for term in &problem.aero_terms {
+        let k = &term.key;
+        let (value, sigma, crb, fixed, atb) = match term.param {
+            Some(i) => (
+                p[i],
+                sigma_of(cov, i, false),
+                sigma_of(cov, i, true),
+                false,
+                bound[i],
+            ),
+            None => (term.held, None, None, true, false),
         };
         r.coefficients.push(CoefficientEstimate {
             name: format!(
@@ -403,11 +424,18 @@ pub(crate) fn assemble_member(
             });
         }
     }
+}
+
+/// Block `block`'s initial state in result units with its σ's; a flag when roll is held.
+fn fill_state(r: &mut FitResult, problem: &FitProblem, p: &[f64], block: usize, cov: &Covariance) {
     let s_all = problem.state_params(block, p);
     let blk = &problem.blocks[block];
     for i in 0..12 {
         let (sigma, fixed) = match blk.state_param[i] {
-            Some(j) => (sig(j, false).map(|s| state_to_result_unit(i, s)), false),
+            Some(j) => (
+                sigma_of(cov, j, false).map(|s| state_to_result_unit(i, s)),
+                false,
+            ),
             None => (None, true),
         };
         r.initial_state.values.push(StateEstimate {
@@ -427,7 +455,17 @@ pub(crate) fn assemble_member(
             ),
         });
     }
-    // Correlation of the aero terms and this block's own state.
+}
+
+/// Correlation of the aero terms and block `block`'s own state; a flag for each pair beyond
+/// `threshold`.
+fn fill_correlation(
+    r: &mut FitResult,
+    problem: &FitProblem,
+    cov: &Covariance,
+    block: usize,
+    threshold: f64,
+) {
     let full = cov.correlation();
     let keep: Vec<usize> = (0..cov.index.len())
         .filter(|&k| match problem.params[cov.index[k]].kind {
@@ -445,10 +483,9 @@ pub(crate) fn assemble_member(
             .map(|i| (0..corr.ncols()).map(|j| corr[(i, j)]).collect())
             .collect(),
     };
-    let thr = config.settings.correlation_threshold;
     for a in 0..corr.nrows() {
         for b in (a + 1)..corr.ncols() {
-            if corr[(a, b)].abs() > thr {
+            if corr[(a, b)].abs() > threshold {
                 let (na, nb) = (&r.correlation.names[a], &r.correlation.names[b]);
                 r.flags.push(Flag {
                     kind: FlagKind::HighCorrelation,
@@ -460,14 +497,19 @@ pub(crate) fn assemble_member(
             }
         }
     }
-    report_singular(&mut r, &cov, problem);
+}
 
-    // Residuals per station and ranges.
-    let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
-    fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
-    r.stability = crate::fit::assess::stability::stability_block(problem, p, &cov, block, &r);
-    r.status = match run.outcome {
-        LmOutcome::Converged if cov.singular => FitStatus::Singular,
+/// The status from how the solver ended, the status in words (written here only), and for a fit
+/// that did not converge, the start candidate it came from and a flag.
+fn fill_status(
+    r: &mut FitResult,
+    outcome: LmOutcome,
+    singular: bool,
+    iterations: usize,
+    config: &FitConfig,
+) {
+    r.status = match outcome {
+        LmOutcome::Converged if singular => FitStatus::Singular,
         LmOutcome::Converged => FitStatus::Converged,
         LmOutcome::MaxIterations => FitStatus::MaxIterations,
         LmOutcome::Stalled => FitStatus::Stalled,
@@ -512,6 +554,10 @@ pub(crate) fn assemble_member(
             message: r.message.clone(),
         });
     }
+}
+
+/// A χ²_ν flag: the model does not describe the data, or the stated σ's do not match them.
+fn chi2_flags(r: &mut FitResult) {
     if r.reduced_chi2.is_finite() && r.dof > 10 {
         // χ²_ν beyond 1 ± 4·sqrt(2/ν) (4σ of its sampling distribution) means the stated σ's or the
         // model do not describe the data.
@@ -535,8 +581,6 @@ pub(crate) fn assemble_member(
             });
         }
     }
-    r.elapsed_s = t0.elapsed().as_secs_f64();
-    r
 }
 
 /// Flag a (near-)singular information matrix, naming the weakest combination.

@@ -113,46 +113,8 @@ pub fn stability_block(
         ]
     };
     let g0 = quantities(p);
-    // Delta method over the parameters the quantities depend on (aero terms and the spin).
-    let mut grads: Vec<(usize, [f64; 9])> = vec![];
-    for (k, &i) in cov.index.iter().enumerate() {
-        let relevant = match problem.params[i].kind {
-            ParamKind::Aero(_) => true,
-            ParamKind::State { block, index } => block == b && index == PARAM_P,
-        };
-        if !relevant {
-            continue;
-        }
-        let sd = cov.scaled[(k, k)].max(0.0).sqrt();
-        let h = DELTA_STEP_SIGMAS
-            * if sd > 0.0 {
-                sd
-            } else {
-                1e-6 * (1.0 + p[i].abs())
-            };
-        let mut qp = p.to_vec();
-        let mut qm = p.to_vec();
-        qp[i] += h;
-        qm[i] -= h;
-        let (gp, gm) = (quantities(&qp), quantities(&qm));
-        let mut d = [0.0; 9];
-        for j in 0..9 {
-            d[j] = (gp[j] - gm[j]) / (2.0 * h);
-        }
-        grads.push((k, d));
-    }
-    let sigma = |j: usize| -> Option<f64> {
-        if grads.is_empty() {
-            return None;
-        }
-        let mut v = 0.0;
-        for (ka, da) in &grads {
-            for (kb, db) in &grads {
-                v += da[j] * cov.scaled[(*ka, *kb)] * db[j];
-            }
-        }
-        (v.is_finite() && v >= 0.0).then(|| v.sqrt())
-    };
+    let grads = gradients(problem, p, cov, b, &quantities);
+    let sigma = |j: usize| delta_sigma(&grads, cov, j);
     let vs = |j: usize| {
         g0[j].is_finite().then(|| ValueSigma {
             value: g0[j],
@@ -205,4 +167,59 @@ pub fn stability_block(
         );
     }
     Some(s)
+}
+
+/// Central differences of the quantities over the parameters they depend on (the aero terms and
+/// block `b`'s initial spin), each at ±[`DELTA_STEP_SIGMAS`] of its σ: `(covariance index,
+/// gradient)` per parameter.
+fn gradients(
+    problem: &FitProblem,
+    p: &[f64],
+    cov: &Covariance,
+    b: usize,
+    quantities: &dyn Fn(&[f64]) -> [f64; 9],
+) -> Vec<(usize, [f64; 9])> {
+    let mut grads: Vec<(usize, [f64; 9])> = vec![];
+    for (k, &i) in cov.index.iter().enumerate() {
+        let relevant = match problem.params[i].kind {
+            ParamKind::Aero(_) => true,
+            ParamKind::State { block, index } => block == b && index == PARAM_P,
+        };
+        if !relevant {
+            continue;
+        }
+        let sd = cov.scaled[(k, k)].max(0.0).sqrt();
+        let h = DELTA_STEP_SIGMAS
+            * if sd > 0.0 {
+                sd
+            } else {
+                1e-6 * (1.0 + p[i].abs())
+            };
+        let mut qp = p.to_vec();
+        let mut qm = p.to_vec();
+        qp[i] += h;
+        qm[i] -= h;
+        let (gp, gm) = (quantities(&qp), quantities(&qm));
+        let mut d = [0.0; 9];
+        for j in 0..9 {
+            d[j] = (gp[j] - gm[j]) / (2.0 * h);
+        }
+        grads.push((k, d));
+    }
+    grads
+}
+
+/// The delta-method σ of quantity `j`, `√(gᵀ C g)` (`None` without a gradient or when not a
+/// finite variance).
+fn delta_sigma(grads: &[(usize, [f64; 9])], cov: &Covariance, j: usize) -> Option<f64> {
+    if grads.is_empty() {
+        return None;
+    }
+    let mut v = 0.0;
+    for (ka, da) in grads {
+        for (kb, db) in grads {
+            v += da[j] * cov.scaled[(*ka, *kb)] * db[j];
+        }
+    }
+    (v.is_finite() && v >= 0.0).then(|| v.sqrt())
 }

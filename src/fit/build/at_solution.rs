@@ -10,7 +10,6 @@ use crate::fit::config::{FitConfig, TermKey, STATE_NAMES};
 use crate::fit::core::problem::{FitProblem, Linearisation};
 use crate::fit::result::FitResult;
 use crate::input::{Channel, Shot};
-use crate::physics::FlightContext;
 use std::collections::BTreeSet;
 
 /// A problem, the fitted parameter vector and the exact linearisation there.
@@ -82,7 +81,7 @@ pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
 /// Rebuild the single-shot problem of `fit` (made of `shot` with `config`) and linearise it at
 /// the solution with the accurate integrator. `None` when the model cannot be simulated there.
 pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<AtSolution> {
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let ctx = shot.flight_context();
     let free = free_terms(fit);
     let value = |k: &TermKey| fit.term(&k.key()).map(|c| c.value).unwrap_or(0.0);
     let lay = ProblemSpec {
@@ -98,10 +97,7 @@ pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<A
         states: &[state_of(fit)],
         rejected: &[rejected_cells(fit)],
     });
-    let problem = FitProblem {
-        jacobian_tolerance: None,
-        ..lay.problem
-    };
+    let problem = lay.problem.exact();
     let lin = problem.linearise(&lay.p0).ok()?;
     Some(AtSolution {
         problem,

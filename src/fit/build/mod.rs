@@ -5,7 +5,7 @@
 pub mod at_solution;
 
 use crate::fit::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
-use crate::fit::core::problem::{Cell, FitProblem, Param, ParamKind, ShotBlock};
+use crate::fit::core::problem::{AeroTerm, Cell, FitProblem, Param, ParamKind, ShotBlock};
 use crate::input::{Channel, Shot};
 use crate::physics::FlightContext;
 use crate::simulate::IntegratorSettings;
@@ -110,7 +110,11 @@ impl ProblemSpec<'_> {
                 .find(|b| b.0 == *k)
                 .map(|b| (b.1, b.2))
                 .unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-            aero_terms.push((*k, Some(params.len()), 0.0));
+            aero_terms.push(AeroTerm {
+                key: *k,
+                param: Some(params.len()),
+                held: 0.0,
+            });
             p0.push(aero_start(k).clamp(lo, hi));
             params.push(Param {
                 name: k.key(),
@@ -120,10 +124,18 @@ impl ProblemSpec<'_> {
             });
         }
         for k in zero_terms {
-            aero_terms.push((*k, None, 0.0));
+            aero_terms.push(AeroTerm {
+                key: *k,
+                param: None,
+                held: 0.0,
+            });
         }
         for (k, v) in &config.fixed {
-            aero_terms.push((*k, None, *v));
+            aero_terms.push(AeroTerm {
+                key: *k,
+                param: None,
+                held: *v,
+            });
         }
         let multi = shots.len() > 1;
         let mut blocks = vec![];

@@ -49,6 +49,30 @@ pub struct Param {
     pub upper: f64,
 }
 
+/// An aerodynamic term of the problem: free (a parameter) or held at a value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AeroTerm {
+    /// Which term.
+    pub key: TermKey,
+    /// Its parameter index when free.
+    pub param: Option<usize>,
+    /// Its value when held (unused when free).
+    pub held: f64,
+}
+
+/// Relative closeness to a bound that counts as "at the bound": 1e-7 × (1 + |bound|), far below
+/// any σ and above the QP solver's feasibility tolerance (a parameter it leaves at a bound is
+/// within ~1e-9 of it).
+pub const AT_BOUND_REL: f64 = 1e-7;
+
+impl Param {
+    /// Whether `v` is at one of this parameter's bounds ([`AT_BOUND_REL`]).
+    pub fn at_bound(&self, v: f64) -> bool {
+        let near = |b: f64| b.is_finite() && (v - b).abs() <= AT_BOUND_REL * (1.0 + b.abs());
+        near(self.lower) || near(self.upper)
+    }
+}
+
 /// One measured cell that contributes a residual.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
@@ -86,8 +110,8 @@ pub struct ShotBlock {
 pub struct FitProblem {
     /// Reference Mach number.
     pub mach_ref: f64,
-    /// Aerodynamic terms: key, parameter index if free, else the held value.
-    pub aero_terms: Vec<(TermKey, Option<usize>, f64)>,
+    /// Aerodynamic terms, free and held.
+    pub aero_terms: Vec<AeroTerm>,
     /// Free parameters.
     pub params: Vec<Param>,
     /// Shot blocks.
@@ -204,6 +228,15 @@ pub fn state_from_params<T: Scalar>(s: &[T; 12]) -> StateVector<T> {
 }
 
 impl FitProblem {
+    /// The problem with the accurate Jacobian (`jacobian_tolerance` off: the integrator's own
+    /// tolerance), for the covariance and the assessment at a solution.
+    pub fn exact(&self) -> FitProblem {
+        FitProblem {
+            jacobian_tolerance: None,
+            ..self.clone()
+        }
+    }
+
     /// Integration steps counted so far ([`FitProblem::cost`]; 0 without a counter).
     pub fn cost_so_far(&self) -> usize {
         self.cost.as_ref().map_or(0, |c| c.load(Ordering::Relaxed))
@@ -242,13 +275,13 @@ impl FitProblem {
             terms: self
                 .aero_terms
                 .iter()
-                .map(|(k, idx, v)| Term {
-                    coefficient: k.coefficient,
-                    alpha_power: k.alpha_power,
-                    mach_power: k.mach_power,
-                    value: match idx {
-                        Some(i) => p[*i],
-                        None => T::from(*v),
+                .map(|a| Term {
+                    coefficient: a.key.coefficient,
+                    alpha_power: a.key.alpha_power,
+                    mach_power: a.key.mach_power,
+                    value: match a.param {
+                        Some(i) => p[i],
+                        None => T::from(a.held),
                     },
                 })
                 .collect(),
@@ -332,7 +365,7 @@ impl FitProblem {
 
     /// Parameter indices that influence block `b`: the free aero terms then its own free states.
     pub fn block_columns(&self, b: usize) -> Vec<usize> {
-        let mut cols: Vec<usize> = self.aero_terms.iter().filter_map(|(_, i, _)| *i).collect();
+        let mut cols: Vec<usize> = self.aero_terms.iter().filter_map(|a| a.param).collect();
         cols.extend(self.blocks[b].state_param.iter().flatten().copied());
         cols
     }

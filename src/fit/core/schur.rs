@@ -1053,10 +1053,7 @@ mod group_tests {
             ]);
         }
         let config = FitConfig::load(&root.join("ranges/campaign/fit.toml")).unwrap();
-        let ctxs: Vec<FlightContext> = shots
-            .iter()
-            .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
-            .collect();
+        let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
         // The campaign's true terms (ranges/campaign/specs/C-01.toml), 3 % off.
         let truth = |k: &TermKey| -> f64 {
             let v = match k.key().as_str() {

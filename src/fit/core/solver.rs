@@ -371,6 +371,15 @@ impl Solver<FitProblem, LmState> for BoundedLm {
         let diag = ne.diagonal();
         let dmax = diag.iter().copied().fold(0.0, f64::max).max(1e-300);
         let scale: Vec<f64> = diag.iter().map(|v| v.max(SCALE_FLOOR * dmax)).collect();
+        let it = Iterate {
+            fp,
+            p: &p,
+            ne,
+            scale,
+            chi2,
+            tol,
+            dof,
+        };
         loop {
             if let Some(a) = self.abandon {
                 // Rejected trials cost simulations too: a raced run stops within its budget.
@@ -381,36 +390,22 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                 }
             }
             if self.lambda > LAMBDA_MAX {
-                // No step lowers χ². At a minimum whose quadratic model is poor (a flat, curved
-                // valley) the convergence test above can miss; when the undamped step promises
-                // less than STALL_NEGLIGIBLE scaled units of χ², or the last accepted steps did
-                // not move χ² beyond the tolerance, the point is the minimum to within a small
-                // fraction of a scaled σ and the fit has converged.
-                let k = self.history.len();
-                let flat = k > NO_PROGRESS_ITERATIONS
-                    && self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2 - chi2 < tol;
-                let negligible = gauss_newton_prediction(fp, &p, &ne, &scale)
-                    < STALL_NEGLIGIBLE * (chi2 / dof).max(1.0);
-                self.outcome = Some(if flat || negligible {
-                    LmOutcome::Converged
-                } else {
-                    LmOutcome::Stalled
-                });
+                self.outcome = Some(self.stalled(&it));
                 self.final_lin = Some(lin);
                 return Ok((state, None));
             }
-            let Some(d) = qp_step(fp, &p, &ne, self.lambda, &scale) else {
+            let Some(d) = qp_step(fp, &p, &it.ne, self.lambda, &it.scale) else {
                 self.lambda *= self.nu;
                 self.nu *= 2.0;
                 continue;
             };
             let d = if self.geodesic {
-                geodesic_step(fp, &p, &lin, &ne, d, self.lambda, &scale)
+                geodesic_step(fp, &p, &lin, &it.ne, d, self.lambda, &it.scale)
             } else {
                 d
             };
             // Predicted χ² reduction of the Gauss–Newton model: −(2gᵀd + dᵀHd).
-            let pred = ne.predicted_reduction(&d);
+            let pred = it.ne.predicted_reduction(&d);
             let mut trial: Vec<f64> = p.iter().zip(&d).map(|(a, b)| a + b).collect();
             clamp(fp, &mut trial);
             // The trial is only simulated; it is differentiated once accepted.
@@ -421,60 +416,22 @@ impl Solver<FitProblem, LmState> for BoundedLm {
                 .unwrap_or(f64::INFINITY);
             let actual = chi2 - new_chi2;
             if new_chi2.is_finite() && actual > 0.0 {
-                let rho = if pred > 0.0 { actual / pred } else { 1.0 };
-                self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
-                self.nu = 2.0;
-                self.lambda = self.lambda.max(1e-12);
-                let it = state.get_iter() as usize + 1;
-                self.history.push(IterationRecord {
-                    iteration: it,
+                let step = Trial {
+                    p: trial,
+                    eval: trial_eval,
                     chi2: new_chi2,
-                    lambda: self.lambda,
-                });
-                // A small change with heavy damping can be a crawl along a narrow valley, not the
-                // minimum: converge only when the undamped (bounded Gauss–Newton) step from here
-                // also predicts a negligible reduction.
-                // The undamped prediction costs a step solve: computed only when a test needs it.
-                let gn = std::cell::OnceCell::new();
-                let gn = || *gn.get_or_init(|| gauss_newton_prediction(fp, &p, &ne, &scale));
-                if actual < tol && pred.abs() < 10.0 * tol && gn() < 10.0 * tol {
-                    self.outcome = Some(LmOutcome::Converged);
-                }
-                let k = self.history.len();
-                // A crawl, not a slow approach: the undamped step still promises more than
-                // NO_PROGRESS_PREDICTED scaled units of χ² that the steps do not deliver. A poor
-                // model near its own (poor) minimum promises little and is left to converge.
-                if self.outcome.is_none()
-                    && k > NO_PROGRESS_ITERATIONS
-                    && new_chi2 / dof > HOPELESS_REDUCED_CHI2
-                {
-                    let old = self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2;
-                    if (old - new_chi2) < NO_PROGRESS_RELATIVE * old
-                        && gn() > NO_PROGRESS_PREDICTED * (new_chi2 / dof)
-                    {
-                        self.outcome = Some(LmOutcome::NoProgress);
-                    }
-                }
-                let Some(eval) = trial_eval else {
-                    self.outcome = Some(LmOutcome::SimulationFailed);
-                    return Ok((state, None));
+                    pred,
                 };
-                match fp.linearise_at(&trial, eval) {
-                    Ok(l) => self.lin = Some(l),
-                    Err(_) => {
-                        self.outcome = Some(LmOutcome::SimulationFailed);
-                        return Ok((state, None));
-                    }
-                }
-                if self.outcome.is_some() {
-                    self.final_lin = self.lin.clone();
-                }
-                return Ok((state.param(trial).cost(new_chi2), None));
+                let number = state.get_iter() as usize + 1;
+                return Ok(match self.accept(&it, step, number) {
+                    Some((trial, c)) => (state.param(trial).cost(c), None),
+                    None => (state, None),
+                });
             }
             // A rejected step that the model says is negligible: we are at the minimum.
             if pred.abs() < tol
                 && actual.abs() < 10.0 * tol
-                && gauss_newton_prediction(fp, &p, &ne, &scale) < 10.0 * tol
+                && gauss_newton_prediction(fp, &p, &it.ne, &it.scale) < 10.0 * tol
             {
                 self.outcome = Some(LmOutcome::Converged);
                 self.final_lin = Some(lin);
@@ -495,6 +452,110 @@ impl Solver<FitProblem, LmState> for BoundedLm {
             }
             None => TerminationStatus::NotTerminated,
         }
+    }
+}
+
+/// What the trial steps of one iteration share: the problem, the current point and its normal
+/// equations with Marquardt's scaling, χ² there, the iteration's tolerance and the degrees of
+/// freedom.
+struct Iterate<'a> {
+    fp: &'a FitProblem,
+    p: &'a [f64],
+    ne: NormalEquations,
+    scale: Vec<f64>,
+    chi2: f64,
+    tol: f64,
+    dof: f64,
+}
+
+/// A trial point that lowers χ², with the simulation that showed it and the reduction the
+/// Gauss–Newton model predicted.
+struct Trial {
+    p: Vec<f64>,
+    eval: Option<crate::fit::core::problem::Evaluation>,
+    chi2: f64,
+    pred: f64,
+}
+
+impl BoundedLm {
+    /// No step lowers χ² (λ beyond [`LAMBDA_MAX`]). At a minimum whose quadratic model is poor (a
+    /// flat, curved valley) the convergence test of an accepted step can miss; when the undamped
+    /// step promises less than [`STALL_NEGLIGIBLE`] scaled units of χ², or the last accepted steps
+    /// did not move χ² beyond the tolerance, the point is the minimum to within a small fraction
+    /// of a scaled σ and the fit has converged; else it stalled.
+    fn stalled(&self, it: &Iterate) -> LmOutcome {
+        let k = self.history.len();
+        let flat = k > NO_PROGRESS_ITERATIONS
+            && self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2 - it.chi2 < it.tol;
+        let negligible = gauss_newton_prediction(it.fp, it.p, &it.ne, &it.scale)
+            < STALL_NEGLIGIBLE * (it.chi2 / it.dof).max(1.0);
+        if flat || negligible {
+            LmOutcome::Converged
+        } else {
+            LmOutcome::Stalled
+        }
+    }
+
+    /// Accept a trial that lowers χ² as iteration `number`: Nielsen's λ update, the record, the
+    /// convergence and no-progress tests, and the exact linearisation there. The new point and
+    /// its χ², or `None` when the model cannot be differentiated there (the run ends).
+    fn accept(&mut self, it: &Iterate, trial: Trial, number: usize) -> Option<(Vec<f64>, f64)> {
+        let Trial {
+            p: trial,
+            eval: trial_eval,
+            chi2: new_chi2,
+            pred,
+        } = trial;
+        let (fp, tol, dof) = (it.fp, it.tol, it.dof);
+        let actual = it.chi2 - new_chi2;
+        let rho = if pred > 0.0 { actual / pred } else { 1.0 };
+        self.lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+        self.nu = 2.0;
+        self.lambda = self.lambda.max(1e-12);
+        self.history.push(IterationRecord {
+            iteration: number,
+            chi2: new_chi2,
+            lambda: self.lambda,
+        });
+        // A small change with heavy damping can be a crawl along a narrow valley, not the
+        // minimum: converge only when the undamped (bounded Gauss–Newton) step from here
+        // also predicts a negligible reduction.
+        // The undamped prediction costs a step solve: computed only when a test needs it.
+        let gn = std::cell::OnceCell::new();
+        let gn = || *gn.get_or_init(|| gauss_newton_prediction(fp, it.p, &it.ne, &it.scale));
+        if actual < tol && pred.abs() < 10.0 * tol && gn() < 10.0 * tol {
+            self.outcome = Some(LmOutcome::Converged);
+        }
+        let k = self.history.len();
+        // A crawl, not a slow approach: the undamped step still promises more than
+        // NO_PROGRESS_PREDICTED scaled units of χ² that the steps do not deliver. A poor
+        // model near its own (poor) minimum promises little and is left to converge.
+        if self.outcome.is_none()
+            && k > NO_PROGRESS_ITERATIONS
+            && new_chi2 / dof > HOPELESS_REDUCED_CHI2
+        {
+            let old = self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2;
+            if (old - new_chi2) < NO_PROGRESS_RELATIVE * old
+                && gn() > NO_PROGRESS_PREDICTED * (new_chi2 / dof)
+            {
+                self.outcome = Some(LmOutcome::NoProgress);
+            }
+        }
+        let Some(eval) = trial_eval else {
+            self.outcome = Some(LmOutcome::SimulationFailed);
+            return None;
+        };
+        match fp.linearise_at(&trial, eval) {
+            Ok(l) => self.lin = Some(l),
+            Err(_) => {
+                self.outcome = Some(LmOutcome::SimulationFailed);
+                return None;
+            }
+        }
+        if self.outcome.is_some() {
+            self.final_lin = self.lin.clone();
+        }
+        Some((trial, new_chi2))
     }
 }
 

@@ -40,6 +40,21 @@ use crate::physics::Coefficient;
 /// coloured residuals can give (then a true 2–2.7σ slope).
 pub const TREND_Z_MIN: f64 = 4.0;
 
+/// One member in a [`TrendTest`]: its single fit's Mach-collapsed value against the group's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrendMember {
+    /// Shot id.
+    pub shot: String,
+    /// Mean Mach number of its stations.
+    pub mach: f64,
+    /// Its single fit's value at that Mach number.
+    pub single: f64,
+    /// That value's 1σ.
+    pub sigma: f64,
+    /// The group's value at that Mach number.
+    pub group: f64,
+}
+
 /// The test of one α-power of the group model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrendTest {
@@ -47,8 +62,8 @@ pub struct TrendTest {
     pub coefficient: Coefficient,
     /// Exponent of α_t.
     pub alpha_power: u32,
-    /// Per member used: (shot id, mean Mach, single-fit value at it, its 1σ, group value at it).
-    pub members: Vec<(String, f64, f64, f64, f64)>,
+    /// The members used.
+    pub members: Vec<TrendMember>,
     /// Slope of the difference (single − group) per unit Mach.
     pub slope_per_mach: f64,
     /// Its 1σ.
@@ -149,18 +164,24 @@ pub fn trend_tests(singles: &[FitResult], group: &FitResult) -> Vec<TrendTest> {
             else {
                 continue;
             };
-            members.push((s.shot.clone(), m, v, var.sqrt(), g));
+            members.push(TrendMember {
+                shot: s.shot.clone(),
+                mach: m,
+                single: v,
+                sigma: var.sqrt(),
+                group: g,
+            });
         }
         if members.len() < 2 {
             continue;
         }
-        let w: Vec<f64> = members.iter().map(|m| 1.0 / (m.3 * m.3)).collect();
+        let w: Vec<f64> = members.iter().map(|m| 1.0 / (m.sigma * m.sigma)).collect();
         let sw: f64 = w.iter().sum();
-        let mw = members.iter().zip(&w).map(|(m, w)| w * m.1).sum::<f64>() / sw;
+        let mw = members.iter().zip(&w).map(|(m, w)| w * m.mach).sum::<f64>() / sw;
         let sxx: f64 = members
             .iter()
             .zip(&w)
-            .map(|(m, w)| w * (m.1 - mw).powi(2))
+            .map(|(m, w)| w * (m.mach - mw).powi(2))
             .sum();
         if !(sxx > 0.0 && sxx.is_finite()) {
             continue;
@@ -168,7 +189,7 @@ pub fn trend_tests(singles: &[FitResult], group: &FitResult) -> Vec<TrendTest> {
         let sxd: f64 = members
             .iter()
             .zip(&w)
-            .map(|(m, w)| w * (m.1 - mw) * (m.2 - m.4))
+            .map(|(m, w)| w * (m.mach - mw) * (m.single - m.group))
             .sum();
         let slope = sxd / sxx;
         let slope_sigma = (1.0 / sxx).sqrt();
@@ -197,8 +218,14 @@ pub fn mach_trend_flag(singles: &[FitResult], group: &FitResult) -> Option<Flag>
     sig.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
     let worst = &sig[0];
     let (lo, hi) = (
-        worst.members.iter().min_by(|a, b| a.1.total_cmp(&b.1))?,
-        worst.members.iter().max_by(|a, b| a.1.total_cmp(&b.1))?,
+        worst
+            .members
+            .iter()
+            .min_by(|a, b| a.mach.total_cmp(&b.mach))?,
+        worst
+            .members
+            .iter()
+            .max_by(|a, b| a.mach.total_cmp(&b.mach))?,
     );
     let others: Vec<String> = sig[1..]
         .iter()
@@ -219,14 +246,14 @@ pub fn mach_trend_flag(singles: &[FitResult], group: &FitResult) -> Option<Flag>
         message: format!(
             "the members disagree with the group's model in a trend with Mach: single-fit {} = {:.4} at M {:.2} ({}) … {:.4} at M {:.2} ({}) against the group's {:.4} … {:.4}; slope of the difference {:+.4} ± {:.2e} per Mach, z = {:+.1}{}{}; group χ²_ν = {:.2}{}: the model lacks the Mach dependence of the data and its shared estimates are biased: add Mach terms (e.g. {}) or narrow the Mach bins",
             worst.label(),
-            lo.2,
-            lo.1,
-            lo.0,
-            hi.2,
-            hi.1,
-            hi.0,
-            lo.4,
-            hi.4,
+            lo.single,
+            lo.mach,
+            lo.shot,
+            hi.single,
+            hi.mach,
+            hi.shot,
+            lo.group,
+            hi.group,
             worst.slope_per_mach,
             worst.slope_sigma,
             worst.z,

@@ -13,9 +13,12 @@ pub mod mach_trend;
 pub mod start;
 
 use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
-use crate::fit::build::{ProblemSpec, Stage};
+use crate::fit::build::{Built, ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, StateParam, TermKey};
+use crate::fit::core::problem::{AeroTerm, FitProblem};
 use crate::fit::core::solver::{solve, SolveOptions};
+use crate::fit::group::start::InformationStart;
+use crate::fit::result::group::Consistency;
 use crate::fit::result::group::GroupFitResult;
 use crate::fit::result::*;
 use crate::fit::single::{fit_shot, FitError};
@@ -30,9 +33,15 @@ use std::time::Instant;
 /// the members' own fits have, i.e. it does not describe them.
 pub const GROUP_STAGE_RATIO: f64 = 2.0;
 
-/// A start of the joint fit: its name, the shared terms (in the order of the free terms) and the
-/// members' states (SI).
-type StartCandidate = (&'static str, Vec<f64>, Vec<[f64; 12]>);
+/// A start of the joint fit.
+struct SharedStart {
+    /// How it was made, in words (the result's start method names it).
+    name: &'static str,
+    /// The shared terms, in the order of the free terms.
+    terms: Vec<f64>,
+    /// The members' states (SI).
+    states: Vec<[f64; 12]>,
+}
 
 /// Whether a fit result holds a value of every initial-state parameter.
 fn has_every_state(fit: &FitResult) -> bool {
@@ -44,6 +53,11 @@ fn has_every_state(fit: &FitResult) -> bool {
 /// Fit `shots` together. `singles` are their single-shot fits (same order) used as starts; any that
 /// is missing (or lacks an initial-state value) is computed. Shots need not share a facility or
 /// atmosphere.
+///
+/// The stages: the members' single fits ([`member_fits`]); the shared start, the best of the
+/// candidate means by the χ² with everything held ([`GroupFit::shared_start`]); the members'
+/// states alone under it when it does not describe them ([`GroupFit::restage`]); everything free;
+/// the members assessed with one Schur covariance; the group's flags ([`GroupFit::flags`]).
 pub fn fit_group(
     name: &str,
     shots: &[&Shot],
@@ -51,19 +65,8 @@ pub fn fit_group(
     singles: &[Option<FitResult>],
 ) -> Result<GroupFitResult, FitError> {
     let t0 = Instant::now();
-    let mut starts = Vec::with_capacity(shots.len());
-    for (i, shot) in shots.iter().enumerate() {
-        // A single fit is a start only with every initial-state value: one that lacks any (a
-        // result from elsewhere) is not zero-filled; the shot is fitted alone first instead.
-        match singles.get(i).and_then(|s| s.clone()) {
-            Some(s) if has_every_state(&s) => starts.push(s),
-            _ => starts.push(fit_shot(shot, config)?),
-        }
-    }
-    let ctxs: Vec<FlightContext> = shots
-        .iter()
-        .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
-        .collect();
+    let starts = member_fits(shots, config, singles)?;
+    let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
     let mach_ref = config.mach_ref.unwrap_or_else(|| {
         let m: f64 = starts
             .iter()
@@ -72,172 +75,40 @@ pub fn fit_group(
             / starts.len().max(1) as f64;
         (m * 100.0).round() / 100.0
     });
-    // Shared start: inverse-variance mean of the single estimates (converged ones with a σ).
-    let aero_start = |k: &TermKey| -> f64 {
-        let (mut sw, mut swx, mut any) = (0.0, 0.0, None);
-        for s in &starts {
-            if let Some(c) = s.term(&k.key()) {
-                any.get_or_insert(c.value);
-                if let (Some(sig), true) = (c.sigma, s.status.is_success()) {
-                    if sig > 0.0 && sig.is_finite() {
-                        sw += 1.0 / (sig * sig);
-                        swx += c.value / (sig * sig);
-                    }
-                }
-            }
-        }
-        if sw > 0.0 {
-            swx / sw
-        } else {
-            any.unwrap_or(0.0)
-        }
-    };
-    let state_start: Vec<[f64; 12]> = starts
-        .iter()
-        .map(|s| {
-            let mut v = [0.0; 12];
-            for (i, p) in StateParam::ALL.into_iter().enumerate() {
-                // Present by the check above (and fit_shot writes every value).
-                if let Some(x) = s.initial_state.get(p.name()) {
-                    v[i] = p.to_si(x);
-                }
-            }
-            v
-        })
-        .collect();
-    let rejected: Vec<BTreeSet<_>> = vec![BTreeSet::new(); shots.len()];
-    // The shared terms held at a start, the members' states at theirs: the problem of stage 1
-    // below, and the χ² by which the starts are compared.
-    let held_at = |terms: &dyn Fn(&TermKey) -> f64, states: &[[f64; 12]]| {
-        let mut held = ProblemSpec {
-            shots,
-            ctxs: &ctxs,
-            config,
-            mach_ref,
-        }
-        .build(&Stage {
-            free_terms: &[],
-            zero_terms: &[],
-            aero_start: terms,
-            states,
-            rejected: &rejected,
-        });
-        held.problem
-            .aero_terms
-            .extend(config.free.iter().map(|k| (*k, None, terms(k))));
-        let chi2 = held
-            .problem
-            .residuals(&held.p0)
-            .map(|r| r.iter().map(|v| v * v).sum::<f64>())
-            .unwrap_or(f64::INFINITY);
-        (held, chi2)
-    };
-    // Start candidates: the inverse-variance mean with the single-fit states, and the
-    // information-weighted mean with the states conditioned on it (module `group_start`), with
-    // and without that shift. The smallest χ² wins; ties keep the first.
-    let info = crate::fit::group::start::information_start(&starts, &config.free, mach_ref);
-    let consistency = info.as_ref().map(|i| i.consistency);
-    let mut candidates: Vec<StartCandidate> = vec![(
-        "inverse-variance mean",
-        config.free.iter().map(&aero_start).collect(),
-        state_start.clone(),
-    )];
-    if let Some(info) = info {
-        let conditioned = info
-            .states
-            .iter()
-            .map(|x| {
-                let mut v = [0.0; 12];
-                for (i, p) in StateParam::ALL.into_iter().enumerate() {
-                    v[i] = p.to_si(x[i]);
-                }
-                v
-            })
-            .collect();
-        candidates.push((
-            "information-weighted mean, states conditioned on it",
-            info.terms.clone(),
-            conditioned,
-        ));
-        candidates.push(("information-weighted mean", info.terms, state_start.clone()));
-    }
-    let term_fn = |values: &[f64]| {
-        let values = values.to_vec();
-        move |k: &TermKey| match config.free.iter().position(|f| f == k) {
-            Some(i) => values[i],
-            None => aero_start(k),
-        }
-    };
-    let (first_held, first_chi2) = held_at(&term_fn(&candidates[0].1), &candidates[0].2);
-    let (mut chosen, mut held, mut start_chi2) = (0, first_held, first_chi2);
-    for (c, (_, terms, states)) in candidates.iter().enumerate().skip(1) {
-        let (h, chi2) = held_at(&term_fn(terms), states);
-        if chi2 < start_chi2 {
-            (chosen, held, start_chi2) = (c, h, chi2);
-        }
-    }
-    let (start_name, start_terms, state_start) = candidates.swap_remove(chosen);
-    let aero_start = term_fn(&start_terms);
-    // Stage 1: each member's state alone under the shared start (the shared terms held). Members
-    // whose single fits disagree with the shared model (a Mach trend the model lacks, say) must
-    // first re-phase their own motion; with everything free at once that is a long crawl along a
-    // curved valley, while with the terms held the problem splits into small independent ones.
-    // Only when the shared start does not describe the members: its χ² beyond
-    // GROUP_STAGE_RATIO × their single fits' (a consistent group starts near its minimum, and
-    // the stage would only cost iterations).
-    let single_chi2: f64 = starts.iter().map(|s| s.chi2).sum();
-    let state_start: Vec<[f64; 12]> = if start_chi2 > GROUP_STAGE_RATIO * single_chi2 {
-        let staged = solve(
-            &held.problem,
-            held.p0.clone(),
-            &SolveOptions::new(
-                config.settings.max_iterations,
-                config.settings.chi2_tolerance,
-            ),
-        );
-        if staged.lin.is_some() {
-            (0..shots.len())
-                .map(|b| held.problem.state_params(b, &staged.p))
-                .collect()
-        } else {
-            state_start
-        }
-    } else {
-        state_start
-    };
-    let lay = ProblemSpec {
+    let group = GroupFit {
         shots,
         ctxs: &ctxs,
         config,
         mach_ref,
-    }
-    .build(&Stage {
+        rejected: vec![BTreeSet::new(); shots.len()],
+        starts: &starts,
+    };
+    let info = crate::fit::group::start::information_start(&starts, &config.free, mach_ref);
+    let consistency = info.as_ref().map(|i| i.consistency);
+    let (shared, held, start_chi2) = group.shared_start(info);
+    let aero_start = group.term_fn(&shared.terms);
+    let mut log = FitLog::default();
+    let state_start = group.restage(&held, start_chi2, shared.states, &mut log);
+    let lay = group.spec().build(&Stage {
         free_terms: &config.free,
         zero_terms: &[],
         aero_start: &aero_start,
         states: &state_start,
-        rejected: &rejected,
+        rejected: &group.rejected,
     });
-    let run = solve(
-        &lay.problem,
-        lay.p0.clone(),
-        &SolveOptions::new(
-            config.settings.max_iterations,
-            config.settings.chi2_tolerance,
-        ),
-    );
+    let run = solve(&lay.problem, lay.p0.clone(), &group.options());
+    log.push(&run);
     let start = StartInfo {
         method: format!(
-            "multiple fit of {} shots started from their single fits (shared terms: {start_name})",
-            shots.len()
+            "multiple fit of {} shots started from their single fits (shared terms: {})",
+            shots.len(),
+            shared.name
         ),
         candidates: vec![],
         winner: 0,
     };
     // One exact linearisation and one (Schur) covariance for all members.
     let solved = Solved::new(&lay.problem, &run.p);
-    let mut log = FitLog::default();
-    log.push(&run);
     let solution = Solution {
         problem: &lay.problem,
         run: &run,
@@ -252,14 +123,13 @@ pub fn fit_group(
             let member = Member {
                 shot,
                 ctx: &ctxs[b],
-                rejected: &rejected[b],
+                rejected: &group.rejected[b],
                 block: b,
             };
             assemble_member(config, &solution, &member, solved.as_ref())
         })
         .collect();
-    let first = members.first().cloned();
-    let Some(first) = first else {
+    let Some(first) = members.first().cloned() else {
         return Err(FitError::TooFewMeasurements {
             shot: name.into(),
             residuals: 0,
@@ -268,58 +138,7 @@ pub fn fit_group(
             states: 0,
         });
     };
-    // Shared-term correlation from the group covariance.
-    let mut correlation = Correlation::default();
-    let mut flags = vec![];
-    if let Some(solved) = &solved {
-        let k = config.free.len();
-        let cov = solved.leading(k, first.reduced_chi2.max(f64::MIN_POSITIVE));
-        let full = cov.correlation();
-        correlation.names = (0..k).map(|i| lay.problem.params[i].name.clone()).collect();
-        correlation.matrix = (0..k)
-            .map(|i| (0..k).map(|j| full[(i, j)]).collect())
-            .collect();
-        for a in 0..k {
-            for b in (a + 1)..k {
-                let r = full[(a, b)];
-                if r.abs() > config.settings.correlation_threshold {
-                    flags.push(Flag {
-                        kind: FlagKind::HighCorrelation,
-                        message: format!("{} and {} are correlated at ρ = {r:+.3} even across the group; add shots at other amplitudes or fix one", correlation.names[a], correlation.names[b]),
-                    });
-                }
-            }
-        }
-    }
-    for m in &members {
-        for f in &m.flags {
-            if matches!(f.kind, FlagKind::Outlier | FlagKind::Rejected) {
-                flags.push(Flag {
-                    kind: f.kind,
-                    message: format!("{}: {}", m.shot, f.message),
-                });
-            }
-        }
-    }
-    // Members that disagree with the shared model in a trend with Mach (module `mach_trend`).
-    flags.extend(crate::fit::group::mach_trend::mach_trend_flag(
-        &starts, &first,
-    ));
-    if !matches!(first.status, FitStatus::Converged) {
-        // Members that disagree beyond their σ's give the joint problem many poor local minima
-        // (e.g. one pitch frequency for shots whose frequencies differ): say so, it is the cause.
-        let why = match consistency {
-            Some(c) if c.inconsistent() => format!(
-                "; the members' single fits disagree on the shared terms (consistency χ² = {:.1} on {} dof, z = {:.1}): no one set of these terms describes them all, and the joint fit crawls among poor minima; free the missing terms or split the group",
-                c.chi2, c.dof, c.z
-            ),
-            _ => String::new(),
-        };
-        flags.push(Flag {
-            kind: FlagKind::NotConverged,
-            message: format!("{}{why}", first.message),
-        });
-    }
+    let (correlation, flags) = group.flags(&lay.problem, solved.as_ref(), &members, consistency);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members
             .iter()
@@ -351,4 +170,267 @@ pub fn fit_group(
         consistency,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// The members' single fits, the starts of the group: those given, the others fitted. A single
+/// fit is a start only with every initial-state value: one that lacks any (a result from
+/// elsewhere) is not zero-filled; the shot is fitted alone first instead.
+fn member_fits(
+    shots: &[&Shot],
+    config: &FitConfig,
+    singles: &[Option<FitResult>],
+) -> Result<Vec<FitResult>, FitError> {
+    let mut starts = Vec::with_capacity(shots.len());
+    for (i, shot) in shots.iter().enumerate() {
+        match singles.get(i).and_then(|s| s.clone()) {
+            Some(s) if has_every_state(&s) => starts.push(s),
+            _ => starts.push(fit_shot(shot, config)?),
+        }
+    }
+    Ok(starts)
+}
+
+/// The state values of a fit result, SI (present by [`member_fits`]: `fit_shot` writes every value).
+fn state_of(s: &FitResult) -> [f64; 12] {
+    let mut v = [0.0; 12];
+    for (i, p) in StateParam::ALL.into_iter().enumerate() {
+        if let Some(x) = s.initial_state.get(p.name()) {
+            v[i] = p.to_si(x);
+        }
+    }
+    v
+}
+
+/// What the stages of a multiple fit share.
+struct GroupFit<'a> {
+    shots: &'a [&'a Shot],
+    ctxs: &'a [FlightContext],
+    config: &'a FitConfig,
+    mach_ref: f64,
+    /// No cell is rejected in a group (the members' own fits rejected theirs).
+    rejected: Vec<BTreeSet<(usize, crate::input::Channel)>>,
+    /// The members' single fits.
+    starts: &'a [FitResult],
+}
+
+impl GroupFit<'_> {
+    fn spec(&self) -> ProblemSpec<'_> {
+        ProblemSpec {
+            shots: self.shots,
+            ctxs: self.ctxs,
+            config: self.config,
+            mach_ref: self.mach_ref,
+        }
+    }
+
+    fn options(&self) -> SolveOptions {
+        SolveOptions::new(
+            self.config.settings.max_iterations,
+            self.config.settings.chi2_tolerance,
+        )
+    }
+
+    /// The inverse-variance mean of the members' estimates of a term (converged ones with a σ;
+    /// without any, the first estimate; without one, 0).
+    fn inverse_variance_mean(&self, k: &TermKey) -> f64 {
+        let (mut sw, mut swx, mut any) = (0.0, 0.0, None);
+        for s in self.starts {
+            if let Some(c) = s.term(&k.key()) {
+                any.get_or_insert(c.value);
+                if let (Some(sig), true) = (c.sigma, s.status.is_success()) {
+                    if sig > 0.0 && sig.is_finite() {
+                        sw += 1.0 / (sig * sig);
+                        swx += c.value / (sig * sig);
+                    }
+                }
+            }
+        }
+        if sw > 0.0 {
+            swx / sw
+        } else {
+            any.unwrap_or(0.0)
+        }
+    }
+
+    /// A term's start from `values` (in the order of the free terms), the inverse-variance mean
+    /// for any other.
+    fn term_fn<'s>(&'s self, values: &[f64]) -> impl Fn(&TermKey) -> f64 + 's {
+        let values = values.to_vec();
+        move |k: &TermKey| match self.config.free.iter().position(|f| f == k) {
+            Some(i) => values[i],
+            None => self.inverse_variance_mean(k),
+        }
+    }
+
+    /// The shared terms held at a start, the members' states at theirs: the problem of the
+    /// restaging, and the χ² by which the starts are compared.
+    fn held_at(&self, terms: &dyn Fn(&TermKey) -> f64, states: &[[f64; 12]]) -> (Built, f64) {
+        let mut held = self.spec().build(&Stage {
+            free_terms: &[],
+            zero_terms: &[],
+            aero_start: terms,
+            states,
+            rejected: &self.rejected,
+        });
+        held.problem
+            .aero_terms
+            .extend(self.config.free.iter().map(|k| AeroTerm {
+                key: *k,
+                param: None,
+                held: terms(k),
+            }));
+        let chi2 = held
+            .problem
+            .residuals(&held.p0)
+            .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+            .unwrap_or(f64::INFINITY);
+        (held, chi2)
+    }
+
+    /// Start candidates: the inverse-variance mean with the single-fit states, and the
+    /// information-weighted mean with the states conditioned on it (module `group::start`), with
+    /// and without that shift. The smallest χ² with everything held wins; ties keep the first.
+    fn shared_start(&self, info: Option<InformationStart>) -> (SharedStart, Built, f64) {
+        let state_start: Vec<[f64; 12]> = self.starts.iter().map(state_of).collect();
+        let mut candidates = vec![SharedStart {
+            name: "inverse-variance mean",
+            terms: self
+                .config
+                .free
+                .iter()
+                .map(|k| self.inverse_variance_mean(k))
+                .collect(),
+            states: state_start.clone(),
+        }];
+        if let Some(info) = info {
+            let conditioned = info
+                .states
+                .iter()
+                .map(|x| {
+                    let mut v = [0.0; 12];
+                    for (i, p) in StateParam::ALL.into_iter().enumerate() {
+                        v[i] = p.to_si(x[i]);
+                    }
+                    v
+                })
+                .collect();
+            candidates.push(SharedStart {
+                name: "information-weighted mean, states conditioned on it",
+                terms: info.terms.clone(),
+                states: conditioned,
+            });
+            candidates.push(SharedStart {
+                name: "information-weighted mean",
+                terms: info.terms,
+                states: state_start,
+            });
+        }
+        let (first_held, first_chi2) =
+            self.held_at(&self.term_fn(&candidates[0].terms), &candidates[0].states);
+        let (mut chosen, mut held, mut start_chi2) = (0, first_held, first_chi2);
+        for (c, s) in candidates.iter().enumerate().skip(1) {
+            let (h, chi2) = self.held_at(&self.term_fn(&s.terms), &s.states);
+            if chi2 < start_chi2 {
+                (chosen, held, start_chi2) = (c, h, chi2);
+            }
+        }
+        (candidates.swap_remove(chosen), held, start_chi2)
+    }
+
+    /// Each member's state alone under the shared start (the shared terms held). Members whose
+    /// single fits disagree with the shared model (a Mach trend the model lacks, say) must first
+    /// re-phase their own motion; with everything free at once that is a long crawl along a
+    /// curved valley, while with the terms held the problem splits into small independent ones.
+    /// Only when the shared start does not describe the members: its χ² beyond
+    /// [`GROUP_STAGE_RATIO`] × their single fits' (a consistent group starts near its minimum, and
+    /// the stage would only cost iterations). The run opens the fit's log.
+    fn restage(
+        &self,
+        held: &Built,
+        start_chi2: f64,
+        states: Vec<[f64; 12]>,
+        log: &mut FitLog,
+    ) -> Vec<[f64; 12]> {
+        let single_chi2: f64 = self.starts.iter().map(|s| s.chi2).sum();
+        let needed = start_chi2 > GROUP_STAGE_RATIO * single_chi2;
+        if !needed {
+            return states;
+        }
+        let staged = solve(&held.problem, held.p0.clone(), &self.options());
+        if staged.lin.is_none() {
+            return states;
+        }
+        log.push(&staged);
+        (0..self.shots.len())
+            .map(|b| held.problem.state_params(b, &staged.p))
+            .collect()
+    }
+
+    /// The shared-term correlation from the group covariance, and the group's flags: correlated
+    /// shared terms, the members' outliers, a Mach trend the members disagree in, and a fit that
+    /// did not converge with its likely cause.
+    fn flags(
+        &self,
+        problem: &FitProblem,
+        solved: Option<&Solved>,
+        members: &[FitResult],
+        consistency: Option<Consistency>,
+    ) -> (Correlation, Vec<Flag>) {
+        let config = self.config;
+        let first = &members[0];
+        let mut correlation = Correlation::default();
+        let mut flags = vec![];
+        if let Some(solved) = solved {
+            let k = config.free.len();
+            let cov = solved.leading(k, first.reduced_chi2.max(f64::MIN_POSITIVE));
+            let full = cov.correlation();
+            correlation.names = (0..k).map(|i| problem.params[i].name.clone()).collect();
+            correlation.matrix = (0..k)
+                .map(|i| (0..k).map(|j| full[(i, j)]).collect())
+                .collect();
+            for a in 0..k {
+                for b in (a + 1)..k {
+                    let r = full[(a, b)];
+                    if r.abs() > config.settings.correlation_threshold {
+                        flags.push(Flag {
+                            kind: FlagKind::HighCorrelation,
+                            message: format!("{} and {} are correlated at ρ = {r:+.3} even across the group; add shots at other amplitudes or fix one", correlation.names[a], correlation.names[b]),
+                        });
+                    }
+                }
+            }
+        }
+        for m in members {
+            for f in &m.flags {
+                if matches!(f.kind, FlagKind::Outlier | FlagKind::Rejected) {
+                    flags.push(Flag {
+                        kind: f.kind,
+                        message: format!("{}: {}", m.shot, f.message),
+                    });
+                }
+            }
+        }
+        // Members that disagree with the shared model in a trend with Mach (module `mach_trend`).
+        flags.extend(crate::fit::group::mach_trend::mach_trend_flag(
+            self.starts,
+            first,
+        ));
+        if !matches!(first.status, FitStatus::Converged) {
+            // Members that disagree beyond their σ's give the joint problem many poor local
+            // minima (e.g. one pitch frequency for shots whose frequencies differ): say so, it
+            // is the cause.
+            let why = match consistency {
+                Some(c) if c.inconsistent() => format!(
+                    "; the members' single fits disagree on the shared terms (consistency χ² = {:.1} on {} dof, z = {:.1}): no one set of these terms describes them all, and the joint fit crawls among poor minima; free the missing terms or split the group",
+                    c.chi2, c.dof, c.z
+                ),
+                _ => String::new(),
+            };
+            flags.push(Flag {
+                kind: FlagKind::NotConverged,
+                message: format!("{}{why}", first.message),
+            });
+        }
+        (correlation, flags)
+    }
 }

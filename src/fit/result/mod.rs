@@ -1,4 +1,4 @@
-//! The result of a fit, as written to `<id>.fit.json` (schema documented in the README).
+//! The result of a fit, as written to `<id>.fit.json` (schema: `docs/fit-result.md`).
 
 pub mod group;
 pub mod studies;

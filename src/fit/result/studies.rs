@@ -44,6 +44,78 @@ pub struct Whiteness {
     pub covariance_lags: usize,
 }
 
+/// The ranking criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Criterion {
+    /// Bayesian information criterion `χ² + n ln m`.
+    Bic,
+    /// Morelli's predicted squared error `χ²/m + 2 s²_max n/m`.
+    Pse,
+}
+
+impl Criterion {
+    /// Its name in files and on the command line (`bic`, `pse`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::Bic => "bic",
+            Criterion::Pse => "pse",
+        }
+    }
+}
+
+/// How a model of the selection was reached.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
+pub enum Step {
+    /// The configuration's own terms.
+    Start,
+    /// Every candidate at once (for the comparison).
+    Largest,
+    /// One term (its key) added to the model it was reached from.
+    Add(String),
+    /// One term removed.
+    Remove(String),
+}
+
+impl std::fmt::Display for Step {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Step::Start => f.write_str("start"),
+            Step::Largest => f.write_str("largest"),
+            Step::Add(k) => write!(f, "+{k}"),
+            Step::Remove(k) => write!(f, "−{k}"),
+        }
+    }
+}
+
+impl From<Step> for String {
+    fn from(s: Step) -> String {
+        s.to_string()
+    }
+}
+
+impl TryFrom<String> for Step {
+    type Error = String;
+    fn try_from(s: String) -> Result<Step, String> {
+        match s.as_str() {
+            "start" => Ok(Step::Start),
+            "largest" => Ok(Step::Largest),
+            _ => {
+                if let Some(k) = s.strip_prefix('+') {
+                    Ok(Step::Add(k.to_string()))
+                } else if let Some(k) = s.strip_prefix('−').or_else(|| s.strip_prefix('-')) {
+                    Ok(Step::Remove(k.to_string()))
+                } else {
+                    Err(format!(
+                        "expected `start`, `largest`, `+key` or `−key`, found `{s}`"
+                    ))
+                }
+            }
+        }
+    }
+}
+
 /// One model evaluated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelRecord {
@@ -57,8 +129,8 @@ pub struct ModelRecord {
     pub criterion_value: Option<f64>,
     /// Partial F of the term by which it differs from the model it was reached from.
     pub f: Option<f64>,
-    /// How it was reached (`start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
-    pub step: String,
+    /// How it was reached (in the file `start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
+    pub step: Step,
     /// Whether its fit converged (a model whose fit did not is never chosen).
     pub converged: bool,
 }
@@ -66,8 +138,8 @@ pub struct ModelRecord {
 /// The `selection` block of a fit result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Selection {
-    /// `bic` or `pse`.
-    pub criterion: String,
+    /// The criterion the models were ranked by (`bic` or `pse` in the file).
+    pub criterion: Criterion,
     /// Whether the hierarchy of powers was enforced.
     #[serde(default)]
     pub hierarchical: bool,

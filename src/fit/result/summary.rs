@@ -216,7 +216,7 @@ fn extra_sections(s: &mut String, f: &FitResult) {
         let _ = writeln!(
             s,
             "\n  model selection ({}; candidates {}): chosen {}",
-            sel.criterion.to_uppercase(),
+            sel.criterion.name().to_uppercase(),
             sel.candidates.join(", "),
             sel.chosen.join(", ")
         );

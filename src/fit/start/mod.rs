@@ -323,7 +323,11 @@ pub fn check_channels(shot: &Shot) -> Result<(), StartError> {
     Ok(())
 }
 
-/// Build start candidates for a shot (best epicyclic fit first).
+/// Build start candidates for a shot (best epicyclic fit first): the trajectory polynomials
+/// ([`Trajectory::fit`]), the angles relative to the velocity in distance ([`Angles::new`]), the
+/// frequency grid ([`Grid::new`]), the roll ([`Roll::new`]), the scan's local minima
+/// ([`scan_minima`]), each refined into a candidate ([`candidate`]); a trajectory-only start when
+/// no oscillation is found.
 pub fn start_points(
     shot: &Shot,
     ctx: &FlightContext,
@@ -331,138 +335,335 @@ pub fn start_points(
 ) -> Result<Vec<StartPoint>, StartError> {
     check_channels(shot)?;
     let obs = &shot.observations;
-    let t0 = obs.first().map(|o| o.t_s).ok_or(StartError::NoSpan)?;
-    let series = |c: Channel| -> (Vec<f64>, Vec<f64>) {
-        obs.iter()
-            .filter_map(|o| o.get(c).map(|v| (o.t_s - t0, v)))
-            .unzip()
+    let traj = Trajectory::fit(obs, ctx)?;
+    let angles = Angles::new(obs, &traj);
+    let grid = Grid::new(&angles);
+    let roll = Roll::new(obs, &traj, &angles, &grid, ctx, config);
+    let minima = scan_minima(&angles, &grid, &roll);
+    let n_cand = config.settings.start_candidates.max(1);
+    let flight = LinearFlight {
+        density_kg_m3: ctx.density_kg_m3,
+        area_m2: ctx.area_m2,
+        diameter_m: ctx.diameter_m,
+        mass_kg: ctx.mass_kg,
+        ixx_kg_m2: ctx.inertia[0][0],
+        iyy_kg_m2: ctx.inertia[1][1],
+        speed_m_s: traj.speed0,
+        spin_rad_s: roll.rate,
     };
-    let (tx, xv) = series(Channel::X);
-    let (ty, yv) = series(Channel::Y);
-    let (tz, zv) = series(Channel::Z);
-    // `check_channels` made sure X has a positive span.
-    let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
-    let px = polyfit(&tx, &xv, (tx.len() - 1).min(3)).ok_or(StartError::NoSpan)?;
-    let py = polyfit(&ty, &yv, (ty.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
-    let pz = polyfit(&tz, &zv, (tz.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
-    let (dx, dy, dz) = (polyder(&px), polyder(&py), polyder(&pz));
-    let ddx = polyder(&dx);
-    let vx0 = polyval(&dx, 0.0);
-    let v0 = [vx0, polyval(&dy, 0.0), polyval(&dz, 0.0)];
-    let speed0 = (v0[0] * v0[0] + v0[1] * v0[1] + v0[2] * v0[2])
-        .sqrt()
-        .max(1e-6);
-    let rho = ctx.density_kg_m3;
-    let (s_ref, d_ref, m) = (ctx.area_m2, ctx.diameter_m, ctx.mass_kg);
-    let iyy = ctx.inertia[1][1];
-    let ixx = ctx.inertia[0][0];
-    // Mean deceleration over the flight (the cubic's second derivative at mid-span).
-    let ax_mid = polyval(&ddx, 0.5 * span);
-    let v_mid = polyval(&dx, 0.5 * span).max(1e-6);
-    let ca0_raw = -2.0 * m * ax_mid / (rho * s_ref * v_mid * v_mid);
-    // Drag from noisy positions can come out ≤ 0 over short ranges; a small positive value keeps the
-    // start physical and the fit frees it anyway.
-    let ca0 = if ca0_raw.is_finite() && ca0_raw > 0.01 {
-        ca0_raw
-    } else {
-        0.1
-    };
-
-    // Angles relative to the velocity, in distance, as `ξ_b = −conj(ξ)` = (−(ψ − χ)) + i(θ − γ),
-    // the cross-flow angle of linear theory whose arms turn with the spin (see
-    // `physics::linear_theory`).
-    let mut s = vec![];
-    let mut xi = vec![];
-    for o in obs {
-        let (Some(th), Some(ps)) = (o.get(Channel::Pitch), o.get(Channel::Yaw)) else {
+    let mut out = Vec::new();
+    for &(w, l, l2, _) in minima.iter() {
+        if out.len() >= n_cand {
+            break;
+        }
+        let th = refine_modes(&angles.s, &angles.xi, [l, l2, w, roll.p_gyro], roll.free_p);
+        let Some((k, ss)) = epicyclic_linear(&angles.s, &angles.xi, th[0], th[1], th[2], th[3])
+        else {
             continue;
         };
-        let t = o.t_s - t0;
-        let (vx, vy, vz) = (polyval(&dx, t), polyval(&dy, t), polyval(&dz, t));
-        let gamma = (-vz).atan2((vx * vx + vy * vy).sqrt());
-        let chi = vy.atan2(vx);
-        s.push(polyval(&px, t) - px[0]);
-        xi.push(C64::new(-wrap_pi(ps - chi), wrap_pi(th - gamma)));
+        let w_eff = 0.5 * (th[1] - th[3]).abs();
+        // A mode pair refined past the Nyquist limit of the closest stations is an alias.
+        if w_eff > 1.05 * grid.w_max {
+            continue;
+        }
+        if out.iter().any(|p: &StartPoint| {
+            let w2 = 2.0 * std::f64::consts::PI / p.wavelength_m;
+            (w2 - w_eff).abs() < 0.5 * grid.dw
+        }) {
+            continue;
+        }
+        let modes = Modes { th, k, ss, w_eff };
+        out.push(candidate(obs, &traj, &angles, &roll, &flight, &modes));
     }
-    let gamma0 = (-v0[2]).atan2((v0[0] * v0[0] + v0[1] * v0[1]).sqrt());
-    let chi0 = v0[1].atan2(v0[0]);
-    let gamma_dot = {
-        let az = polyval(&polyder(&dz), 0.0);
-        -az / speed0
-    };
-    let chi_dot = polyval(&polyder(&dy), 0.0) / speed0;
-    let length = s.last().copied().unwrap_or(0.0).max(1e-3);
+    if out.is_empty() {
+        out.push(no_oscillation_start(&traj, &angles, &roll));
+    }
+    Ok(out)
+}
 
-    // Frequency grid: from a quarter cycle over the range to the Nyquist limit of the closest
-    // station pair, with ten points per 2π/L (the resolution of the range length).
-    let mut min_gap = f64::INFINITY;
-    for w in s.windows(2) {
-        let g = w[1] - w[0];
-        if g > 1e-6 {
-            min_gap = min_gap.min(g);
-        }
-    }
-    if !min_gap.is_finite() {
-        min_gap = length;
-    }
-    let w_min = 0.25 * 2.0 * std::f64::consts::PI / length;
-    let w_max = (std::f64::consts::PI / min_gap).max(2.0 * w_min);
-    let dw = 2.0 * std::f64::consts::PI / length / 10.0;
-    let n_w = (((w_max - w_min) / dw).ceil() as usize).clamp(2, 20_000);
-    // Damping grid: e^{λL} from 1/8 to 8 (amplitude change over the range).
-    let lambdas: Vec<f64> = [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0]
-        .iter()
-        .map(|k: &f64| k / length)
-        .collect();
-    let roll_meas: Vec<(f64, f64)> = obs
-        .iter()
-        .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - t0, v)))
-        .collect();
-    let p_hint = config.initial.get("p_rad_s").copied();
-    // Roll: measured → unwrapped with the expected advance between stations; else the configured
-    // or zero value.
-    let roll_fit = if roll_meas.len() >= 2 && p_hint.is_none() {
-        choose_roll(&roll_meas, speed0, d_ref, ixx / iyy, &|p_gyro: f64| {
-            // Best epicyclic residual over the frequency grid with the arms split by p_gyro.
-            let grid = EpicyclicScan::new(&s, &xi, &lambdas, p_gyro);
-            let pairs: Vec<(usize, usize)> = (0..lambdas.len()).map(|k| (k, k)).collect();
-            let mut best = f64::INFINITY;
-            for i in 0..n_w {
-                let w = w_min + i as f64 * (w_max - w_min) / (n_w - 1) as f64;
-                for ss in grid.at(w, &pairs).into_iter().flatten() {
-                    best = best.min(ss);
-                }
-            }
-            best
+/// The trajectory of the CG from the positions: least-squares polynomials `X(t)` (cubic), `Y(t)`,
+/// `Z(t)` (quadratic) from the first station's time, their derivatives, and the drag they imply.
+struct Trajectory {
+    /// Time of the first station, s.
+    t0: f64,
+    /// The polynomials of X, Y, Z (m, coefficients from t⁰).
+    px: Vec<f64>,
+    py: Vec<f64>,
+    pz: Vec<f64>,
+    /// Their derivatives (m/s).
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    dz: Vec<f64>,
+    /// Velocity at the first station, m/s.
+    v0: [f64; 3],
+    /// Its magnitude (at least 1e-6), m/s.
+    speed0: f64,
+    /// Axial-force start `C_A0 = −2 m Ẍ/(ρ S V²)` at mid-span (0.1 when not physical).
+    ca0: f64,
+}
+
+impl Trajectory {
+    fn fit(obs: &[crate::input::Observation], ctx: &FlightContext) -> Result<Self, StartError> {
+        let t0 = obs.first().map(|o| o.t_s).ok_or(StartError::NoSpan)?;
+        let series = |c: Channel| -> (Vec<f64>, Vec<f64>) {
+            obs.iter()
+                .filter_map(|o| o.get(c).map(|v| (o.t_s - t0, v)))
+                .unzip()
+        };
+        let (tx, xv) = series(Channel::X);
+        let (ty, yv) = series(Channel::Y);
+        let (tz, zv) = series(Channel::Z);
+        // `check_channels` made sure X has a positive span.
+        let span = tx.last().copied().unwrap_or(0.0) - tx.first().copied().unwrap_or(0.0);
+        let px = polyfit(&tx, &xv, (tx.len() - 1).min(3)).ok_or(StartError::NoSpan)?;
+        let py = polyfit(&ty, &yv, (ty.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
+        let pz = polyfit(&tz, &zv, (tz.len() - 1).min(2)).ok_or(StartError::NoSpan)?;
+        let (dx, dy, dz) = (polyder(&px), polyder(&py), polyder(&pz));
+        let ddx = polyder(&dx);
+        let vx0 = polyval(&dx, 0.0);
+        let v0 = [vx0, polyval(&dy, 0.0), polyval(&dz, 0.0)];
+        let speed0 = (v0[0] * v0[0] + v0[1] * v0[1] + v0[2] * v0[2])
+            .sqrt()
+            .max(1e-6);
+        let rho = ctx.density_kg_m3;
+        let (s_ref, m) = (ctx.area_m2, ctx.mass_kg);
+        // Mean deceleration over the flight (the cubic's second derivative at mid-span).
+        let ax_mid = polyval(&ddx, 0.5 * span);
+        let v_mid = polyval(&dx, 0.5 * span).max(1e-6);
+        let ca0_raw = -2.0 * m * ax_mid / (rho * s_ref * v_mid * v_mid);
+        // Drag from noisy positions can come out ≤ 0 over short ranges; a small positive value
+        // keeps the start physical and the fit frees it anyway.
+        let ca0 = if ca0_raw.is_finite() && ca0_raw > 0.01 {
+            ca0_raw
+        } else {
+            0.1
+        };
+        Ok(Trajectory {
+            t0,
+            px,
+            py,
+            pz,
+            dx,
+            dy,
+            dz,
+            v0,
+            speed0,
+            ca0,
         })
-    } else {
-        unwrap_roll(&roll_meas, p_hint)
-    };
-    let (roll0, roll_rate) = match &roll_fit {
-        Some(r) => (wrap_pi(r.roll0_rad), r.rate_rad_s),
-        None => (
-            config
-                .initial
-                .get("roll_deg")
-                .map(|v| v.to_radians())
-                .unwrap_or(0.0),
-            p_hint.unwrap_or(0.0),
-        ),
-    };
-    // Gyroscopic splitting of the modes per metre, P = I_xx p/(I_yy V) (Murphy 1963, ch. 4).
-    let mut p_gyro = ixx * roll_rate / (iyy * speed0);
-    let free_p = roll_meas.len() < 2 && config.settings.fit_roll;
-    let gyroscopic = p_gyro.abs() * length >= GYROSCOPIC_PHASE_MIN_RAD;
-    // A spinner's measured roll decays visibly: take the angle and rate at the first station
-    // from the quadratic (the line gives the mean rate over the flight).
-    let (roll0, roll_rate, roll_accel) = match roll_fit.as_ref().and_then(|r| r.quadratic) {
-        Some(q) if gyroscopic => {
-            p_gyro = ixx * q[1] / (iyy * speed0);
-            (wrap_pi(q[0]), q[1], q[2])
+    }
+
+    /// The position at the first station (m).
+    fn position0(&self) -> [f64; 3] {
+        [self.px[0], polyval(&self.py, 0.0), polyval(&self.pz, 0.0)]
+    }
+}
+
+/// The angular motion against distance: the stations with both angles, their distance from the
+/// first, and the cross-flow angle `ξ_b`; the velocity's climb and heading and their rates at the
+/// first station.
+struct Angles {
+    /// Distance flown at each station with both angles, m.
+    s: Vec<f64>,
+    /// `ξ_b = −conj(ξ) = (−(ψ − χ)) + i(θ − γ)`, rad.
+    xi: Vec<C64>,
+    /// Climb γ and heading χ of the velocity at the first station, rad.
+    gamma0: f64,
+    chi0: f64,
+    /// Their rates, rad/s.
+    gamma_dot: f64,
+    chi_dot: f64,
+    /// The distance the angles span (at least 1 mm), m.
+    length: f64,
+}
+
+impl Angles {
+    /// Angles relative to the velocity, in distance, as `ξ_b = −conj(ξ)` = (−(ψ − χ)) + i(θ − γ),
+    /// the cross-flow angle of linear theory whose arms turn with the spin (see
+    /// `physics::linear_theory`).
+    fn new(obs: &[crate::input::Observation], traj: &Trajectory) -> Self {
+        let Trajectory {
+            t0,
+            px,
+            dx,
+            dy,
+            dz,
+            v0,
+            speed0,
+            ..
+        } = traj;
+        let mut s = vec![];
+        let mut xi = vec![];
+        for o in obs {
+            let (Some(th), Some(ps)) = (o.get(Channel::Pitch), o.get(Channel::Yaw)) else {
+                continue;
+            };
+            let t = o.t_s - t0;
+            let (vx, vy, vz) = (polyval(dx, t), polyval(dy, t), polyval(dz, t));
+            let gamma = (-vz).atan2((vx * vx + vy * vy).sqrt());
+            let chi = vy.atan2(vx);
+            s.push(polyval(px, t) - px[0]);
+            xi.push(C64::new(-wrap_pi(ps - chi), wrap_pi(th - gamma)));
         }
-        _ => (roll0, roll_rate, 0.0),
-    };
-    // Tricyclic: the fast and slow arms damp at their own rates (Magnus moment).
+        let gamma0 = (-v0[2]).atan2((v0[0] * v0[0] + v0[1] * v0[1]).sqrt());
+        let chi0 = v0[1].atan2(v0[0]);
+        let gamma_dot = {
+            let az = polyval(&polyder(dz), 0.0);
+            -az / speed0
+        };
+        let chi_dot = polyval(&polyder(dy), 0.0) / speed0;
+        let length = s.last().copied().unwrap_or(0.0).max(1e-3);
+        Angles {
+            s,
+            xi,
+            gamma0,
+            chi0,
+            gamma_dot,
+            chi_dot,
+            length,
+        }
+    }
+}
+
+/// The scan's grid. Frequency: from a quarter cycle over the range to the Nyquist limit of the
+/// closest station pair, with ten points per 2π/L (the resolution of the range length). Damping:
+/// e^{λL} from 1/8 to 8 (amplitude change over the range).
+struct Grid {
+    w_min: f64,
+    w_max: f64,
+    dw: f64,
+    n_w: usize,
+    lambdas: Vec<f64>,
+}
+
+impl Grid {
+    fn new(angles: &Angles) -> Self {
+        let (s, length) = (&angles.s, angles.length);
+        let mut min_gap = f64::INFINITY;
+        for w in s.windows(2) {
+            let g = w[1] - w[0];
+            if g > 1e-6 {
+                min_gap = min_gap.min(g);
+            }
+        }
+        if !min_gap.is_finite() {
+            min_gap = length;
+        }
+        let w_min = 0.25 * 2.0 * std::f64::consts::PI / length;
+        let w_max = (std::f64::consts::PI / min_gap).max(2.0 * w_min);
+        let dw = 2.0 * std::f64::consts::PI / length / 10.0;
+        let n_w = (((w_max - w_min) / dw).ceil() as usize).clamp(2, 20_000);
+        let lambdas: Vec<f64> = [-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0]
+            .iter()
+            .map(|k: &f64| k / length)
+            .collect();
+        Grid {
+            w_min,
+            w_max,
+            dw,
+            n_w,
+            lambdas,
+        }
+    }
+
+    /// The `i`-th frequency of the grid, rad/m.
+    fn frequency(&self, i: usize) -> f64 {
+        self.w_min + i as f64 * (self.w_max - self.w_min) / (self.n_w - 1) as f64
+    }
+}
+
+/// The roll at the first station and what it makes of the angular motion.
+struct Roll {
+    /// The measured roll's fit (`None`: roll not measured, or fewer than two values).
+    fit: Option<RollFit>,
+    /// Roll angle, rad.
+    roll0: f64,
+    /// Roll rate, rad/s.
+    rate: f64,
+    /// Roll acceleration (spinners, from the quadratic), rad/s².
+    accel: f64,
+    /// Gyroscopic splitting of the modes per metre, `P = I_xx p/(I_yy V)` (Murphy 1963, ch. 4).
+    p_gyro: f64,
+    /// Whether the refinement frees `P` (roll not measured, `settings.fit_roll`).
+    free_p: bool,
+    /// Whether the arms are split by the spin ([`GYROSCOPIC_PHASE_MIN_RAD`]).
+    gyroscopic: bool,
+}
+
+impl Roll {
+    /// Roll: measured → unwrapped with the expected advance between stations; else the configured
+    /// or zero value.
+    fn new(
+        obs: &[crate::input::Observation],
+        traj: &Trajectory,
+        angles: &Angles,
+        grid: &Grid,
+        ctx: &FlightContext,
+        config: &FitConfig,
+    ) -> Self {
+        let (speed0, d_ref) = (traj.speed0, ctx.diameter_m);
+        let (ixx, iyy) = (ctx.inertia[0][0], ctx.inertia[1][1]);
+        let roll_meas: Vec<(f64, f64)> = obs
+            .iter()
+            .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - traj.t0, v)))
+            .collect();
+        let p_hint = config.initial.get("p_rad_s").copied();
+        let roll_fit = if roll_meas.len() >= 2 && p_hint.is_none() {
+            choose_roll(&roll_meas, speed0, d_ref, ixx / iyy, &|p_gyro: f64| {
+                // Best epicyclic residual over the frequency grid with the arms split by p_gyro.
+                let scan = EpicyclicScan::new(&angles.s, &angles.xi, &grid.lambdas, p_gyro);
+                let pairs: Vec<(usize, usize)> = (0..grid.lambdas.len()).map(|k| (k, k)).collect();
+                let mut best = f64::INFINITY;
+                for i in 0..grid.n_w {
+                    for ss in scan.at(grid.frequency(i), &pairs).into_iter().flatten() {
+                        best = best.min(ss);
+                    }
+                }
+                best
+            })
+        } else {
+            unwrap_roll(&roll_meas, p_hint)
+        };
+        let (roll0, roll_rate) = match &roll_fit {
+            Some(r) => (wrap_pi(r.roll0_rad), r.rate_rad_s),
+            None => (
+                config
+                    .initial
+                    .get("roll_deg")
+                    .map(|v| v.to_radians())
+                    .unwrap_or(0.0),
+                p_hint.unwrap_or(0.0),
+            ),
+        };
+        let mut p_gyro = ixx * roll_rate / (iyy * speed0);
+        let free_p = roll_meas.len() < 2 && config.settings.fit_roll;
+        let gyroscopic = p_gyro.abs() * angles.length >= GYROSCOPIC_PHASE_MIN_RAD;
+        // A spinner's measured roll decays visibly: take the angle and rate at the first station
+        // from the quadratic (the line gives the mean rate over the flight).
+        let (roll0, rate, accel) = match roll_fit.as_ref().and_then(|r| r.quadratic) {
+            Some(q) if gyroscopic => {
+                p_gyro = ixx * q[1] / (iyy * speed0);
+                (wrap_pi(q[0]), q[1], q[2])
+            }
+            _ => (roll0, roll_rate, 0.0),
+        };
+        Roll {
+            fit: roll_fit,
+            roll0,
+            rate,
+            accel,
+            p_gyro,
+            free_p,
+            gyroscopic,
+        }
+    }
+}
+
+/// The scan over the grid (tricyclic: the fast and slow arms damp at their own rates, Magnus
+/// moment) and its local minima `(ω, λ_a, λ_b, residual)`, best first, at least a grid
+/// resolution apart.
+fn scan_minima(angles: &Angles, grid: &Grid, roll: &Roll) -> Vec<(f64, f64, f64, f64)> {
+    let lambdas = &grid.lambdas;
+    let gyroscopic = roll.gyroscopic;
     let pairs: Vec<(usize, usize)> = (0..lambdas.len())
         .flat_map(|a| {
             (0..lambdas.len())
@@ -470,12 +671,12 @@ pub fn start_points(
                 .map(move |b| (a, b))
         })
         .collect();
-    let grid = EpicyclicScan::new(&s, &xi, &lambdas, p_gyro);
-    let mut scan = Vec::with_capacity(n_w);
-    for i in 0..n_w {
-        let w = w_min + i as f64 * (w_max - w_min) / (n_w - 1) as f64;
+    let epicyclic = EpicyclicScan::new(&angles.s, &angles.xi, lambdas, roll.p_gyro);
+    let mut scan = Vec::with_capacity(grid.n_w);
+    for i in 0..grid.n_w {
+        let w = grid.frequency(i);
         let mut best = (f64::INFINITY, 0.0, 0.0);
-        for (&(a, b), ss) in pairs.iter().zip(grid.at(w, &pairs)) {
+        for (&(a, b), ss) in pairs.iter().zip(epicyclic.at(w, &pairs)) {
             if let Some(ss) = ss {
                 if ss < best.0 {
                     best = (ss, lambdas[a], lambdas[b]);
@@ -484,7 +685,6 @@ pub fn start_points(
         }
         scan.push((w, best.1, best.2, best.0));
     }
-    // Local minima of the scan, best first, at least a grid resolution apart.
     let mut minima: Vec<(f64, f64, f64, f64)> = (0..scan.len())
         .filter(|&i| {
             let c = scan[i].3;
@@ -495,168 +695,164 @@ pub fn start_points(
         .map(|i| scan[i])
         .collect();
     minima.sort_by(|a, b| a.3.total_cmp(&b.3));
-    let n_cand = config.settings.start_candidates.max(1);
-    let flight = LinearFlight {
-        density_kg_m3: rho,
-        area_m2: s_ref,
-        diameter_m: d_ref,
-        mass_kg: m,
-        ixx_kg_m2: ixx,
-        iyy_kg_m2: iyy,
-        speed_m_s: speed0,
-        spin_rad_s: roll_rate,
+    minima
+}
+
+/// A refined mode pair: `th = [λ₁, φ'₁, λ₂, φ'₂]`, the complex amplitudes `k` (two arms and the
+/// trim), the residual, and the effective frequency `|φ'₁ − φ'₂|/2`.
+struct Modes {
+    th: [f64; 4],
+    k: [C64; 3],
+    ss: f64,
+    w_eff: f64,
+}
+
+/// The start point of one refined mode pair: the initial state from the modes at the first
+/// station, and the linear coefficients from linear theory (tricyclic for a spinner, the planar
+/// pair otherwise).
+fn candidate(
+    obs: &[crate::input::Observation],
+    traj: &Trajectory,
+    angles: &Angles,
+    roll: &Roll,
+    flight: &LinearFlight,
+    modes: &Modes,
+) -> StartPoint {
+    let Modes { th, k, ss, w_eff } = *modes;
+    let (rho, s_ref, d_ref, m) = (
+        flight.density_kg_m3,
+        flight.area_m2,
+        flight.diameter_m,
+        flight.mass_kg,
+    );
+    let (ixx, iyy) = (flight.ixx_kg_m2, flight.iyy_kg_m2);
+    let (speed0, ca0) = (traj.speed0, traj.ca0);
+    let (roll0, roll_rate, roll_accel, p_gyro) = (roll.roll0, roll.rate, roll.accel, roll.p_gyro);
+    let gyroscopic = roll.gyroscopic;
+    let e1 = C64::new(th[0], th[1]);
+    let e2 = C64::new(th[2], th[3]);
+    // Back from ξ_b to the nose-vs-velocity angle ξ = −conj(ξ_b).
+    let xi0 = -(k[0] + k[1] + k[2]).conj();
+    let dxi0 = -(k[0] * e1 + k[1] * e2).conj();
+    let (alpha0, b0) = (xi0.im, xi0.re);
+    let pitch0 = alpha0 + angles.gamma0;
+    let yaw0 = b0 + angles.chi0;
+    let theta_dot = dxi0.im * speed0 + angles.gamma_dot;
+    let psi_dot = dxi0.re * speed0 + angles.chi_dot;
+    let (sph, cph) = roll0.sin_cos();
+    // Roll measured: p from the Euler-rate relation; else p is the held (or configured) spin.
+    let p_body = if roll.fit.is_some() {
+        roll_rate - psi_dot * pitch0.sin()
+    } else {
+        roll_rate
     };
-    let mut out = Vec::new();
-    for &(w, l, l2, _) in minima.iter() {
-        if out.len() >= n_cand {
-            break;
-        }
-        let th = refine_modes(&s, &xi, [l, l2, w, p_gyro], free_p);
-        let Some((k, ss)) = epicyclic_linear(&s, &xi, th[0], th[1], th[2], th[3]) else {
-            continue;
-        };
-        let w_eff = 0.5 * (th[1] - th[3]).abs();
-        // A mode pair refined past the Nyquist limit of the closest stations is an alias.
-        if w_eff > 1.05 * w_max {
-            continue;
-        }
-        if out.iter().any(|p: &StartPoint| {
-            let w2 = 2.0 * std::f64::consts::PI / p.wavelength_m;
-            (w2 - w_eff).abs() < 0.5 * dw
-        }) {
-            continue;
-        }
-        let e1 = C64::new(th[0], th[1]);
-        let e2 = C64::new(th[2], th[3]);
-        // Back from ξ_b to the nose-vs-velocity angle ξ = −conj(ξ_b).
-        let xi0 = -(k[0] + k[1] + k[2]).conj();
-        let dxi0 = -(k[0] * e1 + k[1] * e2).conj();
-        let (alpha0, b0) = (xi0.im, xi0.re);
-        let pitch0 = alpha0 + gamma0;
-        let yaw0 = b0 + chi0;
-        let theta_dot = dxi0.im * speed0 + gamma_dot;
-        let psi_dot = dxi0.re * speed0 + chi_dot;
-        let (sph, cph) = roll0.sin_cos();
-        // Roll measured: p from the Euler-rate relation; else p is the held (or configured) spin.
-        let p_body = if roll_fit.is_some() {
-            roll_rate - psi_dot * pitch0.sin()
-        } else {
-            roll_rate
-        };
-        let q_body = theta_dot * cph + psi_dot * pitch0.cos() * sph;
-        let r_body = -theta_dot * sph + psi_dot * pitch0.cos() * cph;
-        let wavelength_m = 2.0 * std::f64::consts::PI / w_eff.max(1e-12);
-        let (cma, cna, cmqs0, cnpa, label) = if gyroscopic {
-            // Tricyclic: fast arm = the larger |turning rate|; C_Nα from the swerve of the CG
-            // driven by the fitted angular motion, then McCoy's inverse relations.
-            let (fast, slow) = {
-                let a = Arm {
-                    frequency_rad_m: th[1],
-                    damping_per_m: th[0],
-                };
-                let b = Arm {
-                    frequency_rad_m: th[3],
-                    damping_per_m: th[2],
-                };
-                if a.frequency_rad_m.abs() >= b.frequency_rad_m.abs() {
-                    (a, b)
-                } else {
-                    (b, a)
-                }
+    let q_body = theta_dot * cph + psi_dot * pitch0.cos() * sph;
+    let r_body = -theta_dot * sph + psi_dot * pitch0.cos() * cph;
+    let wavelength_m = 2.0 * std::f64::consts::PI / w_eff.max(1e-12);
+    let (cma, cna, cmqs0, cnpa, label) = if gyroscopic {
+        // Tricyclic: fast arm = the larger |turning rate|; C_Nα from the swerve of the CG
+        // driven by the fitted angular motion, then McCoy's inverse relations.
+        let (fast, slow) = {
+            let a = Arm {
+                frequency_rad_m: th[1],
+                damping_per_m: th[0],
             };
-            let lift = swerve_lift(obs, t0, &px, &k, e1, e2);
-            let cna = lift
-                .map(|a| 2.0 * m * a / (rho * s_ref) + ca0)
-                .filter(|v| v.is_finite() && *v > 0.0)
-                .unwrap_or(0.0);
-            let (cma, cmqs, cnpa) = coefficients_from_arms(fast, slow, cna, ca0, &flight);
-            let sg = p_gyro * p_gyro / (4.0 * fast.frequency_rad_m * slow.frequency_rad_m);
-            let label = format!(
-                "tricyclic: fast arm {:.2} m, slow arm {:.2} m (S_g {:.2})",
-                2.0 * std::f64::consts::PI / fast.frequency_rad_m.abs().max(1e-12),
-                2.0 * std::f64::consts::PI / slow.frequency_rad_m.abs().max(1e-12),
-                sg
-            );
-            (cma, cna, cmqs, cnpa, label)
-        } else {
-            let cma = 2.0 * iyy * th[1] * th[3] / (rho * s_ref * d_ref);
-            let cna = 0.0;
-            let cmqs0 = 4.0 * iyy / (rho * s_ref * d_ref * d_ref)
-                * (rho * s_ref / (2.0 * m) * (cna - 2.0 * ca0) + th[0] + th[2]);
-            (
-                cma,
-                cna,
-                cmqs0,
-                0.0,
-                format!("pitch wavelength {wavelength_m:.2} m"),
-            )
+            let b = Arm {
+                frequency_rad_m: th[3],
+                damping_per_m: th[2],
+            };
+            if a.frequency_rad_m.abs() >= b.frequency_rad_m.abs() {
+                (a, b)
+            } else {
+                (b, a)
+            }
         };
-        let clp = if gyroscopic && roll_accel != 0.0 && roll_rate.abs() > 0.0 {
-            // ṗ = ρVSD² C_lp p/(4 I_xx) (conventions.md §3 with p̂ = pD/2V).
-            let v = 4.0 * ixx * roll_accel / (rho * speed0 * s_ref * d_ref * d_ref * roll_rate);
-            v.is_finite().then_some(v.min(0.0))
-        } else {
-            None
-        };
-        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-        out.push(StartPoint {
-            label,
-            wavelength_m,
-            state: [
-                px[0],
-                polyval(&py, 0.0),
-                polyval(&pz, 0.0),
-                v0[0],
-                v0[1],
-                v0[2],
-                roll0,
-                pitch0,
-                yaw0,
-                p_body,
-                q_body,
-                r_body,
-            ],
-            ca0,
-            cna: finite(cna),
-            cma: finite(cma),
-            cmqs0: finite(cmqs0),
-            cnpa: finite(cnpa),
-            clp,
-            gyroscopic,
-            epicyclic_ss: ss,
-        });
+        let lift = swerve_lift(obs, traj.t0, &traj.px, &k, e1, e2);
+        let cna = lift
+            .map(|a| 2.0 * m * a / (rho * s_ref) + ca0)
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .unwrap_or(0.0);
+        let (cma, cmqs, cnpa) = coefficients_from_arms(fast, slow, cna, ca0, flight);
+        let sg = p_gyro * p_gyro / (4.0 * fast.frequency_rad_m * slow.frequency_rad_m);
+        let label = format!(
+            "tricyclic: fast arm {:.2} m, slow arm {:.2} m (S_g {:.2})",
+            2.0 * std::f64::consts::PI / fast.frequency_rad_m.abs().max(1e-12),
+            2.0 * std::f64::consts::PI / slow.frequency_rad_m.abs().max(1e-12),
+            sg
+        );
+        (cma, cna, cmqs, cnpa, label)
+    } else {
+        let cma = 2.0 * iyy * th[1] * th[3] / (rho * s_ref * d_ref);
+        let cna = 0.0;
+        let cmqs0 = 4.0 * iyy / (rho * s_ref * d_ref * d_ref)
+            * (rho * s_ref / (2.0 * m) * (cna - 2.0 * ca0) + th[0] + th[2]);
+        (
+            cma,
+            cna,
+            cmqs0,
+            0.0,
+            format!("pitch wavelength {wavelength_m:.2} m"),
+        )
+    };
+    let clp = if gyroscopic && roll_accel != 0.0 && roll_rate.abs() > 0.0 {
+        // ṗ = ρVSD² C_lp p/(4 I_xx) (conventions.md §3 with p̂ = pD/2V).
+        let v = 4.0 * ixx * roll_accel / (rho * speed0 * s_ref * d_ref * d_ref * roll_rate);
+        v.is_finite().then_some(v.min(0.0))
+    } else {
+        None
+    };
+    let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+    let [x0, y0, z0] = traj.position0();
+    let v0 = traj.v0;
+    StartPoint {
+        label,
+        wavelength_m,
+        state: [
+            x0, y0, z0, v0[0], v0[1], v0[2], roll0, pitch0, yaw0, p_body, q_body, r_body,
+        ],
+        ca0,
+        cna: finite(cna),
+        cma: finite(cma),
+        cmqs0: finite(cmqs0),
+        cnpa: finite(cnpa),
+        clp,
+        gyroscopic,
+        epicyclic_ss: ss,
     }
-    if out.is_empty() {
-        // No oscillation could be fitted: start from the trajectory alone at zero incidence.
-        let b0 = xi.first().map(|x| -x.conj()).unwrap_or_default();
-        out.push(StartPoint {
-            label: "no oscillation fitted; angles from the first station".into(),
-            wavelength_m: f64::INFINITY,
-            state: [
-                px[0],
-                polyval(&py, 0.0),
-                polyval(&pz, 0.0),
-                v0[0],
-                v0[1],
-                v0[2],
-                roll0,
-                b0.im + gamma0,
-                b0.re + chi0,
-                roll_rate,
-                0.0,
-                0.0,
-            ],
-            ca0,
-            cna: 0.0,
-            cma: 0.0,
-            cmqs0: 0.0,
-            cnpa: 0.0,
-            clp: None,
-            gyroscopic,
-            epicyclic_ss: f64::INFINITY,
-        });
+}
+
+/// No oscillation could be fitted: start from the trajectory alone at zero incidence, the angles
+/// from the first station.
+fn no_oscillation_start(traj: &Trajectory, angles: &Angles, roll: &Roll) -> StartPoint {
+    let b0 = angles.xi.first().map(|x| -x.conj()).unwrap_or_default();
+    let [x0, y0, z0] = traj.position0();
+    let v0 = traj.v0;
+    StartPoint {
+        label: "no oscillation fitted; angles from the first station".into(),
+        wavelength_m: f64::INFINITY,
+        state: [
+            x0,
+            y0,
+            z0,
+            v0[0],
+            v0[1],
+            v0[2],
+            roll.roll0,
+            b0.im + angles.gamma0,
+            b0.re + angles.chi0,
+            roll.rate,
+            0.0,
+            0.0,
+        ],
+        ca0: traj.ca0,
+        cna: 0.0,
+        cma: 0.0,
+        cmqs0: 0.0,
+        cnpa: 0.0,
+        clp: None,
+        gyroscopic: roll.gyroscopic,
+        epicyclic_ss: f64::INFINITY,
     }
-    Ok(out)
 }
 
 /// Lift parameter `a = ρS(C_Nα − C_A)/(2m)` (1/m) from the swerve: in distance, the lateral and

@@ -35,7 +35,8 @@ use crate::fit::build::at_solution::{rejected_cells, state_of};
 use crate::fit::build::{ProblemSpec, Stage};
 use crate::fit::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
 use crate::fit::core::solver::{solve, LmOutcome, SolveOptions};
-use crate::fit::result::studies::{ModelRecord, Selection};
+pub use crate::fit::result::studies::Criterion;
+use crate::fit::result::studies::{ModelRecord, Selection, Step};
 use crate::fit::result::FitResult;
 use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
@@ -48,25 +49,6 @@ use std::path::Path;
 /// Partial-F threshold quoted as "F-to-enter" (F(1, ∞) at about 95 %: 3.84, rounded up as in
 /// Klein & Morelli 2006, §5.4.2).
 pub const F_TO_ENTER: f64 = 4.0;
-
-/// The ranking criterion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Criterion {
-    /// Bayesian information criterion `χ² + n ln m`.
-    Bic,
-    /// Morelli's predicted squared error `χ²/m + 2 s²_max n/m`.
-    Pse,
-}
-
-impl Criterion {
-    fn name(self) -> &'static str {
-        match self {
-            Criterion::Bic => "bic",
-            Criterion::Pse => "pse",
-        }
-    }
-}
 
 /// The `[select]` table of a fit configuration.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -184,7 +166,10 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
         None => None,
         Some(v) => {
             let f: SelectFile = v.try_into().map_err(|e: toml::de::Error| {
-                err(format!("select: {}", e.to_string().trim_end()))
+                err(format!(
+                    "select: {}",
+                    crate::input::error::plain_words(e.to_string().trim_end())
+                ))
             })?;
             Some(settings_from_file(&f, path, Some(&config))?)
         }
@@ -308,7 +293,7 @@ fn stepwise(
     };
     let mut models = vec![];
     let record =
-        |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: String| ModelRecord {
+        |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: Step| ModelRecord {
             terms: keys(&order, terms),
             chi2: f.chi2.is_finite().then_some(f.chi2),
             n_free: f.n_free,
@@ -317,12 +302,12 @@ fn stepwise(
             step,
             converged: f.converged,
         };
-    models.push(record(&base, &current, None, "start".into()));
+    models.push(record(&base, &current, None, Step::Start));
     models.push(record(
         &all,
         &largest,
         partial_f(&current, &largest),
-        "largest".into(),
+        Step::Largest,
     ));
     let mut model = base.clone();
     let mut seen: BTreeSet<BTreeSet<TermKey>> = [base.clone(), all.clone()].into();
@@ -341,12 +326,7 @@ fn stepwise(
             t.insert(*c);
             let f = st.fit(&t, &current);
             if seen.insert(t.clone()) {
-                models.push(record(
-                    &t,
-                    &f,
-                    partial_f(&current, &f),
-                    format!("+{}", c.key()),
-                ));
+                models.push(record(&t, &f, partial_f(&current, &f), Step::Add(c.key())));
             }
             if best.as_ref().map(|b| crit(&f) < crit(&b.1)).unwrap_or(true) {
                 best = Some((t, f));
@@ -376,7 +356,7 @@ fn stepwise(
                         &t,
                         &f,
                         partial_f(&f, &current),
-                        format!("−{}", c.key()),
+                        Step::Remove(c.key()),
                     ));
                 }
                 if crit(&f) < crit(&current)
@@ -421,7 +401,7 @@ fn selection_block(
     models: Vec<ModelRecord>,
 ) -> Selection {
     Selection {
-        criterion: settings.criterion.name().into(),
+        criterion: settings.criterion,
         hierarchical: settings.hierarchical,
         chosen: chosen.iter().map(|k| k.key()).collect(),
         candidates: settings.candidates.iter().map(|k| k.key()).collect(),
@@ -437,7 +417,7 @@ pub fn select_and_fit(
     settings: &SelectSettings,
 ) -> Result<FitResult, FitError> {
     let base_fit = fit_shot(shot, config)?;
-    let ctx = FlightContext::new(&shot.body, &shot.atmosphere, shot.facility.gravity_m_s2);
+    let ctx = shot.flight_context();
     let mut cfg = config.clone();
     cfg.mach_ref = Some(base_fit.mach_ref);
     let mut st = Stepper {
@@ -492,10 +472,7 @@ pub fn select_group(
     let mut st = Stepper {
         shots: shots.to_vec(),
         config: cfg.clone(),
-        ctxs: shots
-            .iter()
-            .map(|s| FlightContext::new(&s.body, &s.atmosphere, s.facility.gravity_m_s2))
-            .collect(),
+        ctxs: shots.iter().map(|s| s.flight_context()).collect(),
         mach_ref: base.mach_ref,
         rejected: vec![BTreeSet::new(); shots.len()],
         order: search_order(config, settings),

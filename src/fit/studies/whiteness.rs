@@ -33,12 +33,14 @@
 //! `m/(m − n)` (m residuals, n parameters) so that for white residuals the result is the usual
 //! χ²_ν-scaled covariance. Its square-root diagonal is `sigma_colored`.
 
-use crate::fit::build::at_solution::AtSolution;
+use crate::fit::build::at_solution::{at_solution, chosen_config, AtSolution};
+use crate::fit::config::FitConfig;
 use crate::fit::core::problem::ParamKind;
 use crate::fit::core::uncertainty::covariance;
 use crate::fit::result::studies::{ChannelWhiteness, Whiteness};
 use crate::fit::result::{FitResult, Flag};
 use crate::input::Channel;
+use crate::input::Shot;
 use nalgebra::DMatrix;
 
 /// Family-wise false-alarm level of the whiteness flag over all channels of a fit: 5 % (so that
@@ -257,12 +259,7 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
     }
     let (h, _) = sol.lin.normal_equations(n);
     let index: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let q = &sol.problem.params[i];
-            let v = sol.p[i];
-            let near = |b: f64| b.is_finite() && (v - b).abs() <= 1e-7 * (1.0 + b.abs());
-            !(near(q.lower) || near(q.upper))
-        })
+        .filter(|&i| !sol.problem.params[i].at_bound(sol.p[i]))
         .collect();
     let cov = covariance(&h, &index, 1.0);
     let sub = DMatrix::from_fn(index.len(), index.len(), |a, b| {
@@ -314,6 +311,19 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
         },
         sig,
     )
+}
+
+/// The whiteness test of a finished fit of `shot` with `config`, as `rangefit fit` and a campaign
+/// with `whiteness = true` give it: the problem rebuilt at the solution with the configuration of
+/// the model the fit chose (a selection changes the free terms), then [`annotate`]. Returns that
+/// configuration (the Monte Carlo refits use it). A fit whose model cannot be simulated at its
+/// solution is left as it is.
+pub fn test_fit(shot: &Shot, config: &FitConfig, fit: &mut FitResult) -> FitConfig {
+    let used = chosen_config(config, fit);
+    if let Some(sol) = at_solution(shot, &used, fit) {
+        annotate(fit, &sol);
+    }
+    used
 }
 
 /// Add the whiteness block, `sigma_colored` of each free term and, when the residuals are not
