@@ -46,6 +46,29 @@ struct Source {
     file: PathBuf,
     module: Module,
     code: String,
+    /// Its child modules declared `#[cfg(test)] mod name;` (test code in a file of its own).
+    test_children: Vec<String>,
+}
+
+/// The names of the child modules a file declares for tests only (`#[cfg(test)] mod name;`).
+fn test_children(code: &str) -> Vec<String> {
+    let t = tokens(code);
+    let attr = ["#", "[", "cfg", "(", "test", ")", "]"].map(String::from);
+    let mut out = Vec::new();
+    for k in 0..t.len() {
+        if t[k..].starts_with(&attr) {
+            let mut j = k + attr.len();
+            if t.get(j).map(String::as_str) == Some("pub") {
+                j += 1;
+            }
+            if t.get(j).map(String::as_str) == Some("mod")
+                && t.get(j + 2).map(String::as_str) == Some(";")
+            {
+                out.push(t[j + 1].clone());
+            }
+        }
+    }
+    out
 }
 
 fn src_dir() -> PathBuf {
@@ -81,6 +104,7 @@ fn sources(dir: &Path, root: &Path, out: &mut Vec<Source>) {
         let text = std::fs::read_to_string(&path).unwrap();
         out.push(Source {
             file: path,
+            test_children: test_children(&strip(&text)),
             module,
             code: without_tests(&strip(&text)),
         });
@@ -323,6 +347,18 @@ impl Crate {
         let root = src_dir();
         let mut all = Vec::new();
         sources(&root, &root, &mut all);
+        // Test code in files of its own may reach anywhere, as `#[cfg(test)]` items do.
+        let tests_only: Vec<Module> = all
+            .iter()
+            .flat_map(|s| {
+                s.test_children.iter().map(|c| {
+                    let mut m = s.module.clone();
+                    m.push(c.clone());
+                    m
+                })
+            })
+            .collect();
+        all.retain(|s| !tests_only.iter().any(|t| s.module.starts_with(t)));
         let modules: BTreeSet<Module> = all.iter().map(|s| s.module.clone()).collect();
         let mut krate = Crate {
             modules,
@@ -636,4 +672,10 @@ fn the_reader_sees_what_a_module_names() {
         ]
     );
     assert_eq!(show_all(&reexports), ["self::k"]);
+    assert_eq!(
+        test_children(&strip(
+            "#[cfg(test)]\nmod tests;\nmod real;\n#[cfg(test)]\nmod inline {}\n"
+        )),
+        ["tests"]
+    );
 }

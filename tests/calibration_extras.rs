@@ -423,7 +423,7 @@ fn monte_carlo_sigma_matches_covariance() {
             let mut cfg = config.clone();
             cfg.mach_ref = Some(fit.mach_ref);
             let r = fit_shot(&rep, &cfg).unwrap();
-            cfg.initial.insert("p_rad_s".into(), p_fit);
+            cfg.initial.insert(rangefit::fit::StateParam::P, p_fit);
             let warm = fit_shot(&rep, &cfg).unwrap();
             println!(
                 "  replica {:>3}: {:?} after {} it, chi2_nu {:.2}, p {:+.2} rad/s (fit {:+.2}), Clp.a0 {:+.4}; start '{}'; started at p = {:+.2}: {:?}, chi2_nu {:.3}, p {:+.2}, Clp.a0 {:+.4}",

@@ -297,6 +297,53 @@ fn config_error(text: &str) -> (PathBuf, String) {
     (p, msg)
 }
 
+/// A wrong type and bytes that are not UTF-8 are reported at their line, as in the other files,
+/// by both readers of a configuration (`FitConfig::load`, and `load_config` that `rangefit fit`
+/// uses, with and without `[select]`).
+#[test]
+fn config_errors_give_the_line() {
+    use rangefit::fit::studies::select::load_config;
+    let dir = tempfile::tempdir().unwrap();
+    let typed = write_config(
+        dir.path(),
+        "typed.fit.toml",
+        "[terms]\nCm = [\"a1\"]\n\nmach_ref = \"x\"\n",
+    );
+    // `mach_ref` after a table belongs to it: an unknown field of [terms] at line 4.
+    let wrong = write_config(
+        dir.path(),
+        "wrong.fit.toml",
+        "mach_ref = \"x\"\n[terms]\nCm = [\"a1\"]\n",
+    );
+    let mut bytes = b"[terms]\nCm = [\"a1\"]\n# \xff\n".to_vec();
+    bytes.extend_from_slice(b"\n");
+    let binary = dir.path().join("binary.fit.toml");
+    std::fs::write(&binary, bytes).unwrap();
+    for (path, line) in [
+        (&typed, "line 4"),
+        (&wrong, "line 1, column 12"),
+        (&binary, "line 3"),
+    ] {
+        let a = FitConfig::load(path)
+            .expect_err("bad configuration accepted")
+            .to_string();
+        let b = load_config(path)
+            .expect_err("bad configuration accepted")
+            .to_string();
+        for msg in [&a, &b] {
+            assert!(
+                msg.contains(&path.display().to_string()),
+                "names the file: {msg}"
+            );
+            assert!(msg.contains(line), "{line}: {msg}");
+            assert!(
+                !msg.contains("TOML parse error") && !msg.contains('|'),
+                "one line: {msg}"
+            );
+        }
+    }
+}
+
 #[test]
 fn config_unknown_coefficient() {
     let (_, msg) = config_error("[terms]\nCx = [\"a0\"]\n");

@@ -162,15 +162,7 @@ fn group_rms(g: &crate::fit::GroupFitResult) -> ResidualRms {
             }
         }
     }
-    let rms = |i: usize| (n[i] > 0).then(|| (ss[i] / n[i] as f64).sqrt());
-    ResidualRms {
-        x_mm: rms(0),
-        y_mm: rms(1),
-        z_mm: rms(2),
-        pitch_deg: rms(3),
-        yaw_deg: rms(4),
-        roll_deg: rms(5),
-    }
+    ResidualRms::from_sums(&ss, &n)
 }
 
 /// The term keys of a set of rows, ordered by coefficient, then α_t and Mach exponents.

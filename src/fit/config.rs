@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 
 /// An initial-state parameter, in parameter order. Files and results name it with its unit
 /// (`pitch_deg`); inside the fit angles are radians (conventions: SI and radians inside).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum StateParam {
     /// CG X, m.
     X,
@@ -327,8 +327,8 @@ pub struct FitConfig {
     pub bounds: Vec<(TermKey, f64, f64)>,
     /// Linear constraints `Σ w·term ≤ le`.
     pub constraints: Vec<(Vec<(TermKey, f64)>, f64)>,
-    /// Initial-state values by name (see [`STATE_NAMES`]).
-    pub initial: BTreeMap<String, f64>,
+    /// Initial-state values (file units: m, m/s, deg, rad/s).
+    pub initial: BTreeMap<StateParam, f64>,
     /// Settings.
     pub settings: FitSettings,
 }
@@ -468,16 +468,16 @@ impl FitConfig {
             cfg.constraints.push((row, c.le));
         }
         for (k, v) in &f.initial {
-            if !STATE_NAMES.contains(&k.as_str()) {
+            let Some(param) = StateParam::from_name(k) else {
                 return Err(err(format!(
                     "initial.{k}: unknown state parameter (expected one of {})",
                     STATE_NAMES.join(", ")
                 )));
-            }
+            };
             if !v.is_finite() {
                 return Err(err(format!("initial.{k}: must be finite")));
             }
-            cfg.initial.insert(k.clone(), *v);
+            cfg.initial.insert(param, *v);
         }
         f.settings.validate().map_err(err)?;
         cfg.settings = f.settings;
@@ -489,14 +489,32 @@ impl FitConfig {
 
     /// Read and resolve a configuration file.
     pub fn load(path: &Path) -> Result<FitConfig, ConfigError> {
-        let err = |m: String| ConfigError {
-            path: path.to_path_buf(),
-            message: m,
-        };
-        let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let text = String::from_utf8(bytes).map_err(|_| err("not UTF-8 text".into()))?;
-        let f: FitConfigFile = toml::from_str(&text)
-            .map_err(|e| err(crate::input::error::plain_words(e.to_string().trim_end())))?;
+        let text = read_config(path)?;
+        let f: FitConfigFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
         FitConfig::from_file(f, path)
+    }
+}
+
+/// The text of a configuration file, read as every input file is
+/// ([`crate::input::error::read_text`]: not UTF-8 → the line and byte offset; a byte-order mark
+/// dropped).
+pub fn read_config(path: &Path) -> Result<String, ConfigError> {
+    crate::input::error::read_text(path).map_err(|e| config_error(path, e))
+}
+
+/// A TOML error of a configuration file at its line and column, in plain words (as
+/// [`crate::input::InputError::toml`] gives it for the other files).
+pub fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> ConfigError {
+    config_error(path, crate::input::InputError::toml(path, text, e))
+}
+
+/// An input error of the configuration file as a [`ConfigError`] (its message without the path,
+/// which the `ConfigError` prints).
+fn config_error(path: &Path, e: crate::input::InputError) -> ConfigError {
+    let full = e.to_string();
+    let prefix = format!("{}: ", path.display());
+    ConfigError {
+        path: path.to_path_buf(),
+        message: full.strip_prefix(&prefix).unwrap_or(&full).to_string(),
     }
 }

@@ -1,6 +1,6 @@
 //! Fitting one shot: build the problem, start automatically, solve in stages, assess.
 
-use crate::fit::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
+use crate::fit::config::{FitConfig, StateParam, TermKey};
 use crate::fit::core::problem::FitProblem;
 use crate::fit::core::solver::{solve, Abandon, LmOutcome, LmRun, SolveOptions};
 use crate::fit::result::*;
@@ -373,10 +373,10 @@ impl ShotFit<'_> {
         let config = self.config;
         let free = free_states(self.shot[0], config);
         let mut state = sp.state;
-        for (i, name) in STATE_NAMES.iter().enumerate() {
+        for (i, param) in StateParam::ALL.into_iter().enumerate() {
             if free[i] {
-                if let Some(v) = config.initial.get(*name) {
-                    state[i] = StateParam::ALL[i].to_si(*v);
+                if let Some(v) = config.initial.get(&param) {
+                    state[i] = param.to_si(*v);
                 }
             }
         }

@@ -66,6 +66,22 @@ pub struct LinearFlight {
     pub spin_rad_s: f64,
 }
 
+impl LinearFlight {
+    /// The body and air of a flight context, at `speed_m_s` and `spin_rad_s`.
+    pub fn of(ctx: &super::eom::FlightContext, speed_m_s: f64, spin_rad_s: f64) -> Self {
+        LinearFlight {
+            density_kg_m3: ctx.density_kg_m3,
+            area_m2: ctx.area_m2,
+            diameter_m: ctx.diameter_m,
+            mass_kg: ctx.mass_kg,
+            ixx_kg_m2: ctx.inertia[0][0],
+            iyy_kg_m2: ctx.inertia[1][1],
+            speed_m_s,
+            spin_rad_s,
+        }
+    }
+}
+
 /// McCoy's per-metre coefficients of the linearised equation (see the module page).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct McCoyTerms {

@@ -694,15 +694,7 @@ pub fn fill_stations(
             message: format!("left out as outliers: {}", r.rejected.join(", ")),
         });
     }
-    let rms = |k: usize| (counts[k] > 0).then(|| (sums[k] / counts[k] as f64).sqrt());
-    r.residual_rms = ResidualRms {
-        x_mm: rms(0),
-        y_mm: rms(1),
-        z_mm: rms(2),
-        pitch_deg: rms(3),
-        yaw_deg: rms(4),
-        roll_deg: rms(5),
-    };
+    r.residual_rms = ResidualRms::from_sums(&sums, &counts);
     r.mach_range = mach;
     r.reynolds_range = re;
     r.alpha_t_range_deg = al;

@@ -87,16 +87,7 @@ pub fn stability_block(
         } else {
             spin_mean
         };
-        let f = LinearFlight {
-            density_kg_m3: ctx.density_kg_m3,
-            area_m2: ctx.area_m2,
-            diameter_m: ctx.diameter_m,
-            mass_kg: ctx.mass_kg,
-            ixx_kg_m2: ctx.inertia[0][0],
-            iyy_kg_m2: ctx.inertia[1][1],
-            speed_m_s: speed,
-            spin_rad_s: spin,
-        };
+        let f = LinearFlight::of(&ctx, speed, spin);
         let t = mccoy_terms(&c, &f);
         let m = modes(&t);
         let pl = planar(&t);

@@ -146,7 +146,7 @@ impl ProblemSpec<'_> {
             for i in 0..12 {
                 if !free[i] {
                     // Held: the configured value (deg for angles) or the start's.
-                    if let Some(v) = config.initial.get(STATE_NAMES[i]) {
+                    if let Some(v) = config.initial.get(&StateParam::ALL[i]) {
                         base[i] = StateParam::ALL[i].to_si(*v);
                     }
                     continue;

@@ -3,7 +3,10 @@
 //! complement of a multiple fit and the bounded QP step, the Levenberg–Marquardt solver, and the
 //! covariance.
 
+pub mod lanczos;
+pub mod normal;
 pub mod problem;
+pub mod qp;
 pub mod schur;
 pub mod solver;
 pub mod uncertainty;

@@ -49,6 +49,9 @@ pub struct Param {
     pub upper: f64,
 }
 
+/// Linear constraints `Σ w_j p_j ≤ le` (as [`FitProblem::constraints`]).
+pub type Constraints = [(Vec<(usize, f64)>, f64)];
+
 /// An aerodynamic term of the problem: free (a parameter) or held at a value.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AeroTerm {

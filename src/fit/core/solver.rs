@@ -9,8 +9,9 @@
 //! eq. 3.16). The solver knows nothing of ballistics: it sees a [`FitProblem`] as residuals and a
 //! Jacobian.
 
+use crate::fit::core::normal::NormalEquations;
 use crate::fit::core::problem::{FitProblem, Linearisation};
-use crate::fit::core::schur::{bounded_step, NormalEquations};
+use crate::fit::core::qp::bounded_step;
 use crate::fit::result::IterationRecord;
 use argmin::core::{
     Executor, IterState, Problem, Solver, State, TerminationReason, TerminationStatus, KV,

@@ -153,6 +153,22 @@ pub struct ResidualRms {
     pub roll_deg: Option<f64>,
 }
 
+impl ResidualRms {
+    /// From the sums of squared residuals and their counts per channel (x, y, z in mm; pitch, yaw,
+    /// roll in deg; the order of [`crate::input::Channel::ALL`]).
+    pub fn from_sums(sum_sq: &[f64; 6], counts: &[usize; 6]) -> Self {
+        let rms = |k: usize| (counts[k] > 0).then(|| (sum_sq[k] / counts[k] as f64).sqrt());
+        ResidualRms {
+            x_mm: rms(0),
+            y_mm: rms(1),
+            z_mm: rms(2),
+            pitch_deg: rms(3),
+            yaw_deg: rms(4),
+            roll_deg: rms(5),
+        }
+    }
+}
+
 /// Residuals of one station.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StationResidual {

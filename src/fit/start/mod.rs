@@ -28,7 +28,7 @@
 //!    `λ_F − λ_S = P(2T − H)/(φ'_F − φ'_S)`, `T = ρS/(2m)(C_Nα − C_A) + ρSD² C_npα/(4 I_xx)`
 //!    ([`coefficients_from_arms`]), and `C_lp` from the measured spin decay.
 
-use crate::fit::config::FitConfig;
+use crate::fit::config::{FitConfig, StateParam};
 use crate::input::{Channel, Shot};
 use crate::physics::frames::wrap_pi;
 use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
@@ -341,16 +341,7 @@ pub fn start_points(
     let roll = Roll::new(obs, &traj, &angles, &grid, ctx, config);
     let minima = scan_minima(&angles, &grid, &roll);
     let n_cand = config.settings.start_candidates.max(1);
-    let flight = LinearFlight {
-        density_kg_m3: ctx.density_kg_m3,
-        area_m2: ctx.area_m2,
-        diameter_m: ctx.diameter_m,
-        mass_kg: ctx.mass_kg,
-        ixx_kg_m2: ctx.inertia[0][0],
-        iyy_kg_m2: ctx.inertia[1][1],
-        speed_m_s: traj.speed0,
-        spin_rad_s: roll.rate,
-    };
+    let flight = LinearFlight::of(ctx, traj.speed0, roll.rate);
     let mut out = Vec::new();
     for &(w, l, l2, _) in minima.iter() {
         if out.len() >= n_cand {
@@ -606,7 +597,7 @@ impl Roll {
             .iter()
             .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - traj.t0, v)))
             .collect();
-        let p_hint = config.initial.get("p_rad_s").copied();
+        let p_hint = config.initial.get(&StateParam::P).copied();
         let roll_fit = if roll_meas.len() >= 2 && p_hint.is_none() {
             choose_roll(&roll_meas, speed0, d_ref, ixx / iyy, &|p_gyro: f64| {
                 // Best epicyclic residual over the frequency grid with the arms split by p_gyro.
@@ -628,7 +619,7 @@ impl Roll {
             None => (
                 config
                     .initial
-                    .get("roll_deg")
+                    .get(&StateParam::Roll)
                     .map(|v| v.to_radians())
                     .unwrap_or(0.0),
                 p_hint.unwrap_or(0.0),

@@ -33,7 +33,7 @@
 
 use crate::fit::build::at_solution::{rejected_cells, state_of};
 use crate::fit::build::{ProblemSpec, Stage};
-use crate::fit::config::{ConfigError, FitConfig, FitConfigFile, TermKey};
+use crate::fit::config::{read_config, toml_error, ConfigError, FitConfig, FitConfigFile, TermKey};
 use crate::fit::core::solver::{solve, LmOutcome, SolveOptions};
 pub use crate::fit::result::studies::Criterion;
 use crate::fit::result::studies::{ModelRecord, Selection, Step};
@@ -151,10 +151,15 @@ pub fn load_config(path: &Path) -> Result<(FitConfig, Option<SelectSettings>), C
         path: path.to_path_buf(),
         message: m,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let mut value: toml::Table = toml::from_str(&text)
-        .map_err(|e| err(crate::input::error::plain_words(e.to_string().trim_end())))?;
+    let text = read_config(path)?;
+    let mut value: toml::Table = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
     let select = value.remove("select");
+    if select.is_none() {
+        // Without `[select]` the file is parsed as `FitConfig::load` does, so that an error has
+        // its line and column (the table's conversion below has no positions).
+        let file: FitConfigFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+        return Ok((FitConfig::from_file(file, path)?, None));
+    }
     let file: FitConfigFile =
         toml::Value::Table(value)
             .try_into()
