@@ -111,12 +111,15 @@ fn sources(dir: &Path, root: &Path, out: &mut Vec<Source>) {
     }
 }
 
-/// The text with comments, string and char literals blanked out (lengths kept).
+/// The text with comments, string and char literals blanked out (its lines kept: what is left
+/// out keeps its line breaks).
 fn strip(text: &str) -> String {
     let b = text.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
+        let start = i;
+        let before = out.len();
         if b[i..].starts_with(b"//") {
             while i < b.len() && b[i] != b'\n' {
                 i += 1;
@@ -184,6 +187,13 @@ fn strip(text: &str) -> String {
             out.push(b[i]);
             i += 1;
         }
+        // The line breaks of what was blanked out (a block comment, a multi-line string).
+        let kept = out[before..].iter().filter(|&&c| c == b'\n').count();
+        let had = b[start..i.min(b.len())]
+            .iter()
+            .filter(|&&c| c == b'\n')
+            .count();
+        out.extend(std::iter::repeat_n(b'\n', had.saturating_sub(kept)));
     }
     String::from_utf8_lossy(&out).into_owned()
 }
@@ -677,5 +687,73 @@ fn the_reader_sees_what_a_module_names() {
             "#[cfg(test)]\nmod tests;\nmod real;\n#[cfg(test)]\nmod inline {}\n"
         )),
         ["tests"]
+    );
+}
+
+/// The longest a function of `fit/` may be, in lines: a function longer than this does several
+/// things, and each wants a name (issue 21).
+const FIT_FUNCTION_LINES_MAX: usize = 120;
+
+/// Every function of `src/fit/` and its length in lines (from its `fn` line to its closing brace).
+fn fit_functions() -> Vec<(String, usize)> {
+    let root = src_dir();
+    let mut all = Vec::new();
+    sources(&root, &root, &mut all);
+    let mut out = Vec::new();
+    for s in all
+        .iter()
+        .filter(|s| s.module.first().is_some_and(|m| m == "fit"))
+    {
+        let code = strip(&std::fs::read_to_string(&s.file).unwrap());
+        let lines: Vec<&str> = code.lines().collect();
+        for (k, line) in lines.iter().enumerate() {
+            let t = tokens(line);
+            let Some(f) = t.iter().position(|w| w == "fn") else {
+                continue;
+            };
+            let Some(name) = t
+                .get(f + 1)
+                .filter(|n| n.starts_with(|c: char| c.is_alphabetic() || c == '_'))
+            else {
+                continue;
+            };
+            let mut depth = 0i64;
+            let mut opened = false;
+            for (j, l) in lines.iter().enumerate().skip(k) {
+                for c in l.chars() {
+                    match c {
+                        '{' => {
+                            depth += 1;
+                            opened = true;
+                        }
+                        '}' => depth -= 1,
+                        ';' if !opened && depth == 0 => break,
+                        _ => {}
+                    }
+                }
+                if opened && depth <= 0 {
+                    out.push((format!("{}::{name}", show(&s.module)), j - k + 1));
+                    break;
+                }
+                if !opened && l.trim_end().ends_with(';') {
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_of_fit_is_longer_than_the_limit() {
+    let long: Vec<String> = fit_functions()
+        .into_iter()
+        .filter(|(_, n)| *n > FIT_FUNCTION_LINES_MAX)
+        .map(|(f, n)| format!("{f}: {n} lines"))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "longer than {FIT_FUNCTION_LINES_MAX} lines:\n{}",
+        long.join("\n")
     );
 }

@@ -596,15 +596,13 @@ fn plan_explicit(
     }
 }
 
+/// The shot records, the index of the first shot of each id, and the loading time (s).
+type Loaded = (Vec<ShotRecord>, BTreeMap<String, usize>, f64);
+
 /// Every shot file of the campaign loaded (in parallel, in order), as a record each: a shot that
 /// does not load, or repeats an earlier shot's id, is a record of invalid input. Also the index of
 /// the first shot of each id and the time the loading took (s, from `t0`).
-#[allow(clippy::type_complexity)]
-fn load_records(
-    campaign: &Campaign,
-    jobs: usize,
-    t0: Instant,
-) -> Result<(Vec<ShotRecord>, BTreeMap<String, usize>, f64), RunError> {
+fn load_records(campaign: &Campaign, jobs: usize, t0: Instant) -> Result<Loaded, RunError> {
     let loaded: Vec<Result<Shot, String>> =
         map_in_order(jobs, "rangefit-load", &campaign.shots, |p: &PathBuf| {
             load_shot(p).map_err(|e| e.to_string())

@@ -262,14 +262,18 @@ fn stations_used<'f>(
     Ok(stations)
 }
 
+/// A cell of the measured table: (station index, channel).
+type Cell = (usize, Channel);
+/// An outlier: its cell and the offset added to the measurement (m or deg).
+type Outlier = (usize, Channel, f64);
+
 /// The spec's missing cells and outliers `(station index, channel[, offset])`, checked against the
 /// stations used.
-#[allow(clippy::type_complexity)]
 fn special_cells(
     spec: &SimulationSpec,
     facility: &Facility,
     stations: &[&crate::input::Station],
-) -> Result<(HashSet<(usize, Channel)>, Vec<(usize, Channel, f64)>), SynthError> {
+) -> Result<(HashSet<Cell>, Vec<Outlier>), SynthError> {
     let index_of = |field: &str, id: &str| -> Result<usize, SynthError> {
         stations
             .iter()

@@ -16,13 +16,32 @@ pub const DEFAULT_MACH_POINTS: usize = 5;
 /// Default amplitudes of the table, deg.
 pub const DEFAULT_AMPLITUDES_DEG: [f64; 4] = [2.0, 5.0, 10.0, 15.0];
 
+/// What a stability analysis was made from: one shot's fit, or a group's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FitKind {
+    /// A single fit (`<id>.fit.json`).
+    Shot,
+    /// A multiple fit (`<name>.group.json`).
+    Group,
+}
+
+impl std::fmt::Display for FitKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FitKind::Shot => "shot",
+            FitKind::Group => "group",
+        })
+    }
+}
+
 /// A fit seen by the stability analysis: its model and the ranges its data covered.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StabilitySource {
     /// Shot id or group name.
     pub name: String,
-    /// `shot` or `group`.
-    pub kind: String,
+    /// A shot's fit or a group's.
+    pub kind: FitKind,
     /// The model.
     pub model: StabilityModel,
     /// Mach range over the stations.
@@ -41,7 +60,7 @@ impl StabilitySource {
     pub fn of_fit(fit: &FitResult) -> Self {
         StabilitySource {
             name: fit.shot.clone(),
-            kind: "shot".into(),
+            kind: FitKind::Shot,
             model: StabilityModel {
                 coefficients: FittedCoefficients::of_fit(fit),
                 body: body_of(fit),
@@ -76,7 +95,7 @@ impl StabilitySource {
         }
         Some(StabilitySource {
             name: g.name.clone(),
-            kind: "group".into(),
+            kind: FitKind::Group,
             model: StabilityModel {
                 coefficients: FittedCoefficients::of_group(g),
                 body,
@@ -190,7 +209,7 @@ pub struct StabilityResult {
     /// Shot id or group name.
     pub source: String,
     /// `shot` or `group`.
-    pub source_kind: String,
+    pub source_kind: FitKind,
     /// Reference Mach of the fit.
     pub mach_ref: f64,
     /// Mach range of the fit's stations.
@@ -267,7 +286,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     StabilityResult {
         tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
         source: src.name.clone(),
-        source_kind: src.kind.clone(),
+        source_kind: src.kind,
         mach_ref: m.coefficients.mach_ref,
         mach_range: src.mach_range,
         alpha_t_range_deg: src.alpha_t_range_deg,

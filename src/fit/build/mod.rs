@@ -179,18 +179,7 @@ impl ProblemSpec<'_> {
                 state_param,
             });
         }
-        let mut constraints = vec![];
-        for (row, le) in &config.constraints {
-            let mut r = vec![];
-            for (k, w) in row {
-                if let Some(i) = free_terms.iter().position(|f| f == k) {
-                    r.push((i, *w));
-                }
-            }
-            if !r.is_empty() {
-                constraints.push((r, *le));
-            }
-        }
+        let constraints = constraints_on(config, free_terms);
         let problem = FitProblem {
             mach_ref,
             aero_terms,
@@ -209,4 +198,22 @@ impl ProblemSpec<'_> {
         };
         Built { problem, p0 }
     }
+}
+
+/// The configuration's linear constraints on the free terms of a stage, by parameter index (a row
+/// naming no free term is left out: its terms are held in this stage).
+fn constraints_on(config: &FitConfig, free_terms: &[TermKey]) -> Vec<(Vec<(usize, f64)>, f64)> {
+    let mut constraints = vec![];
+    for (row, le) in &config.constraints {
+        let mut r = vec![];
+        for (k, w) in row {
+            if let Some(i) = free_terms.iter().position(|f| f == k) {
+                r.push((i, *w));
+            }
+        }
+        if !r.is_empty() {
+            constraints.push((r, *le));
+        }
+    }
+    constraints
 }
