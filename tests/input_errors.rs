@@ -2,6 +2,9 @@
 //! into a temporary folder and asserts that the message names the file, where in it (line, column or
 //! field) and what was expected. A good shot, the project's facilities and the reference shot load.
 
+mod common;
+use common::assert_has;
+
 use approx::assert_relative_eq;
 use proptest::prelude::*;
 use rangefit::input::summary::check_summary;
@@ -102,14 +105,6 @@ impl Fixture {
         let f = Fixture::new();
         f.write("EX-001.csv", csv);
         f
-    }
-}
-
-/// Assert that `msg` contains every one of `parts`.
-#[track_caller]
-fn assert_has(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
     }
 }
 

@@ -10,6 +10,9 @@
 //! `input_mutations.proptest-regressions` beside this file (proptest's default, as for
 //! `properties.rs`).
 
+mod common;
+use common::assert_has;
+
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use rangefit::analysis::stability::compare::{compare, load_table, parse_table, CompareRow};
@@ -1070,14 +1073,6 @@ fn message<T, E: Display>(result: Result<T, E>) -> String {
     match result {
         Ok(_) => panic!("it loaded, expected an error"),
         Err(e) => e.to_string(),
-    }
-}
-
-/// Assert that `msg` contains every one of `parts`.
-#[track_caller]
-fn assert_has(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
     }
 }
 

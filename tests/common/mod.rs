@@ -66,3 +66,11 @@ pub fn initial_state_lines(s: &rangefit::simulate::spec::InitialStateFile) -> St
     }
     text
 }
+
+/// Assert that `msg` contains every one of `parts`.
+#[track_caller]
+pub fn assert_has(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
+    }
+}

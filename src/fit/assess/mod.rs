@@ -127,7 +127,7 @@ impl Solved {
     /// Linearise `problem` exactly (the accurate Jacobian) at `p` and prepare the covariance;
     /// `None` when the model cannot be simulated there.
     pub(crate) fn new(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let lin = problem.exact().linearise(p).ok()?;
+        let lin = problem.clone().exact().linearise(p).ok()?;
         let bound = bound_flags(problem, p);
         let arrow = if problem.blocks.len() > 1 {
             Arrowhead::new(problem, &lin)
@@ -149,7 +149,7 @@ impl Solved {
     /// before the Schur path; for tests).
     #[cfg(test)]
     pub(crate) fn new_dense(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let lin = problem.exact().linearise(p).ok()?;
+        let lin = problem.clone().exact().linearise(p).ok()?;
         let h = lin.normal_equations(problem.n_params()).0;
         Some(Solved {
             bound: bound_flags(problem, p),

@@ -233,10 +233,10 @@ pub fn state_from_params<T: Scalar>(s: &[T; 12]) -> StateVector<T> {
 impl FitProblem {
     /// The problem with the accurate Jacobian (`jacobian_tolerance` off: the integrator's own
     /// tolerance), for the covariance and the assessment at a solution.
-    pub fn exact(&self) -> FitProblem {
+    pub fn exact(self) -> FitProblem {
         FitProblem {
             jacobian_tolerance: None,
-            ..self.clone()
+            ..self
         }
     }
 
