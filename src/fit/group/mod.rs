@@ -10,6 +10,7 @@
 //! members' results share one linearisation and one covariance at the solution.
 
 pub mod mach_trend;
+pub mod repeatability;
 pub mod start;
 
 use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
@@ -139,6 +140,13 @@ pub fn fit_group(
         });
     };
     let (correlation, flags) = group.flags(&lay.problem, solved.as_ref(), &members, consistency);
+    // The members' scatter beyond their σ's, about the joint fit's statistical covariance when it
+    // converged.
+    let joint = first
+        .status
+        .is_success()
+        .then_some((first.coefficients.as_slice(), &correlation));
+    let repeatability = repeatability::estimate(&starts, &config.free, mach_ref, joint);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members
             .iter()
@@ -168,6 +176,7 @@ pub fn fit_group(
         reynolds_range: range(&|m| m.reynolds_range),
         members,
         consistency,
+        repeatability,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
 }

@@ -48,6 +48,11 @@ pub struct GroupFitResult {
     /// (absent when a member's fit gave no covariance of them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub consistency: Option<Consistency>,
+    /// The shot-to-shot scatter of the shared terms, a variance component of each (absent when
+    /// fewer than two members' single fits give a covariance of the shared terms; absent too in
+    /// results written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeatability: Option<Repeatability>,
     /// Wall time, s.
     pub elapsed_s: f64,
 }
@@ -90,5 +95,61 @@ impl Consistency {
     /// Whether the members disagree beyond [`INCONSISTENT_Z`].
     pub fn inconsistent(&self) -> bool {
         self.dof > 0 && self.z > INCONSISTENT_Z
+    }
+}
+
+/// The shot-to-shot scatter of a group's shared terms: the random-effects model θ_i = θ + η_i,
+/// η_i ~ N(0, T), T diagonal, fitted to the members' single fits (module
+/// [`crate::fit::group::repeatability`] gives the method and its sources).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Repeatability {
+    /// The estimator, in words.
+    pub method: String,
+    /// The members whose single fits took part, in group order.
+    pub members: Vec<String>,
+    /// Members left out, with why.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<LeftOut>,
+    /// One entry per free shared term, in the configuration's order.
+    pub terms: Vec<RepeatabilityTerm>,
+    /// Correlation of the terms' values under the total covariance (names: the term keys).
+    pub correlation_total: Correlation,
+}
+
+/// A member whose single fit could not take part in the variance-component estimate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeftOut {
+    /// Shot id.
+    pub shot: String,
+    /// Why, in words.
+    pub reason: String,
+}
+
+/// The scatter of one shared term between shots.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RepeatabilityTerm {
+    /// Config key, e.g. `Cmqs.a0`.
+    pub key: String,
+    /// The random-effects estimate of the term (the population mean of the shots' values).
+    pub value: f64,
+    /// Between-shot 1σ τ (REML; 0 when the members agree within their σ's).
+    pub tau: f64,
+    /// Profile-likelihood 95 % interval of τ.
+    pub tau_ci95: [f64; 2],
+    /// Share of the members' scatter that is between shots, τ²/(τ² + s²), s² the typical
+    /// single-fit variance (0 … 1).
+    pub i2: f64,
+    /// The fixed-effect 1σ: the joint fit's (statistical) σ of the term.
+    pub sigma_statistical: Option<f64>,
+    /// 1σ of `value` with the between-shot variance: the statistical σ widened by it.
+    pub sigma_total: f64,
+    /// 1σ of a new shot's value, √(σ_total² + τ²).
+    pub sigma_prediction: f64,
+}
+
+impl Repeatability {
+    /// The entry of a term by config key.
+    pub fn term(&self, key: &str) -> Option<&RepeatabilityTerm> {
+        self.terms.iter().find(|t| t.key == key)
     }
 }

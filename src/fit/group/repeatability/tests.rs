@@ -1,0 +1,99 @@
+use super::*;
+
+/// Members of one term with values `y` and variance `v` each.
+fn univariate(y: &[f64], v: f64) -> Members {
+    Members {
+        y: y.iter().map(|&x| DVector::from_element(1, x)).collect(),
+        c: y.iter().map(|_| DMatrix::from_element(1, 1, v)).collect(),
+    }
+}
+
+#[test]
+fn equal_variances_give_the_unbiased_moment_estimate() {
+    // With equal σ's REML is τ̂² = s² − σ² (s² the sample variance), clamped at 0.
+    let y = [1.0, 3.5, -2.0, 0.5, 4.0, -1.0];
+    let mean = y.iter().sum::<f64>() / 6.0;
+    let s2 = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 5.0;
+    let m = univariate(&y, 0.5);
+    let r = m.reml().expect("a fit");
+    assert!(
+        (r.tau2[0] - (s2 - 0.5)).abs() < 1e-8,
+        "{} vs {}",
+        r.tau2[0],
+        s2 - 0.5
+    );
+    assert!((r.theta[0] - mean).abs() < 1e-12);
+    // Covariance of the mean: (σ² + τ²)/n.
+    assert!((r.s_inv[(0, 0)] - s2 / 6.0).abs() < 1e-8);
+    assert!((r.s_inv_fixed[(0, 0)] - 0.5 / 6.0).abs() < 1e-12);
+    // Members closer than their σ: τ̂ = 0, the interval starts at 0.
+    let tight = univariate(&[0.1, -0.1, 0.05, 0.0], 1.0);
+    let r = tight.reml().unwrap();
+    assert_eq!(r.tau2[0], 0.0);
+    assert_eq!(tight.tau2_interval(&r, 0)[0], 0.0);
+}
+
+#[test]
+fn interval_ends_are_where_the_profile_drops_by_the_chi2_point() {
+    let y = [1.0, 3.5, -2.0, 0.5, 4.0, -1.0, 2.2, 0.3];
+    let m = univariate(&y, 0.3);
+    let r = m.reml().unwrap();
+    let [lo, hi] = m.tau2_interval(&r, 0);
+    assert!(
+        lo > 0.0 && lo < r.tau2[0] && hi > r.tau2[0],
+        "{lo} {} {hi}",
+        r.tau2[0]
+    );
+    for end in [lo, hi] {
+        let drop = 2.0 * (r.loglik - m.profile(&r, 0, end).unwrap());
+        assert!((drop - CHI2_1_95).abs() < 1e-3, "drop {drop} at {end}");
+    }
+}
+
+/// A small deterministic generator (the test needs no distribution quality, only spread).
+fn lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+}
+
+#[test]
+fn scoring_finds_the_maximum_a_grid_finds() {
+    // Two correlated terms, unequal σ's, between-shot scatter in the first only.
+    let mut s = 7;
+    let n = 9;
+    let mut m = Members {
+        y: vec![],
+        c: vec![],
+    };
+    for i in 0..n {
+        let (s1, s2) = (0.5 + 0.1 * i as f64, 1.0 + 0.05 * i as f64);
+        let rho = 0.6;
+        let c = DMatrix::from_row_slice(2, 2, &[s1 * s1, rho * s1 * s2, rho * s1 * s2, s2 * s2]);
+        m.y.push(DVector::from_vec(vec![
+            10.0 * lcg(&mut s) + s1 * lcg(&mut s),
+            s2 * lcg(&mut s),
+        ]));
+        m.c.push(c);
+    }
+    let r = m.reml().unwrap();
+    let mut best = f64::NEG_INFINITY;
+    for a in 0..200 {
+        for b in 0..200 {
+            let t = [a as f64 * 0.1, b as f64 * 0.01];
+            best = best.max(m.eval(&t).unwrap().loglik);
+        }
+    }
+    assert!(
+        r.loglik >= best - 1e-9,
+        "scoring {} below the grid's {best}",
+        r.loglik
+    );
+    assert!(r.tau2[0] > 0.1, "{:?}", r.tau2);
+}
+
+#[test]
+fn no_member_estimates_no_component() {
+    assert!(estimate(&[], &[TermKey::parse("Cm.a1").unwrap()], 2.0, None).is_none());
+}
