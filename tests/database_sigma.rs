@@ -78,8 +78,8 @@ fn database_sigma_uses_the_correlations() {
         mean_mach: 0.5 * (fit.mach_range[0] + fit.mach_range[1]),
         alpha_t_range_deg: fit.alpha_t_range_deg,
         mach_ref: fit.mach_ref,
-        coefficients: &fit.coefficients,
-        correlation: &fit.correlation,
+        coefficients: std::borrow::Cow::Borrowed(&fit.coefficients),
+        correlation: std::borrow::Cow::Borrowed(&fit.correlation),
     };
     let db = AeroDatabase::from_sources(
         &[source],

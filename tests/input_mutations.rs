@@ -20,6 +20,7 @@ use rangefit::analysis::stability::{analyse, AnalysisSettings};
 use rangefit::campaign::Campaign;
 use rangefit::cli::stability::load_source;
 use rangefit::fit::config::FitConfig;
+use rangefit::fit::result::group::Uncertainty;
 use rangefit::fit::studies::select::load_config;
 use rangefit::plan::load_plan;
 use std::fmt::Display;
@@ -935,7 +936,7 @@ fn seeds_load() {
         loads(s, load_plan(&write(s.file, &s.text)));
     }
     for s in result_seeds() {
-        loads(s, load_source(&write(s.file, &s.text)));
+        loads(s, load_source(&write(s.file, &s.text), Uncertainty::Total));
     }
     for s in table_seeds() {
         loads(s, load_table(&write(s.file, &s.text)));
@@ -1188,7 +1189,7 @@ fn result_values_the_analysis_cannot_use() {
         r.reverse();
     });
     assert_has(
-        &message(load_source(&path)),
+        &message(load_source(&path, Uncertainty::Total)),
         &[
             FIT_RESULT_FILE,
             "field 'mach_range': expected [lowest, highest] with 0 ≤ lowest ≤ highest",
@@ -1196,12 +1197,12 @@ fn result_values_the_analysis_cannot_use() {
     );
     let path = edited_result(0, |v| v["alpha_t_range_deg"][0] = (-1.0).into());
     assert_has(
-        &message(load_source(&path)),
+        &message(load_source(&path, Uncertainty::Total)),
         &[FIT_RESULT_FILE, "field 'alpha_t_range_deg'", "found [-1, "],
     );
     let path = edited_result(1, |v| v["members"][0]["body"]["iyy_kg_m2"] = 0.into());
     assert_has(
-        &message(load_source(&path)),
+        &message(load_source(&path, Uncertainty::Total)),
         &[
             GROUP_RESULT_FILE,
             "field 'members[0].body.iyy_kg_m2': expected a number > 0, found 0",
@@ -1209,7 +1210,7 @@ fn result_values_the_analysis_cannot_use() {
     );
     let path = edited_result(0, |v| v["atmosphere"]["pressure_pa"] = 0.into());
     assert_has(
-        &message(load_source(&path)),
+        &message(load_source(&path, Uncertainty::Total)),
         &[FIT_RESULT_FILE, "field 'atmosphere'", "air density"],
     );
     // The analysis itself no longer panics on a reversed range.
@@ -1224,7 +1225,7 @@ fn result_enum_of_the_wrong_type_in_plain_words() {
     let path = edited_result(0, |v| {
         v["coefficients"][0]["coefficient"] = serde_json::json!([])
     });
-    let msg = message(load_source(&path));
+    let msg = message(load_source(&path, Uncertainty::Total));
     assert_has(
         &msg,
         &[
@@ -1285,7 +1286,7 @@ proptest! {
     ) {
         let s = &result_seeds()[seed];
         let path = write(s.file, &apply(&s.text, &edits, Format::Json));
-        let loaded = load_source(&path);
+        let loaded = load_source(&path, Uncertainty::Total);
         if let Ok((src, _)) = &loaded {
             // What `rangefit stability` does with a result it read: the analysis and the
             // comparison return, whatever the numbers.

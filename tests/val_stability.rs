@@ -5,6 +5,7 @@
 use rangefit::analysis::coefficients::FittedCoefficients;
 use rangefit::analysis::stability::result::StabilitySource;
 use rangefit::analysis::stability::StabilityModel;
+use rangefit::fit::result::group::Uncertainty;
 use rangefit::fit::result::{CoefficientEstimate, Correlation};
 use rangefit::fit::{fit_group, fit_shot, FitConfig, FitStatus};
 use rangefit::input::load_shot;
@@ -138,7 +139,10 @@ fn val_group_fit_narrows_the_stability_sigma() {
     let opts: Vec<_> = singles.iter().cloned().map(Some).collect();
     let group = fit_group("M2 large amplitude", &refs, &config, &opts).unwrap();
     assert_eq!(group.status, FitStatus::Converged, "{}", group.message);
-    let g = StabilitySource::of_group(&group).unwrap();
+    // The narrowing is the joint fit's statistical σ's; the total σ's (with the shot-to-shot
+    // scatter the members show) must still hold the truth.
+    let g = StabilitySource::of_group(&group, Uncertainty::Statistical).unwrap();
+    let total = StabilitySource::of_group(&group, Uncertainty::Total).unwrap();
     // A Mach inside every shot's range and the group's.
     let lo = singles
         .iter()
@@ -158,6 +162,10 @@ fn val_group_fit_narrows_the_stability_sigma() {
     let (zg, sg) = scores(&g.model, &truth, mach);
     for v in zg {
         assert!(v.abs() < Z_MAX, "group z = {v}");
+    }
+    let (zt, _) = scores(&total.model, &truth, mach);
+    for v in zt {
+        assert!(v.abs() < Z_MAX, "group z (total σ) = {v}");
     }
     for (id, f) in ids.iter().zip(&singles) {
         println!(

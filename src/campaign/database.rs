@@ -26,6 +26,7 @@ use super::run::CampaignRun;
 use crate::analysis::coefficients::FittedCoefficients;
 use crate::fit::result::{CoefficientEstimate, Correlation};
 use crate::physics::Coefficient;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 /// The coefficients the database holds, in column order.
@@ -60,16 +61,17 @@ pub struct FitSource<'a> {
     pub alpha_t_range_deg: [f64; 2],
     /// Reference Mach of the terms.
     pub mach_ref: f64,
-    /// The terms.
-    pub coefficients: &'a [CoefficientEstimate],
+    /// The terms (a group's as the campaign's `uncertainty` takes them:
+    /// [`crate::fit::GroupFitResult::shared_terms`]).
+    pub coefficients: Cow<'a, [CoefficientEstimate]>,
     /// Their correlation.
-    pub correlation: &'a Correlation,
+    pub correlation: Cow<'a, Correlation>,
 }
 
 impl FitSource<'_> {
     /// The evaluator of this source's terms ([`FittedCoefficients`]).
     pub fn fitted(&self) -> FittedCoefficients {
-        FittedCoefficients::new(self.mach_ref, self.coefficients, self.correlation)
+        FittedCoefficients::new(self.mach_ref, &self.coefficients, &self.correlation)
     }
 
     /// `C(α_t, M)` and its delta-method 1σ (`None` when no term of `which` has a σ).
@@ -92,11 +94,13 @@ impl FitSource<'_> {
     }
 }
 
-/// The converged fits of a run as coefficient sources: groups first (in run order), then shots.
+/// The converged fits of a run as coefficient sources: groups first (in run order, their shared
+/// terms with the campaign's `uncertainty`), then shots.
 pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
     let mut v = Vec::new();
     for g in &run.groups {
         if let Some(r) = g.converged_fit() {
+            let shared = r.shared_terms(run.campaign.uncertainty);
             v.push(FitSource {
                 name: g.name.clone(),
                 kind: SourceKind::Group,
@@ -104,8 +108,8 @@ pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
                 mean_mach: super::group_mean_mach(r),
                 alpha_t_range_deg: r.alpha_t_range_deg,
                 mach_ref: r.mach_ref,
-                coefficients: &r.coefficients,
-                correlation: &r.correlation,
+                coefficients: shared.coefficients,
+                correlation: shared.correlation,
             });
         }
     }
@@ -118,8 +122,8 @@ pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
                 mean_mach: super::mean_mach(f),
                 alpha_t_range_deg: f.alpha_t_range_deg,
                 mach_ref: f.mach_ref,
-                coefficients: &f.coefficients,
-                correlation: &f.correlation,
+                coefficients: Cow::Borrowed(&f.coefficients),
+                correlation: Cow::Borrowed(&f.correlation),
             });
         }
     }
@@ -331,8 +335,8 @@ mod tests {
             mean_mach: 2.5,
             alpha_t_range_deg: [1.0, 5.0],
             mach_ref: 2.5,
-            coefficients: &ca,
-            correlation: &corr,
+            coefficients: Cow::Borrowed(&ca),
+            correlation: Cow::Borrowed(&corr),
         };
         let group = FitSource {
             name: "G".into(),

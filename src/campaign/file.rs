@@ -21,6 +21,10 @@
 //! mach_bin_origin = 0.0                   # optional, default 0
 //! min_shots = 2                           # optional, default 2: smaller bins make no group
 //!
+//! uncertainty = "total"                   # optional: a group's σ downstream (database, figures,
+//!                                         # stability): "total" (default, with the shot-to-shot
+//!                                         # scatter) or "statistical" (the joint fit's alone)
+//!
 //! [database]                              # optional: the aerodynamic-database grid
 //! mach_step = 0.25                        # default 0.25
 //! alpha_t_step_deg = 2.0                  # default 2
@@ -32,6 +36,7 @@
 //! not exist is reported as that shot's failure, and the other shots go on.
 
 use crate::fit::config::ConfigError;
+use crate::fit::result::group::Uncertainty;
 use crate::fit::FitConfig;
 use crate::input::error::read_text;
 use crate::input::InputError;
@@ -146,6 +151,11 @@ pub struct CampaignFile {
     /// `rangefit fit` does; off by default: it costs about a quarter of a capsule fit per shot.
     #[serde(default)]
     pub whiteness: bool,
+    /// Which covariance of a group's shared terms the database, the coefficient figures and the
+    /// stability sections take: `"total"` (default: the random-effects values and σ's, with the
+    /// shot-to-shot scatter) or `"statistical"` (the joint fit's).
+    #[serde(default)]
+    pub uncertainty: Uncertainty,
 }
 
 /// A fit configuration with the file it came from (`None`: the built-in default).
@@ -245,6 +255,8 @@ pub struct Campaign {
     pub select: Option<crate::fit::studies::select::SelectSettings>,
     /// Whether every single fit gets the whiteness test (`fit::studies::whiteness`).
     pub whiteness: bool,
+    /// Which covariance of a group's shared terms downstream products take.
+    pub uncertainty: Uncertainty,
 }
 
 impl Campaign {
@@ -433,6 +445,7 @@ impl Campaign {
             rules,
             database: db,
             whiteness: file.whiteness,
+            uncertainty: file.uncertainty,
         })
     }
 

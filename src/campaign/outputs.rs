@@ -40,6 +40,23 @@ pub struct TermSummary {
     pub value: f64,
     /// 1σ (`None` when held or at a bound).
     pub sigma: Option<f64>,
+    /// A group's: the shot-to-shot scatter of the term ([`crate::fit::result::group::Repeatability`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeatability: Option<TermScatter>,
+}
+
+/// A group term's shot-to-shot scatter, as the group rows carry it (columns `<key>_re`,
+/// `<key>_tau`, `<key>_sigma_total`, `<key>_sigma_prediction` of `groups.csv`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TermScatter {
+    /// Random-effects value.
+    pub value: f64,
+    /// Between-shot σ τ.
+    pub tau: f64,
+    /// Total σ of the value.
+    pub sigma_total: f64,
+    /// σ of a new shot's value.
+    pub sigma_prediction: f64,
 }
 
 /// A row of `summary.csv` / `summary.json` (a shot) or of `groups.csv` (a group).
@@ -83,8 +100,25 @@ fn terms_of(c: &[CoefficientEstimate]) -> Vec<TermSummary> {
             key: c.key.clone(),
             value: c.value,
             sigma: c.sigma,
+            repeatability: None,
         })
         .collect()
+}
+
+/// A group's terms with their shot-to-shot scatter.
+fn group_terms_of(g: &crate::fit::GroupFitResult) -> Vec<TermSummary> {
+    let mut terms = terms_of(&g.coefficients);
+    if let Some(rep) = &g.repeatability {
+        for t in &mut terms {
+            t.repeatability = rep.term(&t.key).map(|e| TermScatter {
+                value: e.value,
+                tau: e.tau,
+                sigma_total: e.sigma_total,
+                sigma_prediction: e.sigma_prediction,
+            });
+        }
+    }
+    terms
 }
 
 /// The rows of the shots, in run order.
@@ -142,7 +176,7 @@ pub fn group_rows(run: &CampaignRun) -> Vec<SummaryRow> {
                 reduced_chi2: r.map(|r| r.reduced_chi2),
                 iterations: r.map(|r| r.iterations),
                 residual_rms: r.map(group_rms),
-                terms: r.map_or(vec![], |r| terms_of(&r.coefficients)),
+                terms: r.map_or(vec![], group_terms_of),
             }
         })
         .collect()
@@ -177,7 +211,8 @@ fn term_keys(rows: &[SummaryRow]) -> Vec<String> {
     keys.into_iter().map(|(_, s)| s).collect()
 }
 
-/// Rows as CSV: fixed columns, then `<key>` and `<key>_sigma` for every term any row has.
+/// Rows as CSV: fixed columns, then `<key>` and `<key>_sigma` for every term any row has (and,
+/// for a term some group row gives a shot-to-shot scatter, its [`TermScatter`] columns).
 pub fn rows_csv(rows: &[SummaryRow], first_column: &str) -> String {
     let keys = term_keys(rows);
     let mut s = format!(
@@ -185,8 +220,20 @@ pub fn rows_csv(rows: &[SummaryRow], first_column: &str) -> String {
          reynolds_max,alpha_t_min_deg,alpha_t_max_deg,mach_ref,reduced_chi2,iterations,rms_x_mm,\
          rms_y_mm,rms_z_mm,rms_pitch_deg,rms_yaw_deg,rms_roll_deg"
     );
-    for k in &keys {
+    // The scatter columns of a term only where some row has them (groups.csv).
+    let scattered: Vec<bool> = keys
+        .iter()
+        .map(|k| {
+            rows.iter()
+                .flat_map(|r| r.terms.iter())
+                .any(|t| &t.key == k && t.repeatability.is_some())
+        })
+        .collect();
+    for (k, sc) in keys.iter().zip(&scattered) {
         let _ = write!(s, ",{k},{k}_sigma");
+        if *sc {
+            let _ = write!(s, ",{k}_re,{k}_tau,{k}_sigma_total,{k}_sigma_prediction");
+        }
     }
     s.push_str(",message\n");
     let f = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
@@ -215,10 +262,17 @@ pub fn rows_csv(rows: &[SummaryRow], first_column: &str) -> String {
             f(rms.yaw_deg),
             f(rms.roll_deg),
         ];
-        for k in &keys {
+        for (k, sc) in keys.iter().zip(&scattered) {
             let t = r.terms.iter().find(|t| &t.key == k);
             cells.push(f(t.map(|t| t.value)));
             cells.push(f(t.and_then(|t| t.sigma)));
+            if *sc {
+                let e = t.and_then(|t| t.repeatability);
+                cells.push(f(e.map(|e| e.value)));
+                cells.push(f(e.map(|e| e.tau)));
+                cells.push(f(e.map(|e| e.sigma_total)));
+                cells.push(f(e.map(|e| e.sigma_prediction)));
+            }
         }
         cells.push(csv_field(&r.message));
         s.push_str(&cells.join(","));
@@ -250,6 +304,10 @@ pub struct SummaryFile {
     pub groups_converged: usize,
     /// Groups formed.
     pub groups_total: usize,
+    /// The covariance of the groups' shared terms the database, figures and stability took
+    /// (the campaign's `uncertainty`; absent in summaries written before it existed).
+    #[serde(default)]
+    pub uncertainty: crate::fit::result::group::Uncertainty,
     /// Campaign-level warnings.
     pub warnings: Vec<String>,
     /// A row per shot.
@@ -267,6 +325,7 @@ pub fn summary_file(run: &CampaignRun) -> SummaryFile {
         shots_total: run.shots.len(),
         groups_converged: run.groups.iter().filter(|g| g.outcome.is_success()).count(),
         groups_total: run.groups.len(),
+        uncertainty: run.campaign.uncertainty,
         warnings: run.warnings.clone(),
         shots: shot_rows(run),
         groups: group_rows(run),

@@ -7,6 +7,7 @@ use crate::analysis::stability::compare::{compare, load_table};
 use crate::analysis::stability::result::StabilitySource;
 use crate::analysis::stability::{analyse, AnalysisSettings};
 use crate::campaign::outputs::group_slug;
+use crate::fit::result::group::Uncertainty;
 use crate::report::file_stem;
 use crate::report::stability::{write_stability, StabilityData};
 use anyhow::{bail, Context};
@@ -27,6 +28,11 @@ pub struct StabilityArgs {
     /// An effective-damping table to compare (CSV `mach,amplitude_deg,cmqs,cmqs_sigma,source`).
     #[arg(long)]
     pub compare: Option<PathBuf>,
+    /// For a group result: its shared terms as random-effects values with their total σ, which
+    /// holds the shot-to-shot scatter (`total`, default), or the joint fit's values with their
+    /// statistical σ (`statistical`).
+    #[arg(long, default_value = "total")]
+    pub uncertainty: Uncertainty,
     /// Output folder (default: the folder of the fit result).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -34,10 +40,13 @@ pub struct StabilityArgs {
 
 /// Read a fit or group result; a range or body value the analysis cannot use (a file edited by
 /// hand) is an error naming the file and the field.
-pub fn load_source(path: &Path) -> anyhow::Result<(StabilitySource, String)> {
+pub fn load_source(
+    path: &Path,
+    uncertainty: Uncertainty,
+) -> anyhow::Result<(StabilitySource, String)> {
     let (src, stem, member) = match load_result(path, Accept::FitOrGroup)? {
         ResultFile::Group(g) => {
-            let src = StabilitySource::of_group(&g)
+            let src = StabilitySource::of_group(&g, uncertainty)
                 .with_context(|| format!("{}: the group has no member shots", path.display()))?;
             (src, group_slug(&g.name), "members[0].")
         }
@@ -97,7 +106,7 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             bail!("--amplitudes: each amplitude must be in (0, 90) deg, found {a}");
         }
     }
-    let (src, stem) = load_source(&args.fit)?;
+    let (src, stem) = load_source(&args.fit, args.uncertainty)?;
     let table = match &args.compare {
         Some(p) => load_table(p)?,
         None => vec![],

@@ -3,7 +3,7 @@
 
 use super::{LimitCycle, StabilityBody, StabilityModel};
 use crate::analysis::coefficients::FittedCoefficients;
-use crate::fit::result::group::GroupFitResult;
+use crate::fit::result::group::{GroupFitResult, Uncertainty};
 use crate::fit::FitResult;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -50,6 +50,8 @@ pub struct StabilitySource {
     pub alpha_t_range_deg: [f64; 2],
     /// Remarks (e.g. which member's body a group uses).
     pub notes: Vec<String>,
+    /// A group's: the covariance of its shared terms the analysis took (`None` for a shot).
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// Tolerance of the range tests: grid values written with a few digits.
@@ -69,11 +71,13 @@ impl StabilitySource {
             mach_range: fit.mach_range,
             alpha_t_range_deg: fit.alpha_t_range_deg,
             notes: vec![],
+            uncertainty: None,
         }
     }
 
-    /// The source of a group fit: its shared terms, with the body and air of its first member.
-    pub fn of_group(g: &GroupFitResult) -> Option<Self> {
+    /// The source of a group fit: its shared terms as `uncertainty` takes them
+    /// ([`GroupFitResult::shared_terms`]), with the body and air of its first member.
+    pub fn of_group(g: &GroupFitResult, uncertainty: Uncertainty) -> Option<Self> {
         let first = g.members.first()?;
         let body = body_of(first);
         let rho = first.flight_context().density_kg_m3;
@@ -93,11 +97,22 @@ impl StabilitySource {
                 first.shot
             ));
         }
+        let shared = g.shared_terms(uncertainty);
+        if shared.used != uncertainty {
+            notes.push(
+                "no shot-to-shot scatter was estimated (fewer than two members' single fits give a covariance of the shared terms): the statistical \u{3c3}'s".to_string(),
+            );
+        }
         Some(StabilitySource {
             name: g.name.clone(),
             kind: FitKind::Group,
+            uncertainty: Some(shared.used),
             model: StabilityModel {
-                coefficients: FittedCoefficients::of_group(g),
+                coefficients: FittedCoefficients::new(
+                    g.mach_ref,
+                    &shared.coefficients,
+                    &shared.correlation,
+                ),
                 body,
                 density_kg_m3: rho,
             },
@@ -238,6 +253,10 @@ pub struct StabilityResult {
     /// Remarks (always written, empty when there are none).
     #[serde(default)]
     pub notes: Vec<String>,
+    /// A group's: the covariance of the shared terms taken, `total` (random-effects values, σ
+    /// with the shot-to-shot scatter) or `statistical` (the joint fit's); absent for a shot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// Tabulate a source.
@@ -300,6 +319,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
         limit_cycles,
         comparison: vec![],
         notes: src.notes.clone(),
+        uncertainty: src.uncertainty,
     }
 }
 

@@ -74,7 +74,7 @@ impl<'a> CampaignData<'a> {
             .groups
             .iter()
             .filter_map(|g| g.converged_fit())
-            .filter_map(StabilitySource::of_group)
+            .filter_map(|g| StabilitySource::of_group(g, run.campaign.uncertainty))
             .collect();
         let overlay = AmplitudeOverlay::new(&shots, &stability);
         CampaignData {

@@ -45,7 +45,12 @@ pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, Rep
         doc.push_page(kit::figure_page(fig, i + 1, d)?);
     }
     let g = &d.run.campaign.database;
-    sections::database_pages(&mut doc, d.database, (g.mach_step, g.alpha_t_step_deg));
+    sections::database_pages(
+        &mut doc,
+        d.database,
+        (g.mach_step, g.alpha_t_step_deg),
+        d.run.campaign.uncertainty,
+    );
     // A dynamic-stability section per converged group fit (explicit and Mach-bin groups).
     crate::report::stability::campaign_stability_sections(
         &mut doc,

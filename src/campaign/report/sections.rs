@@ -3,6 +3,7 @@
 use super::data::CampaignData;
 use crate::campaign::database::{AeroDatabase, SourceKind, COEFFICIENTS};
 use crate::campaign::run::{GroupOrigin, Outcome};
+use crate::fit::result::group::{GroupFitResult, RepeatabilityTerm, Uncertainty};
 use crate::report::kit::document::{Document, BODY, HEADING, MARGIN_X, PAGE_W, SMALL};
 use crate::report::kit::format::{
     coefficient_name, date_string, format_estimate, format_number, id_list, range_dash,
@@ -21,8 +22,13 @@ pub fn front_pages(doc: &mut Document, d: &CampaignData, made: [u16; 6]) {
 }
 
 /// The pages after the figures: the aerodynamic database and where each Mach point comes from.
-pub fn database_pages(doc: &mut Document, db: &AeroDatabase, step: (f64, f64)) {
-    if database_section(doc, db, step) {
+pub fn database_pages(
+    doc: &mut Document,
+    db: &AeroDatabase,
+    step: (f64, f64),
+    uncertainty: Uncertainty,
+) {
+    if database_section(doc, db, step, uncertainty) {
         database_sources_section(doc, db);
     }
 }
@@ -209,6 +215,86 @@ fn failures_section(doc: &mut Document, d: &CampaignData) {
     }
 }
 
+/// Terms listed by name in a repeatability sentence at most (the table has them all).
+const SCATTER_TERMS_LISTED: usize = 4;
+
+/// The shot-to-shot scatter of a group in a sentence (`fit::result::group::Repeatability`): the
+/// terms whose τ interval excludes 0, or that none does, and which σ the downstream products take.
+fn repeatability_sentence(r: &GroupFitResult, asked: Uncertainty) -> String {
+    let used = r.shared_terms(asked).used;
+    let Some(rep) = r.repeatability.as_ref() else {
+        return format!(
+            " No shot-to-shot scatter was estimated (fewer than two members' single fits give a \
+             covariance of the shared terms); the database, figures and stability take {}.",
+            used.describe()
+        );
+    };
+    let mut scattered: Vec<&RepeatabilityTerm> =
+        rep.terms.iter().filter(|t| t.tau_ci95[0] > 0.0).collect();
+    scattered.sort_by(|a, b| b.i2.total_cmp(&a.i2));
+    let few = if rep.members.len() < 3 {
+        format!(
+            " (from {} members \u{3c4} is poorly determined: see its interval)",
+            rep.members.len()
+        )
+    } else {
+        String::new()
+    };
+    let what = if scattered.is_empty() {
+        format!(
+            "every shared term is consistent with no scatter between shots (each \u{3c4}'s 95\u{a0}% \
+             interval reaches 0){few}"
+        )
+    } else {
+        let listed: Vec<String> = scattered
+            .iter()
+            .take(SCATTER_TERMS_LISTED)
+            .map(|t| {
+                format!(
+                    "{} (\u{3c4}\u{a0}=\u{a0}{}, 95\u{a0}% {}\u{2013}{}, I\u{b2}\u{a0}=\u{a0}{:.0}\u{a0}%, \
+                     \u{3c3} total {:.1}\u{d7} statistical)",
+                    t.key,
+                    format_number_short(t.tau),
+                    format_number_short(t.tau_ci95[0]),
+                    format_number_short(t.tau_ci95[1]),
+                    100.0 * t.i2,
+                    t.sigma_statistical
+                        .filter(|s| *s > 0.0)
+                        .map_or(1.0, |s| t.sigma_total / s)
+                )
+            })
+            .collect();
+        let more = scattered.len().saturating_sub(SCATTER_TERMS_LISTED);
+        format!(
+            "the members scatter beyond their \u{3c3}'s in {}{}{few}",
+            listed.join(", "),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        )
+    };
+    format!(
+        " Shot-to-shot scatter (random effects on {} members' single fits, REML): {what}. The \
+         database, figures and stability take {}.",
+        rep.members.len(),
+        used.describe()
+    )
+}
+
+/// Three significant digits, for a value in running text.
+fn format_number_short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        return format!("{v:.2e}");
+    }
+    format!("{v:.*}", (2 - mag).max(0) as usize)
+}
+
 /// Each group's shared terms against the best single-shot σ of its members.
 fn group_terms_section(doc: &mut Document, d: &CampaignData) {
     let run = d.run;
@@ -219,7 +305,7 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
         // Keep a group's heading, note and table on one page.
         doc.ensure(
             HEADING * 3.0
-                + 4.0 * BODY * 1.45
+                + 7.0 * BODY * 1.45
                 + (r.coefficients.len() + 2) as f64 * SMALL * 1.45
                 + 20.0,
         );
@@ -239,10 +325,11 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
                 }
             )
         });
+        let scatter = repeatability_sentence(r, d.run.campaign.uncertainty);
         doc.paragraph(
             &format!(
                 "{} shots ({}), Mach {:.2} to {:.2}, \u{3b1}_t {:.1} to {:.1} deg, M_ref = {}, \
-                 {}, {} iterations.{consistency}",
+                 {}, {} iterations.{consistency}{scatter}",
                 r.shots.len(),
                 r.shots.join(", "),
                 r.mach_range[0],
@@ -258,11 +345,14 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
         );
         let cols = [
             Column::new("term", x(0.0), Align::Left),
-            Column::new("key", x(110.0), Align::Left),
-            Column::new("group value", x(400.0), Align::Right),
-            Column::new("\u{3c3}", x(520.0), Align::Right),
-            Column::new("best single \u{3c3}", x(700.0), Align::Right),
-            Column::new("gain", x(800.0), Align::Right),
+            Column::new("key", x(95.0), Align::Left),
+            Column::new("joint value", x(300.0), Align::Right),
+            Column::new("\u{3c3} stat.", x(385.0), Align::Right),
+            Column::new("\u{3c4}", x(465.0), Align::Right),
+            Column::new("RE value", x(575.0), Align::Right),
+            Column::new("\u{3c3} total", x(660.0), Align::Right),
+            Column::new("best single \u{3c3}", x(790.0), Align::Right),
+            Column::new("gain", x(860.0), Align::Right),
         ];
         let rows: Vec<Vec<Cell>> = r
             .coefficients
@@ -282,11 +372,20 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
                     (true, _) => (format_estimate(best, Some(best)).1, String::new()),
                     _ => (String::new(), String::new()),
                 };
+                let rep = r.repeatability.as_ref().and_then(|rep| rep.term(&t.key));
+                let (tau, re, total) =
+                    rep.map_or((String::new(), String::new(), String::new()), |e| {
+                        let (re, total) = format_estimate(e.value, Some(e.sigma_total));
+                        (format_number_short(e.tau), re, total)
+                    });
                 vec![
                     t.name.clone().into(),
                     t.key.clone().into(),
                     v.into(),
                     s.into(),
+                    tau.into(),
+                    re.into(),
+                    total.into(),
                     best_s.into(),
                     gain.into(),
                 ]
@@ -297,7 +396,12 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
 }
 
 /// The database: one table per coefficient (blocks of Mach columns); false when it is empty.
-fn database_section(doc: &mut Document, db: &AeroDatabase, step: (f64, f64)) -> bool {
+fn database_section(
+    doc: &mut Document,
+    db: &AeroDatabase,
+    step: (f64, f64),
+    uncertainty: Uncertainty,
+) -> bool {
     doc.break_page();
     doc.heading("Aerodynamic database");
     doc.paragraph(
@@ -307,9 +411,10 @@ fn database_section(doc: &mut Document, db: &AeroDatabase, step: (f64, f64)) -> 
              used is a converged fit whose Mach range contains the point: group fits first, then \
              the fit with the nearest mean Mach. Its model is evaluated at the \u{3b1}_t points \
              within the \u{3b1}_t range its stations covered (widened by half a step); \
-             \u{2013}: no fit covers the cell (no extrapolation).",
+             \u{2013}: no fit covers the cell (no extrapolation). A group's cells take {}.",
             format_number(step.1),
-            format_number(step.0)
+            format_number(step.0),
+            uncertainty.describe()
         ),
         BODY,
         true,

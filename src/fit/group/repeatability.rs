@@ -43,26 +43,28 @@
 //! - `i2` = τ²/(τ² + s̃²), s̃² = (n − 1) Σw_i / ((Σw_i)² − Σw_i²), w_i = 1/C_i,jj, the typical
 //!   single-fit variance (Higgins & Thompson, "Quantifying heterogeneity in a meta-analysis",
 //!   *Stat. Med.* 21, 2002, §3).
-//! - `value`, the random-effects estimate: the joint fit's value moved by what the between-shot
-//!   variance changes in the combination of the members, θ_joint + θ̂(T̂) − θ̂(0). With T̂ = 0 it
-//!   is the joint fit's value; when the members disagree, θ̂(T̂) weighs them more evenly than the
-//!   information-weighted θ̂(0) the joint fit resembles. The shift, not θ̂(T̂) itself, because a term
-//!   the single fits pin poorly (an α_t² damping term from one small-amplitude shot) is estimated
-//!   far from linearly by each: their combination can lie several σ from the joint fit, which fits
-//!   all the stations at once, even when the members agree. Without a joint fit, θ̂(T̂).
-//! - The total covariance of `value`, C_stat + S⁻¹(T̂) − S⁻¹(0): the joint fit's statistical
-//!   covariance widened by what the between-shot variance adds to the combination of the members
-//!   (S⁻¹(T) grows with T in the Loewner order, so the widening is positive semi-definite and is
-//!   nil at T̂ = 0: a consistent group keeps its statistical σ). Without a joint fit C_stat is
-//!   S⁻¹(0), the fixed-effect combination of the members.
-//! - `sigma_prediction` = √(σ_total² + τ²), the σ of a new shot's value (Higgins, Thompson &
-//!   Spiegelhalter, "A re-evaluation of random-effects meta-analysis", *JRSS A* 172, 2009, §3.2,
-//!   with the normal rather than the t quantile).
+//! - `value` = θ̂(T̂), the random-effects (two-stage) estimate, of covariance S⁻¹(T̂): the total
+//!   covariance. Not the joint fit's value: when the shots differ, the joint fit of one set of terms
+//!   to all their stations is biased, not only over-confident — the terms it can bend absorb the
+//!   members' differences (an α_t² drag term takes up the shot-to-shot scatter of C_A0, and C_mqs
+//!   follows through each shot's α_t history), and in twin campaigns with 10 % scatter in C_mqs its
+//!   value lies 10–100 of its σ's from the population mean while the single fits, each right
+//!   within its σ, combine to the mean (docs/calibration.md). The price: a term the single fits pin
+//!   poorly and far from linearly (an α_t² damping term from one small-amplitude shot) is combined
+//!   from their estimates, not fitted to all the stations at once, and can lie a σ or so from the
+//!   joint fit's even when the members agree.
+//! - `sigma_statistical`, the fixed-effect σ: the joint fit's σ when there is one, else S⁻¹(0).
+//! - `sigma_prediction` = √(σ_total² + τ²), the σ of a new shot's value, and its 95 % interval
+//!   `prediction_ci95` = value ± t_{n−2} σ_prediction (Higgins, Thompson & Spiegelhalter, "A
+//!   re-evaluation of random-effects meta-analysis", *JRSS A* 172, 2009, §3.2, eq. 12: the t
+//!   quantile allows for τ̂ from few members; ±2σ_prediction covers a new shot about 91 % of the time
+//!   with 8–12 members, the t interval about 95 %).
 //!
 //! The terms are standardised before the iteration (each by the median of its members' σ's), so
 //! that the Fisher matrix is of order one whatever the terms' units.
 
 use crate::fit::config::TermKey;
+use crate::fit::core::uncertainty::t_quantile_975;
 use crate::fit::result::group::{LeftOut, Repeatability, RepeatabilityTerm};
 use crate::fit::result::{CoefficientEstimate, Correlation, FitResult};
 use nalgebra::{DMatrix, DVector};
@@ -248,7 +250,6 @@ impl Members {
             theta: e.theta,
             s_inv: e.s_inv,
             s_inv_fixed: fixed_effect.s_inv,
-            theta_fixed: fixed_effect.theta,
         })
     }
 
@@ -312,8 +313,6 @@ pub struct Reml {
     pub s_inv: DMatrix<f64>,
     /// S⁻¹ at T = 0: the fixed-effect covariance of the members' combination.
     pub s_inv_fixed: DMatrix<f64>,
-    /// θ̂ at T = 0: the fixed-effect (information-weighted) mean of the members.
-    pub theta_fixed: DVector<f64>,
 }
 
 /// One member's estimate of the shared terms (file units), or why it cannot take part.
@@ -484,37 +483,28 @@ pub fn estimate(
         Some(j) => joint_covariance(free, j),
         None => (unscale(&reml.s_inv_fixed), vec![true; k]),
     };
-    let joint_value = |j: usize| {
-        let key = free[j].key();
-        joint.and_then(|(c, _)| c.iter().find(|c| c.key == key).map(|c| c.value))
-    };
-    // C_stat where the joint fit gives it, the members' fixed-effect combination elsewhere.
-    let fixed = unscale(&reml.s_inv_fixed);
-    let base = DMatrix::from_fn(k, k, |a, b| {
-        if has[a] && has[b] {
-            stat[(a, b)]
-        } else {
-            fixed[(a, b)]
-        }
-    });
-    let total = base + unscale(&reml.s_inv) - &fixed;
+    let total = unscale(&reml.s_inv);
+    let t975 = t_quantile_975(used.len().saturating_sub(2).max(1));
     let terms = (0..k)
         .map(|j| {
             let tau2 = reml.tau2[j] * scale[j] * scale[j];
             let [lo, hi] = members.tau2_interval(&reml, j);
             let sigma_total = total[(j, j)].max(0.0).sqrt();
+            let value = reml.theta[j] * scale[j];
+            let sigma_prediction = (sigma_total * sigma_total + tau2).sqrt();
             RepeatabilityTerm {
                 key: free[j].key(),
-                value: match joint_value(j) {
-                    Some(v) => v + (reml.theta[j] - reml.theta_fixed[j]) * scale[j],
-                    None => reml.theta[j] * scale[j],
-                },
+                value,
                 tau: tau2.sqrt(),
                 tau_ci95: [lo.sqrt() * scale[j], hi.sqrt() * scale[j]],
                 i2: i_squared(&cs, j, tau2),
                 sigma_statistical: has[j].then(|| stat[(j, j)].sqrt()),
                 sigma_total,
-                sigma_prediction: (sigma_total * sigma_total + tau2).sqrt(),
+                sigma_prediction,
+                prediction_ci95: [
+                    value - t975 * sigma_prediction,
+                    value + t975 * sigma_prediction,
+                ],
             }
         })
         .collect();
@@ -537,7 +527,7 @@ pub fn estimate(
     };
     Some(Repeatability {
         method: format!(
-            "random effects θ_i = θ + η_i, η_i ~ N(0, diag τ²), from {} members' single fits: τ² by REML (Fisher scoring), its 95 % interval by profile likelihood, σ_total = the statistical σ widened by the between-shot variance",
+            "random effects θ_i = θ + η_i, η_i ~ N(0, diag τ²), from {} members' single fits: τ² by REML (Fisher scoring), its 95 % interval by profile likelihood, value and σ_total those of the random-effects mean",
             used.len()
         ),
         members: used,

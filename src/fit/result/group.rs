@@ -2,6 +2,7 @@
 
 use crate::fit::result::{CoefficientEstimate, Correlation, FitResult, FitStatus, Flag};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The result of a multiple fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -62,6 +63,107 @@ impl GroupFitResult {
     pub fn term_estimate(&self, key: &str) -> Option<&CoefficientEstimate> {
         self.coefficients.iter().find(|c| c.key == key)
     }
+
+    /// The shared terms as a downstream product takes them. [`Uncertainty::Statistical`]: the joint
+    /// fit's values, σ's and correlation, as written. [`Uncertainty::Total`]: each term the
+    /// [`Repeatability`] block covers gets its random-effects value and total σ (its 95 % interval
+    /// ±1.96 σ_total), and the correlation is the total one; without that block (fewer than two
+    /// members with a covariance) the statistical terms, and `used` says so.
+    pub fn shared_terms(&self, asked: Uncertainty) -> SharedTerms<'_> {
+        let statistical = SharedTerms {
+            coefficients: Cow::Borrowed(&self.coefficients),
+            correlation: Cow::Borrowed(&self.correlation),
+            used: Uncertainty::Statistical,
+        };
+        let (Uncertainty::Total, Some(rep)) = (asked, self.repeatability.as_ref()) else {
+            return statistical;
+        };
+        let coefficients = self
+            .coefficients
+            .iter()
+            .map(|c| match rep.term(&c.key) {
+                Some(t) => CoefficientEstimate {
+                    value: t.value,
+                    sigma: Some(t.sigma_total),
+                    ci95: Some([
+                        t.value - Z_95 * t.sigma_total,
+                        t.value + Z_95 * t.sigma_total,
+                    ]),
+                    sigma_colored: None,
+                    ..c.clone()
+                },
+                None => c.clone(),
+            })
+            .collect();
+        SharedTerms {
+            coefficients: Cow::Owned(coefficients),
+            correlation: Cow::Borrowed(&rep.correlation_total),
+            used: Uncertainty::Total,
+        }
+    }
+}
+
+/// The two-sided 95 % point of the standard normal, for the interval of a total σ (the
+/// between-shot variance is not a residual sum: no Student t applies).
+const Z_95: f64 = 1.959_963_984_540_054;
+
+/// Which covariance of a group's shared terms a downstream product (the campaign database, its
+/// coefficient figures, `rangefit stability`) takes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Uncertainty {
+    /// The random-effects values and their total σ, which holds the shot-to-shot scatter
+    /// ([`Repeatability`]).
+    #[default]
+    Total,
+    /// The joint fit's values and statistical σ's (the measurement noise only).
+    Statistical,
+}
+
+impl std::fmt::Display for Uncertainty {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Uncertainty::Total => "total",
+            Uncertainty::Statistical => "statistical",
+        })
+    }
+}
+
+impl std::str::FromStr for Uncertainty {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "total" => Ok(Uncertainty::Total),
+            "statistical" => Ok(Uncertainty::Statistical),
+            _ => Err(format!(
+                "expected \"total\" or \"statistical\", found \"{s}\""
+            )),
+        }
+    }
+}
+
+impl Uncertainty {
+    /// What the shared terms are, in words, as reports and notes print it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Uncertainty::Total => {
+                "random-effects values with the total \u{3c3} (statistical and shot-to-shot)"
+            }
+            Uncertainty::Statistical => "the joint fit's values with the statistical \u{3c3}",
+        }
+    }
+}
+
+/// A group's shared terms as a downstream product takes them ([`GroupFitResult::shared_terms`]).
+#[derive(Debug, Clone)]
+pub struct SharedTerms<'a> {
+    /// The terms.
+    pub coefficients: Cow<'a, [CoefficientEstimate]>,
+    /// Their correlation (names: term keys).
+    pub correlation: Cow<'a, Correlation>,
+    /// The covariance actually used (statistical when no repeatability was estimated).
+    pub used: Uncertainty,
 }
 
 /// The members' agreement on the shared terms before the group is fitted:
@@ -141,10 +243,13 @@ pub struct RepeatabilityTerm {
     pub i2: f64,
     /// The fixed-effect 1σ: the joint fit's (statistical) σ of the term.
     pub sigma_statistical: Option<f64>,
-    /// 1σ of `value` with the between-shot variance: the statistical σ widened by it.
+    /// 1σ of `value` under the random-effects model (the members' σ's and the between-shot
+    /// variance).
     pub sigma_total: f64,
     /// 1σ of a new shot's value, √(σ_total² + τ²).
     pub sigma_prediction: f64,
+    /// 95 % interval of a new shot's value, `value ± t_{n−2} σ_prediction` (n members).
+    pub prediction_ci95: [f64; 2],
 }
 
 impl Repeatability {
