@@ -22,7 +22,13 @@
 //! σ_total ≤ 1.1 σ_statistical. A campaign whose group fit fails or gives no repeatability counts
 //! as a miss in every fraction.
 //!
-//! Acceptance (issue 19's, not to be loosened): the consts `SCATTER_*` and `NULL_*` below.
+//! Acceptance (issue 19's, not to be loosened): the consts `SCATTER_*` and `NULL_*` below, on the
+//! group's entry. The same table is printed, not asserted, for [`estimate`] from the single fits
+//! alone (`joint = None`), with a table of what the numbers rest on (the singles' normalised
+//! errors about their own truths, how often τ̂ = 0, the joint fit's χ²_ν and distance from the
+//! singles' combination), so that a failure says whether the joint fit or the variance component
+//! is off. Every campaign fits its group in full (about 3 s for 10 shots: 80 campaigns take about
+//! 2 minutes on 2 cores).
 //!
 //! The calibration takes a few minutes, so it is ignored by default:
 //! `cargo test --release --test repeatability -- --ignored --nocapture` (campaigns per arm:
@@ -35,8 +41,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rangefit::fit::config::FitConfigFile;
+use rangefit::fit::group::repeatability::estimate;
 use rangefit::fit::result::group::{GroupFitResult, RepeatabilityTerm};
-use rangefit::fit::{fit_group, fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::fit::{fit_group, fit_shot, FitConfig, FitResult, FitStatus, FlagKind};
 use rangefit::input::{load_shot, Shot};
 use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, SimulationSpec};
 use rangefit::simulate::write::write_shot;
@@ -146,6 +153,26 @@ struct TermOutcome {
     joint: Option<(f64, f64)>,
     /// The group's random-effects entry.
     rep: Option<RepeatabilityTerm>,
+    /// The entry from the single fits alone ([`estimate`] without the joint fit): a diagnostic.
+    rep_singles: Option<RepeatabilityTerm>,
+}
+
+/// Which random-effects entry a statistic is of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    /// The group's (`GroupFitResult::repeatability`): the one the acceptance is about.
+    Group,
+    /// [`estimate`] from the single fits alone, `joint = None` (not asserted).
+    Singles,
+}
+
+impl TermOutcome {
+    fn entry(&self, source: Source) -> Option<&RepeatabilityTerm> {
+        match source {
+            Source::Group => self.rep.as_ref(),
+            Source::Singles => self.rep_singles.as_ref(),
+        }
+    }
 }
 
 /// The outcome of one campaign.
@@ -159,6 +186,10 @@ struct Campaign {
     singles_failed: usize,
     /// The group's status, or the error.
     status: Result<FitStatus, String>,
+    /// The joint fit's χ²_ν.
+    group_chi2: f64,
+    /// Whether the joint fit flagged a Mach trend (its members disagree with the shared model).
+    mach_trend: bool,
     /// Per studied term.
     terms: Vec<TermOutcome>,
     /// The other shared terms (true value the same in every shot): how many have a τ interval
@@ -295,6 +326,9 @@ fn run_campaign(
     let shots = fly(&planned, dir.path());
     let (singles, group) = fit_all(&format!("RPT-{}-{seed:03}", arm.tag()), &shots, config);
     let rep = group.as_ref().ok().and_then(|g| g.repeatability.as_ref());
+    let converged: Vec<FitResult> = singles.iter().flatten().cloned().collect();
+    let mach_ref = group.as_ref().map_or(base.mach_ref, |g| g.mach_ref);
+    let from_singles = estimate(&converged, &config.free, mach_ref, None);
     let terms = STUDIED
         .iter()
         .enumerate()
@@ -314,6 +348,7 @@ fn run_campaign(
                 Some((t.value, t.sigma?))
             }),
             rep: rep.and_then(|r| r.term(s.key)).cloned(),
+            rep_singles: from_singles.as_ref().and_then(|r| r.term(s.key)).cloned(),
         })
         .collect();
     let others_nonzero = rep.map_or((0, 0), |r| {
@@ -337,6 +372,10 @@ fn run_campaign(
             .filter(|f| f.as_ref().map(|f| f.status) != Some(FitStatus::Converged))
             .count(),
         status: group.as_ref().map(|g| g.status).map_err(|e| e.clone()),
+        group_chi2: group.as_ref().map_or(f64::NAN, |g| g.reduced_chi2),
+        mach_trend: group
+            .as_ref()
+            .is_ok_and(|g| g.flags.iter().any(|f| f.kind == FlagKind::MachTrend)),
         terms,
         others_nonzero,
         elapsed_s: t0.elapsed().as_secs_f64(),
@@ -401,8 +440,8 @@ fn finite(r: &RepeatabilityTerm) -> bool {
         && r.sigma_statistical.is_none_or(f64::is_finite)
 }
 
-fn arm_stats(campaigns: &[&Campaign], j: usize, pop: Population) -> ArmStats {
-    let rep = |c: &Campaign| c.terms[j].rep.clone().filter(finite);
+fn arm_stats(campaigns: &[&Campaign], j: usize, pop: Population, source: Source) -> ArmStats {
+    let rep = |c: &Campaign| c.terms[j].entry(source).cloned().filter(finite);
     let within_total = |k: f64| {
         fraction(campaigns, |c| {
             rep(c).is_some_and(|r| (r.value - pop.mean).abs() <= k * r.sigma_total)
@@ -455,14 +494,27 @@ fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
 
-/// One line per campaign and term, for inspection.
+/// One line per campaign and term, for inspection: the group's entry (value, σ_total, τ̂, its
+/// interval, σ_statistical, z = (value − μ)/σ_total), the joint fit (value, z with its σ, χ²_ν,
+/// `T` when it flagged a Mach trend), the entry from the singles alone (value, σ_total, z), the
+/// SD of the members' truths and the other shared terms whose τ interval is clear of 0.
 fn campaign_lines(out: &mut String, campaigns: &[Campaign], pops: &[Population]) {
     writeln!(
         out,
-        "\narm        seed  n used fail group      {:<8} {:>11} {:>9} {:>9} {:>19} {:>9} {:>11} {:>9} {:>6} {:>6} {:>5} t_s",
-        "term", "value", "σ_total", "τ̂", "τ 95 %", "σ_stat", "joint", "sd(true)", "z_tot", "z_fix", "oth"
+        "\n{:<10} {:>4} {:>2} {:>4} {:>4} {:<9} {:<7} | {:>10} {:>9} {:>9} {:>19} {:>9} {:>7} | {:>10} {:>7} {:>6} | {:>10} {:>9} {:>6} | {:>9} {:>4} {:>5}",
+        "arm", "seed", "n", "used", "fail", "group", "term", "RE value", "σ_total", "τ̂", "τ 95 %",
+        "σ_stat", "z", "joint", "z", "χ²_ν", "RE singles", "σ_total", "z", "sd(true)", "oth", "t_s"
     )
     .unwrap();
+    let entry = |r: Option<&RepeatabilityTerm>, mean: f64| {
+        r.map_or(("-".to_string(), "-".to_string(), "-".to_string()), |r| {
+            (
+                format!("{:.5}", r.value),
+                format!("{:.3e}", r.sigma_total),
+                format!("{:+.2}", (r.value - mean) / r.sigma_total),
+            )
+        })
+    };
     for c in campaigns {
         for (j, (s, pop)) in STUDIED.iter().zip(pops).enumerate() {
             let t = &c.terms[j];
@@ -473,27 +525,22 @@ fn campaign_lines(out: &mut String, campaigns: &[Campaign], pops: &[Population])
             let (joint, z_fix) = t.joint.map_or(("-".into(), "-".into()), |(v, s)| {
                 (format!("{v:.5}"), format!("{:+.2}", (v - pop.mean) / s))
             });
-            let rep = t
-                .rep
-                .as_ref()
-                .map_or("(no repeatability)".to_string(), |r| {
-                    format!(
-                        "{:>11.5} {:>9.3e} {:>9.3e} [{:>8.2e},{:>8.2e}] {:>9} ",
-                        r.value,
-                        r.sigma_total,
-                        r.tau,
-                        r.tau_ci95[0],
-                        r.tau_ci95[1],
-                        r.sigma_statistical
-                            .map_or("-".into(), |s| format!("{s:.3e}")),
-                    )
-                });
-            let z_tot = t.rep.as_ref().map_or("-".into(), |r| {
-                format!("{:+.2}", (r.value - pop.mean) / r.sigma_total)
-            });
+            let (g_value, g_total, g_z) = entry(t.rep.as_ref(), pop.mean);
+            let (s_value, s_total, s_z) = entry(t.rep_singles.as_ref(), pop.mean);
+            let (tau, ci, stat) =
+                t.rep
+                    .as_ref()
+                    .map_or(("-".to_string(), "-".to_string(), "-".to_string()), |r| {
+                        (
+                            format!("{:.3e}", r.tau),
+                            format!("[{:.2e}, {:.2e}]", r.tau_ci95[0], r.tau_ci95[1]),
+                            r.sigma_statistical
+                                .map_or("-".into(), |s| format!("{s:.3e}")),
+                        )
+                    });
             writeln!(
                 out,
-                "{:<10} {:>4} {:>2} {:>4} {:>4} {:<10} {:<8} {rep}{:>11} {:>9.3e} {:>6} {:>6} {:>2}/{} {:.1}",
+                "{:<10} {:>4} {:>2} {:>4} {:>4} {:<9} {:<7} | {g_value:>10} {g_total:>9} {tau:>9} {ci:>19} {stat:>9} {g_z:>7} | {joint:>10} {z_fix:>7} {:>5.2}{} | {s_value:>10} {s_total:>9} {s_z:>6} | {:>9.3e} {:>2}/{} {:>5.1}",
                 c.arm.name(),
                 c.seed,
                 c.n_shots,
@@ -501,10 +548,9 @@ fn campaign_lines(out: &mut String, campaigns: &[Campaign], pops: &[Population])
                 c.singles_failed,
                 status,
                 s.key,
-                joint,
+                c.group_chi2,
+                if c.mach_trend { "T" } else { " " },
                 sample_sd(&t.truths),
-                z_tot,
-                z_fix,
                 c.others_nonzero.0,
                 c.others_nonzero.1,
                 c.elapsed_s
@@ -543,8 +589,14 @@ fn odd_campaigns(out: &mut String, campaigns: &[Campaign]) {
     }
 }
 
-/// The calibration table (markdown, for `docs/calibration.md`) and the failed criteria.
-fn table(out: &mut String, campaigns: &[Campaign], pops: &[Population]) -> Vec<String> {
+/// The calibration table (markdown, for `docs/calibration.md`) of one source and its failed
+/// criteria.
+fn table(
+    out: &mut String,
+    campaigns: &[Campaign],
+    pops: &[Population],
+    source: Source,
+) -> Vec<String> {
     writeln!(
         out,
         "\n| term | arm | campaigns | \\|v−μ\\| ≤ 1σ_total | ≤ 2σ_total | joint ≤ 1σ_stat | joint ≤ 2σ_stat \
@@ -556,7 +608,7 @@ fn table(out: &mut String, campaigns: &[Campaign], pops: &[Population]) -> Vec<S
     for (j, (s, pop)) in STUDIED.iter().zip(pops).enumerate() {
         for arm in [Arm::Scatter, Arm::NoScatter] {
             let mine: Vec<&Campaign> = campaigns.iter().filter(|c| c.arm == arm).collect();
-            let st = arm_stats(&mine, j, *pop);
+            let st = arm_stats(&mine, j, *pop, source);
             let scatter = arm == Arm::Scatter;
             let only = |yes: bool, v: String| if yes { v } else { "—".into() };
             writeln!(
@@ -619,14 +671,16 @@ fn table(out: &mut String, campaigns: &[Campaign], pops: &[Population]) -> Vec<S
 
 /// What the table's numbers rest on, per term and arm: the single fits' normalised errors about
 /// each member's own truth (their σ's right: SD 1), how often τ̂ is 0, and the σ's side by side
-/// (σ_iw = (Σ 1/σ_i²)^(−½) of the singles, the information-weighted σ without correlations).
+/// (σ_iw = (Σ 1/σ_i²)^(−½) of the singles, the information-weighted σ without correlations), how
+/// far the joint fit's value is from the singles' random-effects value (in the latter's σ_total),
+/// and the joint fit's χ²_ν and Mach-trend flags.
 fn diagnostics(out: &mut String, campaigns: &[Campaign]) {
     writeln!(
         out,
-        "\n| term | arm | singles: SD of z | \\|z\\| ≤ 2 | τ̂ = 0 | median σ_total/σ_stat | median σ_stat/σ_iw | median (joint − RE value)/σ_total |"
+        "\n| term | arm | singles: SD of z | \\|z\\| ≤ 2 | τ̂ = 0 | median σ_total/σ_stat | median σ_stat/σ_iw | median \\|joint − RE singles\\|/σ_total | joint χ²_ν median | Mach-trend flag |"
     )
     .unwrap();
-    writeln!(out, "|---|---|---|---|---|---|---|---|").unwrap();
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|").unwrap();
     for (j, s) in STUDIED.iter().enumerate() {
         for arm in [Arm::Scatter, Arm::NoScatter] {
             let mine: Vec<&Campaign> = campaigns.iter().filter(|c| c.arm == arm).collect();
@@ -669,22 +723,28 @@ fn diagnostics(out: &mut String, campaigns: &[Campaign]) {
                     .collect(),
             );
             let shift = median(
-                reps.iter()
-                    .map(|(c, r)| {
-                        c.terms[j]
-                            .joint
-                            .map_or(f64::NAN, |(v, _)| (v - r.value) / r.sigma_total)
+                mine.iter()
+                    .map(|c| {
+                        let t = &c.terms[j];
+                        match (t.joint, &t.rep_singles) {
+                            (Some((v, _)), Some(r)) => (v - r.value).abs() / r.sigma_total,
+                            _ => f64::NAN,
+                        }
                     })
                     .collect(),
             );
+            let chi2 = median(mine.iter().map(|c| c.group_chi2).collect());
+            let trend =
+                mine.iter().filter(|c| c.mach_trend).count() as f64 / mine.len().max(1) as f64;
             writeln!(
                 out,
-                "| `{}` | {} | {sd:.2} ({} fits) | {} | {} | {total_stat:.3} | {stat_iw:.3} | {shift:+.2} |",
+                "| `{}` | {} | {sd:.2} ({} fits) | {} | {} | {total_stat:.3} | {stat_iw:.3} | {shift:.2} | {chi2:.2} | {} |",
                 s.key,
                 arm.name(),
                 zs.len(),
                 pct(within2),
                 pct(tau0),
+                pct(trend),
             )
             .unwrap();
         }
@@ -733,7 +793,14 @@ fn repeatability_twin_calibration() {
     }
     campaign_lines(&mut out, &campaigns, &pops);
     odd_campaigns(&mut out, &campaigns);
-    let failed = table(&mut out, &campaigns, &pops);
+    writeln!(out, "\nThe group's repeatability (asserted):").unwrap();
+    let failed = table(&mut out, &campaigns, &pops, Source::Group);
+    writeln!(
+        out,
+        "\nDiagnostic, not asserted: `estimate` from the single fits alone (joint = None):"
+    )
+    .unwrap();
+    table(&mut out, &campaigns, &pops, Source::Singles);
     diagnostics(&mut out, &campaigns);
     for arm in [Arm::Scatter, Arm::NoScatter] {
         let (hit, of) = campaigns
