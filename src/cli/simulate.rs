@@ -87,5 +87,20 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         shot.sigma.position_m,
         shot.sigma.angle_rad.to_degrees()
     );
+    if let Some(population) = &shot.population {
+        outln!(
+            "  scatter seed {}: this shot's drawn terms",
+            population.seed
+        );
+        for d in &population.draws {
+            outln!(
+                "    {} = {} (stated {}, scatter sigma {})",
+                d.key,
+                d.value,
+                d.stated,
+                d.sigma
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -52,8 +52,13 @@ pub struct SimulationSpec {
     pub atmosphere: AtmosphereSpec,
     /// Reference Mach number `M_ref` of the aerodynamic terms.
     pub mach_ref: f64,
-    /// True aerodynamic coefficients, `{"Cm": [[value, alpha_power, mach_power], …], …}`.
+    /// True aerodynamic coefficients, `{"Cm": [[value, alpha_power, mach_power], …], …}`; with
+    /// `[scatter]`, the population's (the shot's own are drawn about them, [`super::scatter`]).
     pub aero: AeroTermsFile,
+    /// Shot-to-shot scatter of the true aerodynamic terms (optional; default none: the shot's
+    /// terms are those of `[aero]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scatter: Option<ScatterSpec>,
     /// Measurement precision of the noise; each field defaults to the facility's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<SigmaSpec>,
@@ -125,6 +130,85 @@ pub struct SigmaSpec {
     /// Angle σ, deg (default the facility's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+}
+
+/// The `[scatter]` table of a spec: the 1σ of the shot-to-shot scatter of some aerodynamic terms.
+/// The shot's true value of each listed term is drawn once from `N(value, σ²)` about its `[aero]`
+/// value ([`super::scatter`]), so that a series of specs stating the same population gives shots
+/// whose true coefficients differ as repeated firings of one design do.
+///
+/// ```toml
+/// [scatter]
+/// "Cmqs.a0" = { relative = 0.10 }   # σ = 0.10 · |value|
+/// "CA.a0" = { sigma = 0.015 }       # σ in the coefficient's units
+/// seed = 7                          # optional (default: the spec's `seed`)
+/// ```
+///
+/// Every key but `seed` is a term key of the fit configuration (`Cm.a1`, `CA.a0`, `Cmqs.a2m1`: the
+/// syntax of `TermKey::parse`), read here by the same physics functions since `simulate` sits
+/// below `fit`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ScatterSpec {
+    /// Seed of the draws (default: the spec's `seed`); the draws have their own random streams
+    /// either way, apart from the noise's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The scatter of each term, by term key as written in the file.
+    #[serde(flatten)]
+    pub terms: BTreeMap<String, ScatterTermSpec>,
+}
+
+/// Read by hand rather than with `#[serde(flatten)]`: flatten buffers the table, so an entry's
+/// error would point at the `[scatter]` line and `seed` would be taken for a term; here `seed` is
+/// a whole number and every other key an entry, each error at its own line.
+impl<'de> Deserialize<'de> for ScatterSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = ScatterSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a table of term keys (\"Cmqs.a0\" = { relative = 0.10 }) and an optional seed",
+                )
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<ScatterSpec, A::Error> {
+                let mut out = ScatterSpec::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    if key == "seed" {
+                        if out.seed.is_some() {
+                            return Err(serde::de::Error::duplicate_field("seed"));
+                        }
+                        out.seed = Some(map.next_value()?);
+                    } else {
+                        let entry = map.next_value()?;
+                        if out.terms.insert(key.clone(), entry).is_some() {
+                            return Err(serde::de::Error::custom(format!("duplicate key {key:?}")));
+                        }
+                    }
+                }
+                Ok(out)
+            }
+        }
+        deserializer.deserialize_map(Visit)
+    }
+}
+
+/// One entry of `[scatter]`: the 1σ of a term's scatter, exactly one of `relative` and `sigma`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table { relative = … } or { sigma = … } (the keys of [scatter] are term keys and `seed`)"
+)]
+pub struct ScatterTermSpec {
+    /// 1σ as a fraction of the term's stated value: σ = relative · |value| (≥ 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative: Option<f64>,
+    /// 1σ in the term's own units (coefficients are dimensionless; ≥ 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<f64>,
 }
 
 /// One cell of the table: a station and a channel column.

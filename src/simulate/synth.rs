@@ -16,15 +16,18 @@
 //! per station in table order `x, y, z, pitch, yaw, roll` (the roll draw is made even when roll is not
 //! measured, so `measure_roll` does not shift the other channels' noise). Random dropping of cells
 //! (`missing_fraction`) uses the same seed on stream 1, so it does not shift the noise either.
-
+//! The draws of a `[scatter]` table (the shot's own true aerodynamics, [`super::scatter`]) use
+//! streams of their own, so `[scatter]` does not shift the noise: the same spec with and without
+//! it gives the same measured − true differences.
 //!
 //! The spec format is [`super::spec`], its checks [`super::validate`], the writing of the files
 //! [`super::write`]; their items are re-exported here.
 
 pub use super::error::SynthError;
+pub use super::scatter::{Population, ScatterDraw};
 pub use super::spec::{
-    load_spec, AtmosphereSpec, CellSpec, ModelSpec, OutlierSpec, SigmaSpec, SimulationSpec,
-    DEFAULT_T_MAX_S,
+    load_spec, AeroTermsFile, AtmosphereSpec, CellSpec, ModelSpec, OutlierSpec, ScatterSpec,
+    ScatterTermSpec, SigmaSpec, SimulationSpec, DEFAULT_T_MAX_S,
 };
 pub use super::validate::resolve_facility;
 
@@ -129,7 +132,9 @@ impl TruthRow {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TruthFile {
     /// The spec that made the shot, with the seed used, the σ used and the facility as referenced
-    /// by the written shot file (readable back as a spec from the truth file's folder).
+    /// by the written shot file (readable back as a spec from the truth file's folder). With a
+    /// `[scatter]`, its `aero` is the shot's drawn terms and it has no `scatter` (so it reproduces
+    /// this shot); the population is in [`TruthFile::population`].
     pub case: SimulationSpec,
     /// Noise-free rows, one per station used.
     pub rows: Vec<TruthRow>,
@@ -137,6 +142,9 @@ pub struct TruthFile {
     pub rho: f64,
     /// Speed of sound, m/s.
     pub speed_of_sound: f64,
+    /// The population the true terms were drawn from: only for a spec with `[scatter]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<Population>,
 }
 
 /// A simulated shot: what was measured (noisy) and what was true.
@@ -154,6 +162,11 @@ pub struct SyntheticShot {
     pub rows: Vec<MeasuredRow>,
     /// Noise-free rows, one per station used.
     pub truth: Vec<TruthRow>,
+    /// The true aerodynamic terms of the shot: the spec's `[aero]`, or drawn about them from its
+    /// `[scatter]`.
+    pub aero: AeroTermsFile,
+    /// The population of the drawn terms (`None` without `[scatter]`).
+    pub population: Option<Population>,
     /// Air density, kg/m³.
     pub rho_kg_m3: f64,
     /// Speed of sound, m/s.
@@ -170,7 +183,8 @@ fn wrap_deg(a: f64) -> f64 {
     }
 }
 
-/// Simulate a shot: station crossings, noise-free values, seeded noise, missing cells, outliers.
+/// Simulate a shot: its true aerodynamics (drawn from `[scatter]` if any), station crossings,
+/// noise-free values, seeded noise, missing cells, outliers.
 ///
 /// Each station's time is the model's crossing time of the station's `x_m` ([`crossings`], default
 /// [`IntegratorSettings`]). The air is the spec's pressure, temperature and humidity in the
@@ -193,7 +207,8 @@ pub fn simulate_shot(
             .and_then(|s| s.angle_deg)
             .map_or(facility.sigma.angle_rad, f64::to_radians),
     };
-    let (ctx, truth) = fly(spec, facility, &stations)?;
+    let (aero, population) = spec.true_aero()?;
+    let (ctx, truth) = fly(spec, &aero, facility, &stations)?;
     let rows = measure(spec, &sigma, &truth, &missing, &outliers);
     Ok(SyntheticShot {
         id: spec.id.clone(),
@@ -202,6 +217,8 @@ pub fn simulate_shot(
         measure_roll: spec.measure_roll,
         rows,
         truth,
+        aero,
+        population,
         rho_kg_m3: ctx.density_kg_m3,
         speed_of_sound_m_s: ctx.speed_of_sound_m_s,
     })
@@ -324,9 +341,11 @@ fn special_cells(
     Ok((missing, outliers))
 }
 
-/// The flight through the stations: the flight context, and the true state at each station.
+/// The flight through the stations with the true terms `aero`: the flight context, and the true
+/// state at each station.
 fn fly(
     spec: &SimulationSpec,
+    aero: &AeroTermsFile,
     facility: &Facility,
     stations: &[&crate::input::Station],
 ) -> Result<(FlightContext, Vec<TruthRow>), SynthError> {
@@ -347,7 +366,7 @@ fn fly(
         gas: facility.gas,
     };
     let ctx = FlightContext::new(&body, &atmosphere, facility.gravity_m_s2);
-    let aero = aero_from_file(&spec.aero, spec.mach_ref).map_err(|e| spec.err("aero", e))?;
+    let aero = aero_from_file(aero, spec.mach_ref).map_err(|e| spec.err("aero", e))?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x_m).collect();
     let states = crossings(
         &ctx,

@@ -131,7 +131,9 @@ pub fn table_text(shot: &SyntheticShot) -> String {
 /// `spec` and `facility` are those `shot` was simulated from. The shot file's `facility` is the
 /// facility's name when that resolves from `out_dir` to the same file, else the file name of a copy
 /// placed beside the shot (see [`Written::facility_copy`]). Its `[sigma]` is the σ of the noise. The
-/// truth file's `case` is `spec` with that facility value and the σ used filled in.
+/// truth file's `case` is `spec` with that facility value and the σ used filled in, and the shot's
+/// true terms as its `aero` (drawn, with a `[scatter]`; the population is then the truth file's
+/// `population`).
 pub fn write_shot(
     shot: &SyntheticShot,
     spec: &SimulationSpec,
@@ -175,6 +177,9 @@ pub fn write_shot(
 
     let mut case = spec.clone();
     case.facility = facility_value.clone();
+    // The shot's own terms (drawn, with [scatter]), so that `case` reproduces this shot.
+    case.aero = shot.aero.clone();
+    case.scatter = None;
     case.sigma = Some(SigmaSpec {
         position_m: Some(out.sigma.position_m),
         angle_deg: Some(out.sigma.angle_deg),
@@ -184,6 +189,7 @@ pub fn write_shot(
         rows: shot.truth.clone(),
         rho: shot.rho_kg_m3,
         speed_of_sound: shot.speed_of_sound_m_s,
+        population: shot.population.clone(),
     };
     let mut json = serde_json::to_string_pretty(&truth).expect("a truth file always serialises");
     json.push('\n');
