@@ -561,3 +561,241 @@ fn bad_spec_fields_are_named() {
         );
     }
 }
+
+/// The `[scatter]` table used below: C_mqs's α_t² term relative, C_A0 absolute.
+const SCATTER: &str = r#"
+[scatter]
+"Cmqs.a2" = { relative = 0.10 }
+"CA.a0" = { sigma = 0.015 }
+"#;
+
+/// The drawn value of `key` in a spec's true terms.
+fn drawn(spec: &SimulationSpec, key: &str) -> f64 {
+    let (_, population) = spec.true_aero().unwrap();
+    population
+        .unwrap()
+        .draws
+        .iter()
+        .find(|d| d.key == key)
+        .unwrap()
+        .value
+}
+
+#[test]
+fn regress_scatter_draws_are_seeded() {
+    let spec = synthetic_spec("", SCATTER);
+    let (aero, population) = spec.true_aero().unwrap();
+    let population = population.unwrap();
+    assert_eq!(spec.true_aero().unwrap().0, aero, "same seed, same draws");
+    assert_eq!(population.seed, spec.seed);
+    assert_eq!(population.aero, spec.aero);
+    let keys: Vec<&str> = population.draws.iter().map(|d| d.key.as_str()).collect();
+    assert_eq!(keys, ["CA.a0", "Cmqs.a2"]);
+    // The drawn terms replace the stated ones in place; the other terms are untouched.
+    assert_eq!(aero["CA"][0][0], population.draws[0].value);
+    assert_eq!(aero["Cmqs"][1][0], population.draws[1].value);
+    assert_eq!(aero["Cmqs"][0], spec.aero["Cmqs"][0]);
+    assert_eq!(aero["Cm"], spec.aero["Cm"]);
+    assert_eq!(population.draws[1].sigma, 0.8);
+    assert_eq!(population.draws[0].sigma, 0.015);
+    for d in &population.draws {
+        assert_ne!(d.value, d.stated, "{}", d.key);
+    }
+
+    // Another spec seed, other draws; a table seed fixes them whatever the spec's seed.
+    let other = synthetic_spec("", SCATTER).with_seed(6);
+    assert_ne!(drawn(&other, "CA.a0"), drawn(&spec, "CA.a0"));
+    assert_ne!(drawn(&other, "Cmqs.a2"), drawn(&spec, "Cmqs.a2"));
+    let fixed = format!("{SCATTER}seed = 5\n");
+    let a = synthetic_spec("", &fixed);
+    let b = synthetic_spec("", &fixed).with_seed(6);
+    assert_eq!(a.true_aero().unwrap().0, b.true_aero().unwrap().0);
+    assert_eq!(
+        drawn(&a, "CA.a0"),
+        drawn(&spec, "CA.a0"),
+        "table seed 5 = spec seed 5"
+    );
+
+    // A term's draw does not depend on the other entries (each has its own stream).
+    let alone = synthetic_spec("", "[scatter]\n\"Cmqs.a2\" = { relative = 0.10 }\n");
+    assert_eq!(drawn(&alone, "Cmqs.a2"), drawn(&spec, "Cmqs.a2"));
+}
+
+/// A spec with another seed (a test helper: specs have no builder).
+trait WithSeed {
+    fn with_seed(self, seed: u64) -> Self;
+}
+impl WithSeed for SimulationSpec {
+    fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+}
+
+/// Measured − true agreement of the same noise draw added to two different true values: the
+/// rounding of the sums, a few ulps of values up to 50 m (7e-15 m each) or 180° (3e-14° each).
+const SAME_NOISE_TOL_M: f64 = 1e-12;
+/// See [`SAME_NOISE_TOL_M`].
+const SAME_NOISE_TOL_DEG: f64 = 1e-10;
+
+#[test]
+fn regress_scatter_leaves_the_noise_unchanged() {
+    let facility = facility_of(40);
+    let plain = simulate_shot(&synthetic_spec("", ""), &facility).unwrap();
+    let scattered = simulate_shot(&synthetic_spec("", SCATTER), &facility).unwrap();
+    assert!(plain.population.is_none());
+    assert_eq!(plain.aero, synthetic_spec("", "").aero);
+    assert_ne!(
+        plain.truth, scattered.truth,
+        "the drawn terms change the flight"
+    );
+    for ((p, pt), (s, st)) in plain
+        .rows
+        .iter()
+        .zip(&plain.truth)
+        .zip(scattered.rows.iter().zip(&scattered.truth))
+    {
+        for c in Channel::ALL {
+            let (dp, ds) = (p.get(c).unwrap() - pt.get(c), s.get(c).unwrap() - st.get(c));
+            if c.is_angle() {
+                let d = wrap_pi((dp - ds).to_radians()).to_degrees();
+                assert!(
+                    d.abs() < SAME_NOISE_TOL_DEG,
+                    "{} {}: {d}",
+                    p.station,
+                    c.column()
+                );
+            } else {
+                assert!(
+                    (dp - ds).abs() < SAME_NOISE_TOL_M,
+                    "{} {}",
+                    p.station,
+                    c.column()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn regress_scatter_truth_file_holds_the_draws_and_the_population() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = ref_cap_spec_text() + SCATTER;
+    let spec_path = write_spec(dir.path(), "SIM-CAP.toml", &text);
+    let out = dir.path().join("out");
+    let written = simulate_spec_file(&spec_path, &out);
+    let truth = read_truth(&written.truth);
+    let spec = load_spec(&spec_path).unwrap();
+    let (drawn_aero, population) = spec.true_aero().unwrap();
+    // The case is the shot's own (drawn) terms and no scatter: a spec of exactly this shot.
+    assert_eq!(truth.case.aero, drawn_aero);
+    assert_eq!(truth.case.scatter, None);
+    assert_eq!(truth.population, population);
+    assert_eq!(truth.population.as_ref().unwrap().aero, spec.aero);
+    let mut case = truth.case.clone();
+    case.path = out.join("case.toml");
+    let again = simulate_shot(&case, &resolve_facility(&case).unwrap()).unwrap();
+    assert_eq!(again.truth, truth.rows);
+    // A truth file without scatter has no population field at all (older readers unchanged).
+    let plain = write_spec(dir.path(), "plain.toml", &ref_cap_spec_text());
+    let written = simulate_spec_file(&plain, &dir.path().join("plain"));
+    let json = std::fs::read_to_string(&written.truth).unwrap();
+    assert!(!json.contains("population") && !json.contains("scatter"));
+}
+
+#[test]
+fn regress_scatter_has_the_stated_sigma() {
+    // 2000 draws of a relative 10 % scatter of Cmqs.a2 = −8 (σ = 0.8) and an absolute 0.015 of
+    // CA.a0, one per spec seed. For n normal draws the sample mean has standard error σ/√n and
+    // the sample standard deviation σ/√(2(n − 1)) (1.6 % here); 4 standard errors (6.3 % on σ)
+    // makes a false failure a ~6e-5 event per check, and the seeds are fixed anyway.
+    let n = 2000;
+    let (mut cmqs, mut ca) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let base = synthetic_spec("", SCATTER);
+    for seed in 0..n as u64 {
+        let spec = base.clone().with_seed(seed);
+        cmqs.push(drawn(&spec, "Cmqs.a2"));
+        ca.push(drawn(&spec, "CA.a0"));
+    }
+    let k = n as f64;
+    let stats = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / k;
+        let s = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0)).sqrt();
+        (m, s)
+    };
+    for (name, v, stated, sigma) in [("Cmqs.a2", &cmqs, -8.0, 0.8), ("CA.a0", &ca, 1.55, 0.015)] {
+        let (m, s) = stats(v);
+        println!("{name}: mean {m:.5} (stated {stated}), σ {s:.5} (stated {sigma})");
+        assert!(
+            (m - stated).abs() < 4.0 * sigma / k.sqrt(),
+            "{name}: mean {m}"
+        );
+        assert!(
+            (s / sigma - 1.0).abs() < 4.0 / (2.0 * (k - 1.0)).sqrt(),
+            "{name}: σ {s}"
+        );
+    }
+    // The two terms' draws are independent: their correlation is ~N(0, 1/n).
+    let ((mc, sc), (ma, sa)) = (stats(&cmqs), stats(&ca));
+    let r = cmqs
+        .iter()
+        .zip(&ca)
+        .map(|(x, y)| (x - mc) * (y - ma))
+        .sum::<f64>()
+        / ((k - 1.0) * sc * sa);
+    assert!(r.abs() < 4.0 / k.sqrt(), "correlation {r}");
+}
+
+#[test]
+fn bad_spec_scatter_entries_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    // (table body, field named)
+    let cases = [
+        ("\"Cm.a5\" = { relative = 0.1 }", "scatter.\"Cm.a5\""),
+        ("\"Cx.a0\" = { relative = 0.1 }", "scatter.\"Cx.a0\""),
+        (
+            "\"Cm.a1\" = { relative = 0.1, sigma = 0.5 }",
+            "scatter.\"Cm.a1\"",
+        ),
+        ("\"Cm.a1\" = {}", "scatter.\"Cm.a1\""),
+        (
+            "\"Cm.a1\" = { relative = -0.1 }",
+            "scatter.\"Cm.a1\".relative",
+        ),
+        ("\"Cm.a1\" = { sigma = nan }", "scatter.\"Cm.a1\".sigma"),
+        ("\"Cm.a1\" = { sigma = inf }", "scatter.\"Cm.a1\".sigma"),
+        (
+            "\"Cm.a1\" = { relative = 0.1 }\n\"Cm.a1m0\" = { relative = 0.1 }",
+            "scatter.\"Cm.a1m0\"",
+        ),
+    ];
+    for (n, (body, field)) in cases.iter().enumerate() {
+        let text = format!("{}\n[scatter]\n{body}\n", ref_cap_spec_text());
+        let name = format!("scatter{n}.toml");
+        let msg = spec_error(dir.path(), &name, &text);
+        assert!(
+            msg.contains(&name) && msg.contains(&format!("field '{field}'")),
+            "case {n}: {msg}"
+        );
+    }
+    // Keys the file format does not know are errors at their own line (the one after `[scatter]`).
+    let table_line = ref_cap_spec_text().lines().count() + 2;
+    for (n, (body, word)) in [
+        ("\"Cm.a1\" = { relativ = 0.1 }", "relativ"),
+        ("seeed = 7", "expected a table"),
+        ("\"Cm.a1\" = 0.1", "expected a table"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let text = format!("{}\n[scatter]\n{body}\n", ref_cap_spec_text());
+        let name = format!("scatter-key{n}.toml");
+        let msg = spec_error(dir.path(), &name, &text);
+        assert!(
+            msg.contains(&name)
+                && msg.contains(word)
+                && msg.contains(&format!("line {}", table_line + 1)),
+            "case {n}: {msg}"
+        );
+    }
+}
