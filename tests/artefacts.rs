@@ -1,7 +1,7 @@
 //! The committed artefacts are what the commands write today: `report/` is the README's main job
-//! run again, and the bundled shots (`ranges/examples/`, `ranges/campaign/shots/`) are their specs
-//! simulated again. A change that moves any number in them fails here until they are regenerated
-//! and committed with it.
+//! run again, and the bundled shots (`ranges/examples/`, `ranges/campaign/shots/`,
+//! `ranges/repeatability/shots/`) are their specs simulated again. A change that moves any number
+//! in them fails here until they are regenerated and committed with it.
 //!
 //! Machine- and time-dependent, and so left out of the comparison: `timing.json`, every
 //! `elapsed_s` field of the JSON files, and the date in the PDF (`YYYY-MM-DD hh:mm:ss UTC`). The
@@ -226,5 +226,16 @@ fn bundled_campaign_shots_are_what_simulate_writes() {
         &root().join("ranges/campaign/specs"),
         &root().join("ranges/campaign/shots"),
         "for s in ranges/campaign/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/campaign/shots; done",
+    );
+}
+
+/// The repeatability campaign's shots (drawn aerodynamics, `[scatter]`) are their specs simulated
+/// again.
+#[test]
+fn bundled_repeatability_shots_are_what_simulate_writes() {
+    assert_specs_reproduce(
+        &root().join("ranges/repeatability/specs"),
+        &root().join("ranges/repeatability/shots"),
+        "for s in ranges/repeatability/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/repeatability/shots; done",
     );
 }
