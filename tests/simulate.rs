@@ -603,12 +603,12 @@ fn regress_scatter_draws_are_seeded() {
     }
 
     // Another spec seed, other draws; a table seed fixes them whatever the spec's seed.
-    let other = synthetic_spec("", SCATTER).with_seed(6);
+    let other = reseeded(synthetic_spec("", SCATTER), 6);
     assert_ne!(drawn(&other, "CA.a0"), drawn(&spec, "CA.a0"));
     assert_ne!(drawn(&other, "Cmqs.a2"), drawn(&spec, "Cmqs.a2"));
     let fixed = format!("{SCATTER}seed = 5\n");
     let a = synthetic_spec("", &fixed);
-    let b = synthetic_spec("", &fixed).with_seed(6);
+    let b = reseeded(synthetic_spec("", &fixed), 6);
     assert_eq!(a.true_aero().unwrap().0, b.true_aero().unwrap().0);
     assert_eq!(
         drawn(&a, "CA.a0"),
@@ -621,15 +621,10 @@ fn regress_scatter_draws_are_seeded() {
     assert_eq!(drawn(&alone, "Cmqs.a2"), drawn(&spec, "Cmqs.a2"));
 }
 
-/// A spec with another seed (a test helper: specs have no builder).
-trait WithSeed {
-    fn with_seed(self, seed: u64) -> Self;
-}
-impl WithSeed for SimulationSpec {
-    fn with_seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
-        self
-    }
+/// `spec` with another seed.
+fn reseeded(mut spec: SimulationSpec, seed: u64) -> SimulationSpec {
+    spec.seed = seed;
+    spec
 }
 
 /// Measured − true agreement of the same noise draw added to two different true values: the
@@ -713,7 +708,7 @@ fn regress_scatter_has_the_stated_sigma() {
     let (mut cmqs, mut ca) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let base = synthetic_spec("", SCATTER);
     for seed in 0..n as u64 {
-        let spec = base.clone().with_seed(seed);
+        let spec = reseeded(base.clone(), seed);
         cmqs.push(drawn(&spec, "Cmqs.a2"));
         ca.push(drawn(&spec, "CA.a0"));
     }

@@ -70,11 +70,13 @@ pub struct ScatterDraw {
 struct Resolved {
     /// Canonical key.
     key: String,
-    /// Coefficient key in `[aero]` and index of the term in its list.
+    /// Coefficient key in `[aero]`.
     coefficient: &'static str,
+    /// Index of the term in the coefficient's list.
     index: usize,
-    /// The stated value and the absolute σ.
+    /// The stated value.
     stated: f64,
+    /// The absolute σ.
     sigma: f64,
 }
 

@@ -151,16 +151,16 @@ pub struct SigmaSpec {
 pub struct ScatterSpec {
     /// Seed of the draws (default: the spec's `seed`); the draws have their own random streams
     /// either way, apart from the noise's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
     /// The scatter of each term, by term key as written in the file.
     #[serde(flatten)]
     pub terms: BTreeMap<String, ScatterTermSpec>,
 }
 
-/// Read by hand rather than with `#[serde(flatten)]`: flatten buffers the table, so an entry's
-/// error would point at the `[scatter]` line and `seed` would be taken for a term; here `seed` is
-/// a whole number and every other key an entry, each error at its own line.
+/// Written with `#[serde(flatten)]`, but read by hand: reading through flatten buffers the table,
+/// so an entry's error would point at the `[scatter]` line rather than its own; here `seed` is a
+/// whole number and every other key an entry, each error at its own line.
 impl<'de> Deserialize<'de> for ScatterSpec {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         struct Visit;
