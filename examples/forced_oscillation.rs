@@ -19,6 +19,7 @@
 use rangefit::analysis::stability::compare::{compare, load_table};
 use rangefit::analysis::stability::result::StabilitySource;
 use rangefit::analysis::stability::{analyse, local_from_effective, AnalysisSettings};
+use rangefit::fit::result::group::Uncertainty;
 use rangefit::fit::{fit_group, fit_shot, FitConfig};
 use rangefit::input::load_shot;
 use rangefit::report::stability::{write_stability, StabilityData};
@@ -136,7 +137,8 @@ fn main() -> anyhow::Result<()> {
         out.join("forced-oscillation.group.json"),
         serde_json::to_string_pretty(&group)?,
     )?;
-    let src = StabilitySource::of_group(&group).expect("a group with members");
+    let src =
+        StabilitySource::of_group(&group, Uncertainty::default()).expect("a group with members");
     let mut result = analyse(
         &src,
         &AnalysisSettings {

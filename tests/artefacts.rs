@@ -239,3 +239,61 @@ fn bundled_repeatability_shots_are_what_simulate_writes() {
         "for s in ranges/repeatability/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/repeatability/shots; done",
     );
 }
+
+/// `report/repeatability/` is the bundled repeatability campaign's report, run again.
+#[test]
+fn committed_repeatability_report_is_what_its_command_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("repeatability");
+    let o = rangefit(&[
+        "campaign",
+        "ranges/repeatability/repeatability.campaign.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_folder(
+        &root().join("report/repeatability"),
+        &out,
+        &["timing.json"],
+        "cargo run --release -- campaign ranges/repeatability/repeatability.campaign.toml --out report/repeatability/",
+    );
+}
+
+/// `uncertainty = "statistical"` gives the campaign outputs of before the shot-to-shot scatter
+/// (issue 19): the database as the joint fits give it (committed from the last run before),
+/// the shot summary as the default run's (it does not depend on it).
+#[test]
+fn statistical_uncertainty_reproduces_the_joint_fits_database() {
+    let text = std::fs::read_to_string(root().join("ranges/campaign/capsule.campaign.toml"))
+        .unwrap()
+        .replacen(
+            "config = \"fit.toml\"",
+            "config = \"fit.toml\"\nuncertainty = \"statistical\"",
+            1,
+        );
+    // Beside the bundled campaign, so that its relative paths (and the paths the results
+    // record) are the same; removed on drop.
+    let file = tempfile::Builder::new()
+        .prefix(".statistical-")
+        .suffix(".campaign.toml")
+        .tempfile_in(root().join("ranges/campaign"))
+        .unwrap();
+    std::fs::write(file.path(), text).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("statistical");
+    let o = rangefit(&[
+        "campaign",
+        file.path().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    same_artefact(
+        &root().join("tests/data/capsule-campaign-statistical/database.csv"),
+        &out.join("database.csv"),
+    )
+    .unwrap_or_else(|e| panic!("database.csv with uncertainty = \"statistical\": {e}"));
+    same_artefact(&root().join("report/summary.csv"), &out.join("summary.csv"))
+        .unwrap_or_else(|e| panic!("summary.csv: {e}"));
+}

@@ -10,7 +10,7 @@
 //! | problem builder | [`build`] | a shot, a configuration and a stage turned into a [`core::problem::FitProblem`], and rebuilt at a fit's solution |
 //! | assessment | [`assess`] | a solved problem turned into a result: covariance, flags, status in words, the linear-theory stability block |
 //! | single fit | [`single`] | [`fit_shot`]: check, start, race the start candidates, solve in stages, reject outliers, assess |
-//! | group fit | [`group`] | [`fit_group`]: shots sharing coefficients, their joint start, consistency and the Mach-trend test |
+//! | group fit | [`group`] | [`fit_group`]: shots sharing coefficients, their joint start, consistency, the Mach-trend test and the shot-to-shot scatter (`group::repeatability`) |
 //! | studies | [`studies`] | repeated fits on top: model selection, Monte Carlo σ, the whiteness test and coloured-residual σ |
 
 pub mod assess;

@@ -2,6 +2,7 @@
 
 use super::super::data::CampaignData;
 use crate::campaign::database::SourceKind;
+use crate::fit::result::group::Uncertainty;
 use crate::physics::Coefficient;
 use crate::report::kit::axes::{extent, padded, panel, Area, Backend, Drawn};
 use crate::report::kit::format::superscript;
@@ -50,15 +51,21 @@ struct PartPoint {
 }
 
 pub(super) fn coefficients<DB: Backend>(d: &CampaignData, area: &Area<DB>, title: &str) -> Drawn {
+    // A group's point is its random-effects value with the total σ unless the campaign asks for
+    // the statistical one (the labels then are those of before the scatter existed).
+    let total = match d.run.campaign.uncertainty {
+        Uncertainty::Total => " (random effects, \u{b1}1\u{3c3} total)",
+        Uncertainty::Statistical => "",
+    };
     let keys = vec![
         (
             Key::PointOwnBar(style::FIT),
             "single-shot fit \u{b1}1\u{3c3}".to_string(),
         ),
-        (Key::Group(true), "explicit group fit".to_string()),
+        (Key::Group(true), format!("explicit group fit{total}")),
         (
             Key::Group(false),
-            "Mach-bin group fit (bar: its Mach span)".to_string(),
+            format!("Mach-bin group fit{total} (bar: its Mach span)"),
         ),
     ];
     let body = frame(area, title, &keys)?;
@@ -194,7 +201,13 @@ pub(super) fn coefficients<DB: Backend>(d: &CampaignData, area: &Area<DB>, title
                 d.singles(),
                 d.groups()
             ),
-            "Group bars: 1\u{3c3} vertically, the group's Mach span horizontally.".to_string(),
+            format!(
+                "Group bars: 1\u{3c3} {}vertically, the group's Mach span horizontally.",
+                match d.run.campaign.uncertainty {
+                    Uncertainty::Total => "total (with the shot-to-shot scatter) ",
+                    Uncertainty::Statistical => "",
+                }
+            ),
             "Arrowheads: a 1\u{3c3} bar that runs off the panel.".to_string(),
         ];
         for (i, l) in lines.iter().enumerate() {
