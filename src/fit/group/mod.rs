@@ -20,7 +20,7 @@ use crate::fit::core::problem::{AeroTerm, FitProblem};
 use crate::fit::core::solver::{solve, SolveOptions};
 use crate::fit::group::start::InformationStart;
 use crate::fit::result::group::Consistency;
-use crate::fit::result::group::GroupFitResult;
+use crate::fit::result::group::{GroupFitResult, Repeatability};
 use crate::fit::result::*;
 use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
@@ -140,13 +140,7 @@ pub fn fit_group(
         });
     };
     let (correlation, flags) = group.flags(&lay.problem, solved.as_ref(), &members, consistency);
-    // The members' scatter beyond their σ's, about the joint fit's statistical covariance when it
-    // converged.
-    let joint = first
-        .status
-        .is_success()
-        .then_some((first.coefficients.as_slice(), &correlation));
-    let repeatability = repeatability::estimate(&starts, &config.free, mach_ref, joint);
+    let repeatability = group.repeatability(&first, &correlation);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members
             .iter()
@@ -373,6 +367,16 @@ impl GroupFit<'_> {
         (0..self.shots.len())
             .map(|b| held.problem.state_params(b, &staged.p))
             .collect()
+    }
+
+    /// The members' scatter beyond their σ's (module `repeatability`), beside the joint fit's
+    /// statistical σ's when it converged.
+    fn repeatability(&self, first: &FitResult, correlation: &Correlation) -> Option<Repeatability> {
+        let joint = first
+            .status
+            .is_success()
+            .then_some((first.coefficients.as_slice(), correlation));
+        repeatability::estimate(self.starts, &self.config.free, self.mach_ref, joint)
     }
 
     /// The shared-term correlation from the group covariance, and the group's flags: correlated
