@@ -160,18 +160,19 @@ fn rangefit(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
+/// Run `rangefit campaign FILE --out DIR/out` (it must succeed) and return the output folder.
+fn campaign_into(file: &str, dir: &Path) -> PathBuf {
+    let out = dir.join("out");
+    let o = rangefit(&["campaign", file, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
 /// `report/` is the README's main job, run again.
 #[test]
 fn committed_report_is_what_the_main_command_writes() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let o = rangefit(&[
-        "campaign",
-        "ranges/campaign/capsule.campaign.toml",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = campaign_into("ranges/campaign/capsule.campaign.toml", dir.path());
     assert_same_folder(
         &root().join("report"),
         &out,
@@ -244,14 +245,10 @@ fn bundled_repeatability_shots_are_what_simulate_writes() {
 #[test]
 fn committed_repeatability_report_is_what_its_command_writes() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("repeatability");
-    let o = rangefit(&[
-        "campaign",
+    let out = campaign_into(
         "ranges/repeatability/repeatability.campaign.toml",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        dir.path(),
+    );
     assert_same_folder(
         &root().join("report/repeatability"),
         &out,
@@ -281,14 +278,7 @@ fn statistical_uncertainty_reproduces_the_joint_fits_database() {
         .unwrap();
     std::fs::write(file.path(), text).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("statistical");
-    let o = rangefit(&[
-        "campaign",
-        file.path().to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = campaign_into(file.path().to_str().unwrap(), dir.path());
     same_artefact(
         &root().join("tests/data/capsule-campaign-statistical/database.csv"),
         &out.join("database.csv"),

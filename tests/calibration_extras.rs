@@ -341,17 +341,8 @@ fn selection_on_capsule_twins() {
 
 /// Robust σ of a sample: 1.4826 × the median absolute deviation (the σ of a Gaussian).
 fn robust_sigma(xs: &[f64]) -> f64 {
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
-    };
-    let m = median(&mut xs.to_vec());
-    1.4826 * median(&mut xs.iter().map(|x| (x - m).abs()).collect())
+    let m = common::median(xs);
+    1.4826 * common::median(&xs.iter().map(|x| (x - m).abs()).collect::<Vec<_>>())
 }
 
 /// Monte Carlo σ against the covariance σ on the reference capsule and finner, N = 100. Also

@@ -430,18 +430,8 @@ fn fraction(campaigns: &[&Campaign], hit: impl Fn(&Campaign) -> bool) -> f64 {
     campaigns.iter().filter(|c| hit(c)).count() as f64 / campaigns.len().max(1) as f64
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+fn median(v: Vec<f64>) -> f64 {
+    common::median(&v)
 }
 
 /// The `q` quantile of the finite values (the nearest rank).

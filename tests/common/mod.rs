@@ -74,3 +74,18 @@ pub fn assert_has(msg: &str, parts: &[&str]) {
         assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
     }
 }
+
+/// The median of the finite values (NaN when there are none).
+pub fn median(v: &[f64]) -> f64 {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
