@@ -60,6 +60,11 @@
 //!   quantile allows for τ̂ from few members; ±2σ_prediction covers a new shot about 91 % of the time
 //!   with 8–12 members, the t interval about 95 %).
 //!
+//! A member whose single fit has another reference Mach (each shot its own, when the configuration
+//! sets none) is re-expressed at the group's first ([`reference_shift`]), so that with terms in M
+//! (a Mach-trend group) τ of an intercept is the members' scatter about the trend at the group's
+//! M_ref.
+//!
 //! The terms are standardised before the iteration (each by the median of its members' σ's), so
 //! that the Fisher matrix is of order one whatever the terms' units.
 
@@ -327,13 +332,6 @@ fn member_estimate(
             fit.status.as_str()
         ));
     }
-    let mach_terms = free.iter().any(|k| k.mach_power > 0);
-    if mach_terms && (fit.mach_ref - mach_ref).abs() > MACH_REF_SAME {
-        return Err(format!(
-            "its single fit has M_ref = {} and the group {mach_ref}: terms in Mach are not the same quantities",
-            fit.mach_ref
-        ));
-    }
     let k = free.len();
     let names = &fit.correlation.names;
     let mut y = DVector::zeros(k);
@@ -381,7 +379,77 @@ fn member_estimate(
             "its single fit's covariance of the shared terms is not positive definite".into(),
         );
     }
+    let delta = mach_ref - fit.mach_ref;
+    if free.iter().any(|k| k.mach_power > 0) && delta.abs() > MACH_REF_SAME {
+        let held: Vec<(TermKey, f64)> = fit
+            .coefficients
+            .iter()
+            .filter(|e| e.fixed)
+            .map(|e| {
+                let key = TermKey {
+                    coefficient: e.coefficient,
+                    alpha_power: e.alpha_power,
+                    mach_power: e.mach_power,
+                };
+                (key, e.value)
+            })
+            .collect();
+        let (a, offset) = reference_shift(free, &held, delta).map_err(|key| {
+            format!(
+                "its single fit at M_ref = {} re-expressed at the group's {mach_ref} needs {key}, which the group does not fit",
+                fit.mach_ref
+            )
+        })?;
+        return Ok((&a * y + offset, &a * c * a.transpose()));
+    }
     Ok((y, c))
+}
+
+/// The terms of a model in (M − M_i) re-expressed in (M − M_g), `delta` = M_g − M_i: by the
+/// binomial theorem on M − M_i = (M − M_g) + delta,
+/// `Σ_b c_b (M − M_i)^b = Σ_j c'_j (M − M_g)^j` with `c'_j = Σ_{b≥j} C(b, j) delta^(b−j) c_b`, for
+/// each coefficient and α_t power. Returns the matrix on the `free` terms (`c' = A c + offset`) and
+/// the offset from the `held` ones, or the key of a term the re-expression needs outside `free`
+/// (a held or absent lower-order term that the shift would make non-zero).
+pub fn reference_shift(
+    free: &[TermKey],
+    held: &[(TermKey, f64)],
+    delta: f64,
+) -> Result<(DMatrix<f64>, DVector<f64>), String> {
+    let k = free.len();
+    let mut a = DMatrix::zeros(k, k);
+    let mut offset = DVector::zeros(k);
+    let binomial =
+        |b: u32, j: u32| (0..j).fold(1.0, |acc, i| acc * f64::from(b - i) / f64::from(i + 1));
+    let weight = |b: u32, j: u32| binomial(b, j) * delta.powi((b - j) as i32);
+    for (col, t) in free.iter().enumerate() {
+        // A free c_b feeds every lower c'_j of its coefficient and α power.
+        for j in 0..=t.mach_power {
+            let target = TermKey {
+                mach_power: j,
+                ..*t
+            };
+            let row = free
+                .iter()
+                .position(|f| *f == target)
+                .ok_or_else(|| target.key())?;
+            a[(row, col)] += weight(t.mach_power, j);
+        }
+    }
+    for (h, v) in held {
+        for j in 0..h.mach_power {
+            let target = TermKey {
+                mach_power: j,
+                ..*h
+            };
+            match free.iter().position(|f| *f == target) {
+                Some(row) => offset[row] += weight(h.mach_power, j) * v,
+                None if *v != 0.0 => return Err(target.key()),
+                None => {}
+            }
+        }
+    }
+    Ok((a, offset))
 }
 
 /// The statistical covariance of the free terms from a joint fit (`None` rows for terms it gives

@@ -97,3 +97,28 @@ fn scoring_finds_the_maximum_a_grid_finds() {
 fn no_member_estimates_no_component() {
     assert!(estimate(&[], &[TermKey::parse("Cm.a1").unwrap()], 2.0, None).is_none());
 }
+
+#[test]
+fn a_member_at_another_reference_mach_is_re_expressed() {
+    // C_A = 1.5 − 0.1 (M − 2.0) + 0.04 (M − 2.0)² at M_ref 2.0 is, at M_ref 2.5,
+    // 1.5 − 0.05 + 0.01 = 1.46, slope −0.1 + 2·0.04·0.5 = −0.06, curvature 0.04.
+    let key = |s: &str| TermKey::parse(s).unwrap();
+    let free = [key("CA.a0"), key("CA.m1"), key("CA.m2")];
+    let (a, offset) = reference_shift(&free, &[], 0.5).unwrap();
+    let c = &a * DVector::from_vec(vec![1.5, -0.1, 0.04]) + offset;
+    for (got, want) in c.iter().zip([1.46, -0.06, 0.04]) {
+        assert!((got - want).abs() < 1e-12, "{c}");
+    }
+    // The curvature held at 0.04: the same values on the free terms, from the offset.
+    let (a, offset) = reference_shift(&free[..2], &[(key("CA.m2"), 0.04)], 0.5).unwrap();
+    let c = &a * DVector::from_vec(vec![1.5, -0.1]) + offset;
+    assert!(
+        (c[0] - 1.46).abs() < 1e-12 && (c[1] + 0.06).abs() < 1e-12,
+        "{c}"
+    );
+    // A slope without its intercept cannot be moved: the shift would make one.
+    assert_eq!(
+        reference_shift(&[key("Cm.a1m1")], &[], 0.5).unwrap_err(),
+        "Cm.a1"
+    );
+}
