@@ -135,3 +135,56 @@ fn bad_input_is_named() {
         "{err}"
     );
 }
+
+/// A group result: `--uncertainty` picks the shared terms' covariance (total by default), says which
+/// on stdout and in the JSON, and a wrong value is refused naming the flag.
+#[test]
+fn group_uncertainty_is_chosen_and_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let group = root().join("report/repeatability/all-shots.group.json");
+    let mut sigma = vec![];
+    for (flag, word) in [
+        (None, "total"),
+        (Some("total"), "total"),
+        (Some("statistical"), "statistical"),
+    ] {
+        let out = dir.path().join(word);
+        let mut args = vec![
+            "stability",
+            group.to_str().unwrap(),
+            "--mach",
+            "2.3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(f) = flag {
+            args.extend(["--uncertainty", f]);
+        }
+        let (ok, stdout, stderr) = run(&args);
+        assert!(ok, "{stderr}");
+        assert!(
+            stdout.contains(&format!("(--uncertainty {word})")),
+            "{stdout}"
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("all-shots.stability.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["uncertainty"], word);
+        sigma.push(json["table"][0]["cmqs_eff_sigma"].as_f64().unwrap());
+    }
+    // The bundled group scatters (τ of Cmqs.a0 clear of 0): the total σ is the wider.
+    assert_eq!(sigma[0], sigma[1]);
+    assert!(sigma[0] > 1.5 * sigma[2], "{sigma:?}");
+    let (ok, _, stderr) = run(&[
+        "stability",
+        group.to_str().unwrap(),
+        "--uncertainty",
+        "both",
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("--uncertainty") && stderr.contains("statistical"),
+        "{stderr}"
+    );
+}

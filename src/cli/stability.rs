@@ -142,6 +142,9 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
         result.inertia_factor,
         result.growth_factor_per_m
     );
+    if let Some(u) = result.uncertainty {
+        outln!("  shared terms: {} (--uncertainty {u})", u.describe());
+    }
     for n in &result.notes {
         outln!("  note: {n}");
     }
