@@ -82,13 +82,24 @@ pub const CHI2_1_95: f64 = 3.841_458_820_694_124;
 /// Fisher-scoring iterations at most (the iteration converges in a handful; a flat likelihood
 /// along a component whose members carry no information on it may take a few tens).
 const MAX_SCORING_ITERATIONS: usize = 200;
+/// Smallest rise of ℓ_R a scoring step must promise (sᵀF⁻¹s) to be taken: 1e-9 is far below
+/// any difference of the likelihood that matters (the interval is a drop of 3.84) and above its
+/// rounding (~1e-13 |ℓ_R|).
+const LOGLIK_RISE_MIN: f64 = 1e-9;
 /// Step halvings at most per iteration.
 const MAX_HALVINGS: usize = 40;
 /// Convergence: the largest change of a standardised τ² (unit: the typical single-fit variance)
-/// below this. 1e-10 is far below any τ that could be told from zero with tens of members.
-const TAU2_TOLERANCE: f64 = 1e-10;
-/// Relative width to which the ends of the τ interval are bisected (printed with 3–4 digits).
+/// below this. 1e-8 (τ = 1e-4 of a single fit's σ) is far below any τ that could be told from
+/// zero with tens of members.
+const TAU2_TOLERANCE: f64 = 1e-8;
+/// Relative width of the bracket at which an end of the τ interval is taken (printed with 3–4
+/// digits).
 const CI_RELATIVE_TOLERANCE: f64 = 1e-5;
+/// |2 Δℓ − χ²| below which a point is the end of the τ interval: 1e-6 in the χ² units of the drop,
+/// far below what moves a printed digit of τ.
+const DROP_TOLERANCE: f64 = 1e-6;
+/// Regula-falsi steps at most per end (it takes a handful; bisection from 2⁶⁰ would take 60).
+const MAX_END_ITERATIONS: usize = 100;
 /// Doublings at most while bracketing the upper end of the τ interval (2⁶⁰ × the typical
 /// variance: any finite data set has dropped 3.84 in ℓ_R long before).
 const MAX_BRACKET_DOUBLINGS: usize = 60;
@@ -194,6 +205,11 @@ impl Members {
                 // A singular information (a component no member informs): steepest ascent.
                 None => sa.clone(),
             };
+            // Converged when the step promises no rise of ℓ_R (the Newton decrement; a line search
+            // there only halves into rounding noise).
+            if sa.dot(&delta) < LOGLIK_RISE_MIN {
+                break;
+            }
             let mut step = 1.0;
             let mut next = None;
             for _ in 0..MAX_HALVINGS {
@@ -267,41 +283,76 @@ impl Members {
         self.maximize(&start, &free).map(|(_, e)| e.loglik)
     }
 
+    /// The drop of the profile at τ_j² = `t` less the χ² point, 2 (ℓ_R(T̂) − ℓ_p(t)) − χ²₁(0.95):
+    /// negative inside the interval, positive outside (+∞ where ℓ_p cannot be evaluated).
+    fn excess_drop(&self, best: &Reml, j: usize, t: f64) -> f64 {
+        self.profile(best, j, t)
+            .map_or(f64::INFINITY, |l| 2.0 * (best.loglik - l) - CHI2_1_95)
+    }
+
+    /// The end of the interval between `inside` (excess drop `g_in` < 0) and `out` (`g_out` > 0):
+    /// the Illinois variant of regula falsi (Dowell & Jarratt, *BIT* 11, 1971), which keeps the
+    /// bracket and converges superlinearly on the smooth profile; a bisection step where the
+    /// profile could not be evaluated.
+    fn interval_end(&self, best: &Reml, j: usize, ends: [(f64, f64); 2]) -> f64 {
+        let [(mut a, mut ga), (mut b, mut gb)] = ends;
+        let mut last = 0;
+        for _ in 0..MAX_END_ITERATIONS {
+            if (b - a).abs() <= CI_RELATIVE_TOLERANCE * a.abs().max(b.abs()) {
+                break;
+            }
+            let secant = b - gb * (b - a) / (gb - ga);
+            let (lo, hi) = (a.min(b), a.max(b));
+            let x = if gb.is_finite() && secant > lo && secant < hi {
+                secant
+            } else {
+                0.5 * (a + b)
+            };
+            let gx = self.excess_drop(best, j, x);
+            if gx.abs() < DROP_TOLERANCE {
+                return x;
+            }
+            if gx > 0.0 {
+                (b, gb) = (x, gx);
+                if last == 1 {
+                    ga *= 0.5;
+                }
+                last = 1;
+            } else {
+                (a, ga) = (x, gx);
+                if last == -1 {
+                    gb *= 0.5;
+                }
+                last = -1;
+            }
+        }
+        0.5 * (a + b)
+    }
+
     /// The profile-likelihood 95 % interval of τ_j² (module page).
     pub fn tau2_interval(&self, best: &Reml, j: usize) -> [f64; 2] {
         let hat = best.tau2[j];
-        // Whether τ_j² = t lies outside the interval (a failed evaluation counts as outside).
-        let outside = |t: f64| {
-            self.profile(best, j, t)
-                .is_none_or(|l| 2.0 * (best.loglik - l) > CHI2_1_95)
-        };
-        let bisect = |mut inside: f64, mut out: f64| {
-            while (out - inside).abs() > CI_RELATIVE_TOLERANCE * out.abs().max(inside.abs()) {
-                let mid = 0.5 * (inside + out);
-                if outside(mid) {
-                    out = mid;
-                } else {
-                    inside = mid;
-                }
-            }
-            0.5 * (inside + out)
-        };
-        let lo = if hat <= 0.0 || !outside(0.0) {
-            0.0
-        } else {
-            bisect(hat, 0.0)
+        // At τ̂² the profile is ℓ_R(T̂): the excess drop is −χ².
+        let at_hat = (hat, -CHI2_1_95);
+        let lo = match self.excess_drop(best, j, 0.0) {
+            g0 if hat > 0.0 && g0 > 0.0 => self.interval_end(best, j, [at_hat, (0.0, g0)]),
+            _ => 0.0,
         };
         // Bracket the upper end from the larger of τ̂² and the typical variance (1 standardised).
+        let mut inside = at_hat;
         let mut out = 2.0 * hat.max(1.0);
+        let mut g_out = self.excess_drop(best, j, out);
         let mut doublings = 0;
-        while !outside(out) {
+        while g_out <= 0.0 {
+            inside = (out, g_out);
             out *= 2.0;
+            g_out = self.excess_drop(best, j, out);
             doublings += 1;
             if doublings > MAX_BRACKET_DOUBLINGS {
                 return [lo, f64::INFINITY];
             }
         }
-        [lo, bisect(hat, out)]
+        [lo, self.interval_end(best, j, [inside, (out, g_out)])]
     }
 }
 
