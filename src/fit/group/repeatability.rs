@@ -123,6 +123,40 @@ struct Eval {
     s_inv: DMatrix<f64>,
 }
 
+/// F_jl = ½ Σ_{i,m} (P_im)_jl² with P_im = δ_im W_i − B_i W_m, B_i = W_i S⁻¹ (module page), in
+/// O(n k³ + k⁴) rather than the O(n² k³) of forming every block: expanding the square,
+///
+/// Σ_{i,m} (P_im)_jl² = Σ_i (W_i)_jl² − 2 Σ_i (W_i)_jl (B_i W_i)_jl + Σ_{p,q} G_j[p,q] H_l[p,q],
+///
+/// G_j = Σ_i b_ij b_ijᵀ (b_ij the j-th row of B_i), H_l = Σ_m w_ml w_mlᵀ (w_ml the l-th column of
+/// W_m), since Σ_{i,m} (Σ_p B_i[j,p] W_m[p,l])² factors into the two sums.
+fn fisher_information(w: &[DMatrix<f64>], b: &[DMatrix<f64>]) -> DMatrix<f64> {
+    let k = w.first().map_or(0, |wi| wi.nrows());
+    let mut diagonal = DMatrix::<f64>::zeros(k, k);
+    // Row j of `g` is G_j laid out by (p, q); row l of `h` is H_l, so that Σ_{p,q} G_j H_l is
+    // (g hᵀ)_jl, one matrix product.
+    let mut g = DMatrix::<f64>::zeros(k, k * k);
+    let mut h = DMatrix::<f64>::zeros(k, k * k);
+    for (wi, bi) in w.iter().zip(b) {
+        let bw = bi * wi;
+        for l in 0..k {
+            for j in 0..k {
+                diagonal[(j, l)] += wi[(j, l)] * (wi[(j, l)] - 2.0 * bw[(j, l)]);
+            }
+        }
+        for j in 0..k {
+            for q in 0..k {
+                let (bjq, wqj) = (bi[(j, q)], wi[(q, j)]);
+                for p in 0..k {
+                    g[(j, p * k + q)] += bi[(j, p)] * bjq;
+                    h[(j, p * k + q)] += wi[(p, j)] * wqj;
+                }
+            }
+        }
+    }
+    (diagonal + g * h.transpose()) * 0.5
+}
+
 impl Members {
     fn k(&self) -> usize {
         self.y.first().map_or(0, |y| y.len())
@@ -161,19 +195,13 @@ impl Members {
             .sum();
         let b: Vec<DMatrix<f64>> = w.iter().map(|wi| wi * &s_inv).collect();
         let mut score = DVector::zeros(k);
-        let mut fisher = DMatrix::zeros(k, k);
-        for i in 0..w.len() {
-            for m in 0..w.len() {
-                let mut p = -(&b[i] * &w[m]);
-                if i == m {
-                    p += &w[i];
-                    for j in 0..k {
-                        score[j] += -0.5 * p[(j, j)] + 0.5 * u[i][j] * u[i][j];
-                    }
-                }
-                fisher += 0.5 * p.component_mul(&p);
+        for ((wi, bi), ui) in w.iter().zip(&b).zip(&u) {
+            let p_ii = wi - bi * wi;
+            for j in 0..k {
+                score[j] += -0.5 * p_ii[(j, j)] + 0.5 * ui[j] * ui[j];
             }
         }
+        let fisher = fisher_information(&w, &b);
         Some(Eval {
             loglik: -0.5 * (logdet_v + logdet_s + quad),
             score,

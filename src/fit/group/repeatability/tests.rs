@@ -122,3 +122,42 @@ fn a_member_at_another_reference_mach_is_re_expressed() {
         "Cm.a1"
     );
 }
+
+/// F by forming every block P_im (the definition the closed form expands).
+fn fisher_by_blocks(w: &[DMatrix<f64>], b: &[DMatrix<f64>]) -> DMatrix<f64> {
+    let k = w[0].nrows();
+    let mut fisher = DMatrix::zeros(k, k);
+    for i in 0..w.len() {
+        for m in 0..w.len() {
+            let mut p = -(&b[i] * &w[m]);
+            if i == m {
+                p += &w[i];
+            }
+            fisher += 0.5 * p.component_mul(&p);
+        }
+    }
+    fisher
+}
+
+#[test]
+fn the_closed_form_information_is_the_sum_over_blocks() {
+    let mut state = 7_u64;
+    let k = 4;
+    let w: Vec<DMatrix<f64>> = (0..6)
+        .map(|_| {
+            let a = DMatrix::from_fn(k, k, |_, _| lcg(&mut state) - 0.5);
+            &a * a.transpose() + DMatrix::identity(k, k) * 0.3
+        })
+        .collect();
+    let s: DMatrix<f64> = w.iter().sum();
+    let s_inv = s.try_inverse().unwrap();
+    let b: Vec<DMatrix<f64>> = w.iter().map(|wi| wi * &s_inv).collect();
+    let direct = fisher_by_blocks(&w, &b);
+    let closed = fisher_information(&w, &b);
+    // Rounding only: both sum the same O(n² k) products of O(1) numbers.
+    let scale = direct.amax();
+    assert!(
+        (&closed - &direct).amax() <= 1e-12 * scale,
+        "closed {closed} vs blocks {direct}"
+    );
+}
