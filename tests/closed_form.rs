@@ -45,6 +45,7 @@ fn model(terms: &[(Coefficient, u32, f64)]) -> AeroModel {
                 value,
             })
             .collect(),
+        tables: vec![],
     }
 }
 

@@ -105,7 +105,7 @@ prop_compose! {
                 value: v * s,
             })
             .collect();
-        RhsCase { y, aero: AeroModel { mach_ref, terms }, speed }
+        RhsCase { y, aero: AeroModel { mach_ref, terms, tables: vec![] }, speed }
     }
 }
 
@@ -139,6 +139,7 @@ fn with_values<T: Scalar>(aero: &AeroModel, values: &[T]) -> AeroModel<T> {
                 value,
             })
             .collect(),
+        tables: vec![],
     }
 }
 

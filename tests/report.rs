@@ -104,6 +104,8 @@ fn truth_fit(shot: &Shot) -> FitResult {
                 coefficient: t.coefficient,
                 alpha_power: t.alpha_power,
                 mach_power: t.mach_power,
+                alpha_deg: None,
+                mach: None,
                 value: t.value,
                 sigma: Some(sigma),
                 sigma_crb: Some(0.8 * sigma),
@@ -219,6 +221,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
         dof: n_res - n_free,
         reduced_chi2: chi2 / (n_res - n_free) as f64,
         coefficients,
+        tables: vec![],
         initial_state: InitialStateEstimate { t_s: t1, values },
         residual_rms: ResidualRms {
             x_mm: Some(0.5),

@@ -25,6 +25,8 @@ fn est(c: Coefficient, a: u32, m: u32, v: f64, s: Option<f64>) -> CoefficientEst
         coefficient: c,
         alpha_power: a,
         mach_power: m,
+        alpha_deg: None,
+        mach: None,
         value: v,
         sigma: s,
         sigma_crb: None,
@@ -378,6 +380,7 @@ fn capsule(c0: f64, c2: f64) -> Capsule {
                 term(Coefficient::Cmqs, 0, c0),
                 term(Coefficient::Cmqs, 2, c2),
             ],
+            tables: vec![],
         },
         atmosphere: Atmosphere::dry_air(101_325.0, 293.15),
     }

@@ -9,6 +9,9 @@
 //! linear functional of Gaussian estimates (e.g. Bevington & Robinson, *Data Reduction and Error
 //! Analysis*, 3rd ed., 2003, §3.2, eq. 3.13).
 //!
+//! A table knot (`Cmqs@a10`, [`crate::physics::table`]) enters a functional through its table's
+//! weights: the table at (α_t, M) is `Σ_k w_k(α_t, M) c_k`, exactly linear in the knots.
+//!
 //! Held terms and terms on a bound have no σ and add no variance. A free term missing from the
 //! correlation matrix (an old file) is taken as uncorrelated with the others. Correlations are
 //! looked up by term key, and by the short name (`Cma1`) as well for files that used it.
@@ -17,8 +20,10 @@ use crate::fit::config::TermKey;
 use crate::fit::result::group::GroupFitResult;
 use crate::fit::result::{CoefficientEstimate, Correlation};
 use crate::fit::FitResult;
+use crate::physics::table::TableGrid;
 use crate::physics::Coefficient;
 use nalgebra::DMatrix;
+use std::sync::Arc;
 
 /// A value with its 1σ (`None` when no term it depends on has a σ).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +54,16 @@ pub struct FittedCoefficients {
     pub terms: Vec<TermValue>,
     /// Covariance `Σ_jk = ρ_jk σ_j σ_k` of the terms (zero rows and columns for terms without σ).
     pub covariance: DMatrix<f64>,
+    /// The grids of the tables whose knots are among the terms.
+    pub tables: Vec<Arc<TableGrid>>,
 }
+
+/// A table's weights at one point: its grid and `w_k` by value index.
+pub type TableWeights = Option<(Arc<TableGrid>, Vec<f64>)>;
+
+/// α_t step of the slope of a table at 0° ([`FittedCoefficients::alpha_part`] of power 1), deg:
+/// the one-sided difference of a spline is exact to O(δ²) ~ 1e-8 of the slope at 1e-4°.
+const TABLE_SLOPE_STEP_DEG: f64 = 1e-4;
 
 impl FittedCoefficients {
     /// The evaluator of a fit's terms with its correlation matrix.
@@ -61,11 +75,7 @@ impl FittedCoefficients {
         let terms: Vec<TermValue> = coefficients
             .iter()
             .map(|c| TermValue {
-                key: TermKey {
-                    coefficient: c.coefficient,
-                    alpha_power: c.alpha_power,
-                    mach_power: c.mach_power,
-                },
+                key: c.term_key(),
                 value: c.value,
                 sigma: c.sigma.filter(|s| !c.fixed && s.is_finite()),
             })
@@ -106,17 +116,48 @@ impl FittedCoefficients {
             mach_ref,
             terms,
             covariance,
+            tables: vec![],
         }
+    }
+
+    /// The evaluator with the grids of its table knots (a result's `tables`).
+    pub fn with_tables(mut self, grids: &[TableGrid]) -> Self {
+        self.tables = grids.iter().map(|g| Arc::new(g.clone())).collect();
+        self
+    }
+
+    /// The table of `which`, if the terms have one.
+    pub fn table(&self, which: Coefficient) -> Option<&Arc<TableGrid>> {
+        self.tables.iter().find(|g| g.coefficient == which)
+    }
+
+    /// The weights of `which`'s table at (α_t deg, Mach) by `f` of its grid (`None` without one).
+    pub fn table_weights(
+        &self,
+        which: Coefficient,
+        f: impl Fn(&TableGrid) -> Vec<f64>,
+    ) -> TableWeights {
+        self.table(which).map(|g| (g.clone(), f(g)))
+    }
+
+    /// The weight of knot `k` in `tw` (`None` when `k` is not a knot of that table).
+    pub fn knot_weight(tw: &TableWeights, k: &TermKey) -> Option<f64> {
+        let n = k.knot?;
+        let (g, w) = tw.as_ref()?;
+        (g.coefficient == k.coefficient)
+            .then(|| g.knot_index(n.alpha_milli, n.mach_milli).map(|i| w[i]))
+            .flatten()
     }
 
     /// The evaluator of a single-shot fit.
     pub fn of_fit(fit: &FitResult) -> Self {
-        Self::new(fit.mach_ref, &fit.coefficients, &fit.correlation)
+        Self::new(fit.mach_ref, &fit.coefficients, &fit.correlation).with_tables(&fit.tables)
     }
 
     /// The evaluator of a group (multiple) fit's shared terms.
     pub fn of_group(group: &GroupFitResult) -> Self {
-        Self::new(group.mach_ref, &group.coefficients, &group.correlation)
+        let grids = group.members.first().map_or(&[][..], |m| &m.tables[..]);
+        Self::new(group.mach_ref, &group.coefficients, &group.correlation).with_tables(grids)
     }
 
     /// The terms' values in order.
@@ -180,26 +221,58 @@ impl FittedCoefficients {
     /// `C(α_t, M) = Σ c_j α_t^a_j (M − M_ref)^b_j` over the terms of `which`, with its 1σ.
     pub fn evaluate(&self, which: Coefficient, alpha_t_rad: f64, mach: f64) -> Estimate {
         let dm = mach - self.mach_ref;
+        let tw = self.table_weights(which, |g| g.weights(alpha_t_rad.to_degrees(), mach));
         self.functional(|k| {
-            (k.coefficient == which)
-                .then(|| monomial(alpha_t_rad, k.alpha_power) * monomial(dm, k.mach_power))
+            if k.coefficient != which {
+                return None;
+            }
+            match k.knot {
+                None => Some(monomial(alpha_t_rad, k.alpha_power) * monomial(dm, k.mach_power)),
+                Some(_) => Self::knot_weight(&tw, k),
+            }
         })
+    }
+
+    /// The weights of `which`'s table in its α_t-power-`a` part ([`FittedCoefficients::alpha_part`]):
+    /// its value at 0° (power 0) or its slope there, per rad (power 1); `None` for higher powers
+    /// or without a table.
+    pub fn alpha_part_weights(
+        &self,
+        which: Coefficient,
+        alpha_power: u32,
+        mach: f64,
+    ) -> TableWeights {
+        match alpha_power {
+            0 => self.table_weights(which, |g| g.weights(0.0, mach)),
+            1 => self.table_weights(which, |g| {
+                let (w0, w1) = (g.weights(0.0, mach), g.weights(TABLE_SLOPE_STEP_DEG, mach));
+                let step_rad = TABLE_SLOPE_STEP_DEG.to_radians();
+                w0.iter().zip(w1).map(|(a, b)| (b - a) / step_rad).collect()
+            }),
+            _ => None,
+        }
     }
 
     /// The α_t-power-`a` part of `which` at Mach `mach`, `Σ_b c_(a,b) (M − M_ref)^b`, with its 1σ;
     /// `None` when the model has no such term.
     pub fn alpha_part(&self, which: Coefficient, alpha_power: u32, mach: f64) -> Option<Estimate> {
-        let present = self
-            .terms
-            .iter()
-            .any(|t| t.key.coefficient == which && t.key.alpha_power == alpha_power);
+        let tw = self.alpha_part_weights(which, alpha_power, mach);
+        let present = tw.is_some()
+            || self.terms.iter().any(|t| {
+                t.key.coefficient == which && t.key.is_power() && t.key.alpha_power == alpha_power
+            });
         if !present {
             return None;
         }
         let dm = mach - self.mach_ref;
         Some(self.functional(|k| {
-            (k.coefficient == which && k.alpha_power == alpha_power)
-                .then(|| monomial(dm, k.mach_power))
+            if k.coefficient != which {
+                return None;
+            }
+            match k.knot {
+                None => (k.alpha_power == alpha_power).then(|| monomial(dm, k.mach_power)),
+                Some(_) => Self::knot_weight(&tw, k),
+            }
         }))
     }
 }

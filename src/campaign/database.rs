@@ -311,6 +311,8 @@ mod tests {
             coefficient: c,
             alpha_power: a,
             mach_power: m,
+            alpha_deg: None,
+            mach: None,
             value: v,
             sigma: Some(s),
             sigma_crb: None,

@@ -12,6 +12,11 @@
 //! [[constraint]]                 # optional linear inequality: Σ weight · term ≤ le
 //! terms = { "Cmqs.a0" = 1.0, "Cmqs.a2" = 0.0305 }
 //! le = 0.0
+//! [tables.Cmqs]                  # a coefficient as knot values over α_t (deg), optionally × Mach
+//! alpha_deg = [0, 4, 8, 12, 16]  # every knot is a free term, key `Cmqs@a8` (`Cmqs@a8m2.5`)
+//! mach = [2.0, 3.0]              # optional
+//! interpolation = "cubic"        # (default) or "linear"; a CN, Cm or Cnp table is 0 at 0°
+//! values = [0.5, 0.4, 0.0, -0.2, -0.2, 0.5, 0.4, 0.0, -0.2, -0.2]  # optional starts, α-fastest
 //! [initial]                      # values for held initial-state parameters (or starts)
 //! p_rad_s = 1423.0
 //! [settings]                     # extension: solver settings, see FitSettings
@@ -19,10 +24,13 @@
 //! ```
 
 use crate::physics::aero::parse_exponent_key;
+pub use crate::physics::table::TableFile;
+use crate::physics::table::{milli, milli_text, TableGrid};
 use crate::physics::Coefficient;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// An initial-state parameter, in parameter order. Files and results name it with its unit
 /// (`pitch_deg`); inside the fit angles are radians (conventions: SI and radians inside).
@@ -275,42 +283,171 @@ pub struct FitConfigFile {
     /// Values of held state parameters, or starts of free ones.
     #[serde(default)]
     pub initial: BTreeMap<String, f64>,
+    /// Coefficient tables by coefficient key.
+    #[serde(default)]
+    pub tables: BTreeMap<String, TableFile>,
     /// Solver settings.
     #[serde(default)]
     pub settings: FitSettings,
 }
 
-/// A term reference: coefficient and exponents.
+/// A resolved table of a fit configuration: its grid and optional starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableSpec {
+    /// The grid.
+    pub grid: Arc<TableGrid>,
+    /// Starts of the knot values, α-fastest.
+    pub starts: Option<Vec<f64>>,
+}
+
+impl TableSpec {
+    /// Resolve `[tables.<coef>]`; errors name the field.
+    pub fn from_file(coef: &str, f: &TableFile) -> Result<TableSpec, String> {
+        let grid = f.grid(coef)?;
+        if let Some(v) = &f.values {
+            f.check_values(coef, &grid, v)?;
+        }
+        Ok(TableSpec {
+            grid: Arc::new(grid),
+            starts: f.values.clone(),
+        })
+    }
+
+    /// The term keys of the knots, in value order.
+    pub fn keys(&self) -> Vec<TermKey> {
+        (0..self.grid.n_knots())
+            .map(|k| TermKey::knot_of(&self.grid, k))
+            .collect()
+    }
+}
+
+/// A table knot's position, to 1e-3 deg and 1e-3 in Mach ([`crate::physics::table::milli`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Knot {
+    /// α_t of the knot, 1e-3 deg.
+    pub alpha_milli: i64,
+    /// Mach of the knot, 1e-3 (absent for a table in α_t alone).
+    pub mach_milli: Option<i64>,
+}
+
+impl Knot {
+    /// α_t of the knot, deg.
+    pub fn alpha_deg(&self) -> f64 {
+        self.alpha_milli as f64 / 1000.0
+    }
+
+    /// Mach of the knot.
+    pub fn mach(&self) -> Option<f64> {
+        self.mach_milli.map(|m| m as f64 / 1000.0)
+    }
+}
+
+/// A term reference: coefficient and exponents, or a coefficient's table knot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct TermKey {
     /// The coefficient.
     pub coefficient: Coefficient,
-    /// α_t exponent.
+    /// α_t exponent (0 for a knot).
     pub alpha_power: u32,
-    /// (M − M_ref) exponent.
+    /// (M − M_ref) exponent (0 for a knot).
     pub mach_power: u32,
+    /// The knot of the coefficient's table, for a table term (`Cmqs@a10`); `None` for a power
+    /// term.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knot: Option<Knot>,
 }
 
 impl TermKey {
-    /// Parse `Cm.a3`.
-    pub fn parse(s: &str) -> Option<TermKey> {
-        let (c, e) = s.split_once('.')?;
-        let coefficient = Coefficient::from_key(c)?;
-        let (alpha_power, mach_power) = parse_exponent_key(e)?;
-        Some(TermKey {
+    /// The power term `coefficient · α_t^alpha_power · (M − M_ref)^mach_power`.
+    pub fn power(coefficient: Coefficient, alpha_power: u32, mach_power: u32) -> TermKey {
+        TermKey {
             coefficient,
             alpha_power,
             mach_power,
-        })
+            knot: None,
+        }
     }
 
-    /// `Cm.a3`.
+    /// The knot of value index `k` of `grid`.
+    pub fn knot_of(grid: &TableGrid, k: usize) -> TermKey {
+        let (a, m) = grid.knot(k);
+        TermKey {
+            coefficient: grid.coefficient,
+            alpha_power: 0,
+            mach_power: 0,
+            knot: Some(Knot {
+                alpha_milli: milli(a),
+                mach_milli: m.map(milli),
+            }),
+        }
+    }
+
+    /// Whether the key is a power term (not a table knot).
+    pub fn is_power(&self) -> bool {
+        self.knot.is_none()
+    }
+
+    /// Parse `Cm.a3` or a knot key `Cmqs@a10`, `Cmqs@a10m2.5`.
+    pub fn parse(s: &str) -> Option<TermKey> {
+        if let Some((c, k)) = s.split_once('@') {
+            let coefficient = Coefficient::from_key(c)?;
+            let k = k.strip_prefix('a')?;
+            let (a, m) = match k.split_once('m') {
+                Some((a, m)) => (a, Some(m)),
+                None => (k, None),
+            };
+            let number = |t: &str| t.parse::<f64>().ok().filter(|v| v.is_finite() && *v >= 0.0);
+            let alpha_milli = milli(number(a)?);
+            let mach_milli = match m {
+                Some(m) => Some(milli(number(m)?)),
+                None => None,
+            };
+            return Some(TermKey {
+                coefficient,
+                alpha_power: 0,
+                mach_power: 0,
+                knot: Some(Knot {
+                    alpha_milli,
+                    mach_milli,
+                }),
+            });
+        }
+        let (c, e) = s.split_once('.')?;
+        let coefficient = Coefficient::from_key(c)?;
+        let (alpha_power, mach_power) = parse_exponent_key(e)?;
+        Some(TermKey::power(coefficient, alpha_power, mach_power))
+    }
+
+    /// `Cm.a3`, or `Cmqs@a10` / `Cmqs@a10m2.5` for a knot.
     pub fn key(&self) -> String {
-        format!(
-            "{}.{}",
-            self.coefficient,
-            crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
-        )
+        match self.knot {
+            None => format!(
+                "{}.{}",
+                self.coefficient,
+                crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
+            ),
+            Some(k) => format!("{}@{}", self.coefficient, knot_text(&k)),
+        }
+    }
+
+    /// Short name: `Cma3`, or the key for a knot (`Cmqs@a10`).
+    pub fn name(&self) -> String {
+        match self.knot {
+            None => format!(
+                "{}{}",
+                self.coefficient,
+                crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
+            ),
+            Some(_) => self.key(),
+        }
+    }
+}
+
+/// `a10` or `a10m2.5`.
+fn knot_text(k: &Knot) -> String {
+    match k.mach_milli {
+        None => format!("a{}", milli_text(k.alpha_milli)),
+        Some(m) => format!("a{}m{}", milli_text(k.alpha_milli), milli_text(m)),
     }
 }
 
@@ -329,6 +466,8 @@ pub struct FitConfig {
     pub constraints: Vec<(Vec<(TermKey, f64)>, f64)>,
     /// Initial-state values (file units: m, m/s, deg, rad/s).
     pub initial: BTreeMap<StateParam, f64>,
+    /// Coefficient tables (their knots are in `free`, or in `fixed` when held).
+    pub tables: Vec<TableSpec>,
     /// Settings.
     pub settings: FitSettings,
 }
@@ -346,11 +485,7 @@ pub struct ConfigError {
 impl Default for FitConfig {
     /// The default model: the classical linear set `CA.a0, CN.a1, Cm.a1, Cmqs.a0`.
     fn default() -> Self {
-        let k = |c, a| TermKey {
-            coefficient: c,
-            alpha_power: a,
-            mach_power: 0,
-        };
+        let k = |c, a| TermKey::power(c, a, 0);
         FitConfig {
             mach_ref: None,
             free: vec![
@@ -363,6 +498,7 @@ impl Default for FitConfig {
             bounds: vec![],
             constraints: vec![],
             initial: BTreeMap::new(),
+            tables: vec![],
             settings: FitSettings::default(),
         }
     }
@@ -378,7 +514,7 @@ impl FitConfig {
         let parse = |field: &str, k: &str| {
             TermKey::parse(k).ok_or_else(|| {
                 err(format!(
-                    "{field}: '{k}' is not a term key (expected e.g. 'Cm.a1', 'CA.m1', 'Cmqs.a2m1'; coefficients CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
+                    "{field}: '{k}' is not a term key (expected e.g. 'Cm.a1', 'CA.m1', 'Cmqs.a2m1', or a table knot 'Cmqs@a10', 'Cmqs@a10m2.5'; coefficients CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
                 ))
             })
         };
@@ -394,6 +530,7 @@ impl FitConfig {
             }
             cfg.mach_ref = Some(m);
         }
+        let default_terms = f.terms.is_none();
         match f.terms {
             None => cfg.free = FitConfig::default().free,
             Some(t) => {
@@ -405,11 +542,7 @@ impl FitConfig {
                         let (a, m) = parse_exponent_key(&e).ok_or_else(|| {
                             err(format!("terms.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ, e.g. a0, a2, m1, a2m1)"))
                         })?;
-                        let k = TermKey {
-                            coefficient: c,
-                            alpha_power: a,
-                            mach_power: m,
-                        };
+                        let k = TermKey::power(c, a, m);
                         if cfg.free.contains(&k) {
                             return Err(err(format!("terms.{coef}: '{e}' listed twice")));
                         }
@@ -418,8 +551,13 @@ impl FitConfig {
                 }
             }
         }
+        cfg.add_tables(&f.tables, default_terms).map_err(err)?;
         for (k, v) in &f.fixed {
             let key = parse(&format!("fixed.\"{k}\""), k)?;
+            if key.knot.is_some() {
+                cfg.hold_knot(key, k, *v).map_err(err)?;
+                continue;
+            }
             if !v.is_finite() {
                 return Err(err(format!("fixed.\"{k}\": must be finite")));
             }
@@ -434,7 +572,8 @@ impl FitConfig {
             let key = parse(&format!("bounds.\"{k}\""), k)?;
             if !cfg.free.contains(&key) {
                 return Err(err(format!(
-                    "bounds.\"{k}\": bounds apply to free terms; '{k}' is not in [terms]"
+                    "bounds.\"{k}\": bounds apply to free terms; '{k}' is not in [terms]{}",
+                    cfg.knot_hint(&key)
                 )));
             }
             if lo.is_nan() || hi.is_nan() || lo >= hi {
@@ -450,7 +589,8 @@ impl FitConfig {
                 let key = parse(&format!("constraint[{i}].terms"), k)?;
                 if !cfg.free.contains(&key) {
                     return Err(err(format!(
-                        "constraint[{i}].terms: '{k}' is not a free term"
+                        "constraint[{i}].terms: '{k}' is not a free term{}",
+                        cfg.knot_hint(&key)
                     )));
                 }
                 if !w.is_finite() {
@@ -485,6 +625,109 @@ impl FitConfig {
             return Err(err("terms: no free term; a fit needs at least one".into()));
         }
         Ok(cfg)
+    }
+
+    /// Resolve `[tables]`: each table's knots become free terms after `[terms]`' (in value
+    /// order). A free power term of a tabled coefficient must vary with what its table does not
+    /// (a Mach power beside a table in α_t alone), else the two are degenerate; without `[terms]`
+    /// the default linear set leaves out the tabled coefficients.
+    fn add_tables(
+        &mut self,
+        tables: &BTreeMap<String, TableFile>,
+        default_terms: bool,
+    ) -> Result<(), String> {
+        for (coef, t) in tables {
+            let spec = TableSpec::from_file(coef, t)?;
+            let c = spec.grid.coefficient;
+            let alpha_only = spec.grid.mach.is_empty();
+            if default_terms {
+                self.free.retain(|k| k.coefficient != c);
+            }
+            if let Some(k) = self
+                .free
+                .iter()
+                .find(|k| k.coefficient == c && k.is_power() && !(alpha_only && k.mach_power > 0))
+            {
+                return Err(format!(
+                    "terms.{coef}: '{}' is free beside [tables.{coef}], which already spans it{}; hold it in [fixed] or drop it",
+                    crate::physics::aero::exponent_key(k.alpha_power, k.mach_power),
+                    if alpha_only { " (only Mach terms, mJ or aKmJ with J ≥ 1, can go with a table in α_t alone)" } else { "" }
+                ));
+            }
+            // A directional coefficient vanishes at α_t = 0 (physics::table): its 0° knots are
+            // held at 0.
+            let directional = c.is_directional();
+            for key in spec.keys() {
+                if directional && key.knot.is_some_and(|k| k.alpha_milli == 0) {
+                    self.fixed.push((key, 0.0));
+                } else {
+                    self.free.push(key);
+                }
+            }
+            self.tables.push(spec);
+        }
+        Ok(())
+    }
+
+    /// `[fixed]` of a knot (`name` as written): moved from the free terms to the held ones.
+    fn hold_knot(&mut self, key: TermKey, name: &str, v: f64) -> Result<(), String> {
+        if self.fixed.iter().any(|f| f.0 == key) {
+            return Err(format!(
+                "fixed.\"{name}\": a {} table is 0 at α_t = 0 (it acts along the cross-flow direction, undefined there) and its 0° knot is held at 0",
+                key.coefficient
+            ));
+        }
+        let Some(i) = self.free.iter().position(|f| *f == key) else {
+            return Err(format!(
+                "fixed.\"{name}\": not a knot of [tables.{}] (its knots: {})",
+                key.coefficient,
+                self.knot_list(key.coefficient)
+            ));
+        };
+        if !v.is_finite() {
+            return Err(format!("fixed.\"{name}\": must be finite"));
+        }
+        self.free.remove(i);
+        self.fixed.push((key, v));
+        Ok(())
+    }
+
+    /// The table of a coefficient, if it has one.
+    pub fn table(&self, c: Coefficient) -> Option<&TableSpec> {
+        self.tables.iter().find(|t| t.grid.coefficient == c)
+    }
+
+    /// The start of a knot from `values` of its table, if given.
+    pub fn knot_start(&self, key: &TermKey) -> Option<f64> {
+        let k = key.knot?;
+        let t = self.table(key.coefficient)?;
+        let i = t.grid.knot_index(k.alpha_milli, k.mach_milli)?;
+        t.starts.as_ref().map(|v| v[i])
+    }
+
+    /// The knots of a coefficient's table, as keys, for messages.
+    fn knot_list(&self, c: Coefficient) -> String {
+        match self.table(c) {
+            None => format!("{c} has no table"),
+            Some(t) => t
+                .keys()
+                .iter()
+                .map(|k| k.key())
+                .collect::<Vec<_>>()
+                .join(", "),
+        }
+    }
+
+    /// For a knot key that is not free: which knots there are.
+    fn knot_hint(&self, key: &TermKey) -> String {
+        if key.knot.is_none() {
+            return String::new();
+        }
+        format!(
+            " (the knots of [tables.{}]: {})",
+            key.coefficient,
+            self.knot_list(key.coefficient)
+        )
     }
 
     /// Read and resolve a configuration file.

@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use std::time::Instant;
 
 use crate::fit::assess::{assemble, failed_result, outlier_threshold, FitLog, Member, Solution};
-use crate::fit::build::{cells_of, free_states, Built, ProblemSpec, Stage};
+use crate::fit::build::{cells_of, free_states, tables, Built, ProblemSpec, Stage};
 
 /// Why a fit could not be set up (bad input for the requested model). A fit that runs but does not
 /// converge is a [`FitStatus`], not an error.
@@ -211,6 +211,7 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         config,
         mach_ref,
         deadline,
+        gyroscopic: starts[0].gyroscopic,
     };
     let race = fit.race(&starts);
     // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
@@ -237,6 +238,18 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     };
     let winner = best.index;
     let (prob1, p1, mut log) = fit.continue_winner(best);
+    // Table knots no station reaches are held at their starts from here on (build::tables).
+    let flows = prob1.station_flows(0, &p1).unwrap_or_default();
+    let unreached = tables::unreached_knots(config, &flows);
+    let aero1 = prob1.aero(&p1);
+    let held_config = tables::hold(config, &unreached, |k| {
+        tables::knot_start(config, k, &aero1, fit.gyroscopic)
+    });
+    let fit = ShotFit {
+        config: &held_config,
+        ..fit
+    };
+    let config = &held_config;
     let (mut lay, mut run) = fit.final_stage(&prob1, &p1, &mut log);
     let mut rejected = vec![BTreeSet::new()];
     if config.settings.reject_outliers {
@@ -255,7 +268,11 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         rejected: &rejected[0],
         block: 0,
     };
-    Ok(assemble(config, &solution, &member))
+    let mut result = assemble(config, &solution, &member);
+    result
+        .flags
+        .extend(tables::not_identified_flag(&unreached, &flows));
+    Ok(result)
 }
 
 /// What the stages of one shot's fit share: the shot and its flight context (as the one-block
@@ -266,6 +283,8 @@ struct ShotFit<'a> {
     config: &'a FitConfig,
     mach_ref: f64,
     deadline: Option<Instant>,
+    /// Whether the start is tricyclic (a spinning body's: stage 1 also fits `Cnp.a1`, `Clp.a0`).
+    gyroscopic: bool,
 }
 
 /// The best start candidate of the race so far.
@@ -316,12 +335,14 @@ impl ShotFit<'_> {
     /// tried; later candidates race the best so far ([`Abandon`]).
     fn race(&self, starts: &[StartPoint]) -> Race {
         let gyroscopic = starts[0].gyroscopic;
-        let (stage1_terms, later_terms): (Vec<TermKey>, Vec<TermKey>) = self
+        let (mut stage1_terms, later_terms): (Vec<TermKey>, Vec<TermKey>) = self
             .config
             .free
             .iter()
             .copied()
             .partition(|k| is_stage1(k, gyroscopic));
+        // A table's linear stand-in (build::tables); the table itself is held at 0 meanwhile.
+        stage1_terms.extend(tables::stand_ins(self.config, gyroscopic));
         let mut race = Race {
             candidates: vec![],
             best: None,
@@ -502,7 +523,10 @@ impl ShotFit<'_> {
     fn final_stage(&self, prob1: &FitProblem, p1: &[f64], log: &mut FitLog) -> (Built, LmRun) {
         let state1 = prob1.state_params(0, p1);
         let aero1 = prob1.aero(p1);
-        let aero_start = |k: &TermKey| aero1.term_value(k.coefficient, k.alpha_power, k.mach_power);
+        let aero_start = |k: &TermKey| match k.knot {
+            None => aero1.term_value(k.coefficient, k.alpha_power, k.mach_power),
+            Some(_) => tables::knot_start(self.config, k, &aero1, self.gyroscopic),
+        };
         let lay = self.spec().build(&Stage {
             free_terms: &self.config.free,
             zero_terms: &[],
@@ -542,7 +566,7 @@ impl ShotFit<'_> {
             rejected[0].insert(cell);
             let st = lay.problem.state_params(0, &run.p);
             let am = lay.problem.aero(&run.p);
-            let a_start = |k: &TermKey| am.term_value(k.coefficient, k.alpha_power, k.mach_power);
+            let a_start = |k: &TermKey| tables::value_of(&am, k);
             *lay = self.spec().build(&Stage {
                 free_terms: &self.config.free,
                 zero_terms: &[],

@@ -1,72 +1,13 @@
 //! The aerodynamic coefficient model (conventions.md §3).
 //!
-//! Each coefficient is a sum of terms `c_j · α_t^(a_j) · (M − M_ref)^(b_j)`, α_t in radians.
-//! A term absent from a model is zero.
+//! Each coefficient is a sum of terms `c_j · α_t^(a_j) · (M − M_ref)^(b_j)`, α_t in radians, and
+//! of at most one table of knot values over α_t (and Mach) ([`super::table`]). A term absent from a
+//! model is zero.
 
 use super::scalar::{c, Scalar};
-use serde::{Deserialize, Serialize};
-use std::fmt;
+use super::table::Table;
 
-/// One of the seven aerodynamic coefficients of the model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub enum Coefficient {
-    /// Axial force `C_A` (positive rearward: drag-like).
-    CA,
-    /// Normal force `C_N` along −e_c.
-    CN,
-    /// Pitching moment `C_m` (stable: < 0 for α_t > 0).
-    Cm,
-    /// Pitch-damping sum `C_mq + C_mα̇` (damping: < 0).
-    Cmqs,
-    /// Roll damping `C_lp` (damping: < 0).
-    Clp,
-    /// Roll-driving moment `C_l0` (fin cant).
-    Cl0,
-    /// Magnus moment `C_np`.
-    Cnp,
-}
-
-impl Coefficient {
-    /// All coefficients, in model order.
-    pub const ALL: [Coefficient; 7] = [
-        Coefficient::CA,
-        Coefficient::CN,
-        Coefficient::Cm,
-        Coefficient::Cmqs,
-        Coefficient::Clp,
-        Coefficient::Cl0,
-        Coefficient::Cnp,
-    ];
-
-    /// The key used in files (`CA`, `CN`, `Cm`, `Cmqs`, `Clp`, `Cl0`, `Cnp`).
-    pub fn key(self) -> &'static str {
-        match self {
-            Coefficient::CA => "CA",
-            Coefficient::CN => "CN",
-            Coefficient::Cm => "Cm",
-            Coefficient::Cmqs => "Cmqs",
-            Coefficient::Clp => "Clp",
-            Coefficient::Cl0 => "Cl0",
-            Coefficient::Cnp => "Cnp",
-        }
-    }
-
-    /// Parse a file key.
-    pub fn from_key(s: &str) -> Option<Coefficient> {
-        Coefficient::ALL.into_iter().find(|c| c.key() == s)
-    }
-
-    /// Index 0..7 in [`Coefficient::ALL`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl fmt::Display for Coefficient {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.key())
-    }
-}
+pub use super::coefficient::Coefficient;
 
 /// One term `value · α_t^alpha_power · (M − M_ref)^mach_power` of a coefficient.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,6 +98,8 @@ pub struct AeroModel<T = f64> {
     pub mach_ref: f64,
     /// The terms; several terms of the same exponents add.
     pub terms: Vec<Term<T>>,
+    /// Tables, at most one per coefficient; a table adds to its coefficient's terms.
+    pub tables: Vec<Table<T>>,
 }
 
 /// Exponents below this come from a table of products in [`AeroModel::evaluate`] (models use
@@ -194,6 +137,9 @@ impl<T: Scalar> AeroModel<T> {
             }
             v[t.coefficient.index()] += x;
         }
+        for t in &self.tables {
+            v[t.grid.coefficient.index()] += t.evaluate(alpha_t, mach);
+        }
         CoefficientValues { v }
     }
 
@@ -218,7 +164,15 @@ impl AeroModel<f64> {
                     value: c(t.value),
                 })
                 .collect(),
+            tables: self.tables.iter().map(|t| t.lift()).collect(),
         }
+    }
+
+    /// The table of a coefficient, if it has one.
+    pub fn table(&self, coefficient: Coefficient) -> Option<&Table> {
+        self.tables
+            .iter()
+            .find(|t| t.grid.coefficient == coefficient)
     }
 
     /// The value of the term with these exponents (0 when absent).
@@ -273,6 +227,7 @@ mod tests {
                     value: 0.04,
                 },
             ],
+            tables: vec![],
         };
         let v = m.coefficient(Coefficient::CA, 0.1, 3.0);
         assert!((v - (1.55 - 1.2 * 0.01 + 0.04 * 0.5)).abs() < 1e-15);

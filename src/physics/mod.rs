@@ -3,10 +3,12 @@
 pub mod aero;
 pub mod atmosphere;
 pub mod body;
+pub mod coefficient;
 pub mod eom;
 pub mod frames;
 pub mod linear_theory;
 pub mod scalar;
+pub mod table;
 
 pub use aero::{AeroModel, Coefficient, Term};
 pub use atmosphere::{AirProperties, Atmosphere, Gas};

@@ -195,6 +195,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         atmosphere: f.atmosphere,
         mach_ref: f.mach_ref,
         aero: f.aero.clone(),
+        tables: Default::default(),
         scatter: None,
         sigma: f.sigma,
         // Replaced by each planned shot's initial state.

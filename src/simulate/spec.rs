@@ -55,6 +55,10 @@ pub struct SimulationSpec {
     /// True aerodynamic coefficients, `{"Cm": [[value, alpha_power, mach_power], …], …}`; with
     /// `[scatter]`, the population's (the shot's own are drawn about them, [`super::scatter`]).
     pub aero: AeroTermsFile,
+    /// True coefficient tables (`[tables.Cmqs]`: `alpha_deg`, optional `mach` and
+    /// `interpolation`, and `values`, α-fastest), added to `[aero]`'s terms (optional).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub tables: BTreeMap<String, crate::physics::table::TableFile>,
     /// Shot-to-shot scatter of the true aerodynamic terms (optional; default none: the shot's
     /// terms are those of `[aero]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -380,6 +384,7 @@ pub fn aero_from_file(terms: &AeroTermsFile, mach_ref: f64) -> Result<AeroModel,
     Ok(AeroModel {
         mach_ref,
         terms: out,
+        tables: vec![],
     })
 }
 

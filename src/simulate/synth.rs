@@ -34,6 +34,7 @@ pub use super::validate::resolve_facility;
 use crate::input::{Channel, Facility, Sigma};
 use crate::physics::eom::flow_angles;
 use crate::physics::frames::euler_from_quat;
+use crate::physics::table::tables_from_file;
 use crate::physics::{Atmosphere, BodyProperties, FlightContext, Gas};
 use crate::simulate::integrator::{crossings, IntegratorSettings, SimError};
 use crate::simulate::spec::aero_from_file;
@@ -366,7 +367,8 @@ fn fly(
         gas: facility.gas,
     };
     let ctx = FlightContext::new(&body, &atmosphere, facility.gravity_m_s2);
-    let aero = aero_from_file(aero, spec.mach_ref).map_err(|e| spec.err("aero", e))?;
+    let mut aero = aero_from_file(aero, spec.mach_ref).map_err(|e| spec.err("aero", e))?;
+    aero.tables = tables_from_file(&spec.tables).map_err(|e| spec.err("tables", e))?;
     let xs: Vec<f64> = stations.iter().map(|s| s.x_m).collect();
     let states = crossings(
         &ctx,

@@ -69,6 +69,7 @@ impl SimulationSpec {
         }
         finite("mach_ref", self.mach_ref)?;
         aero_from_file(&self.aero, self.mach_ref).map_err(|e| self.err("aero", e))?;
+        crate::physics::table::tables_from_file(&self.tables).map_err(|e| self.err("tables", e))?;
         self.validate_scatter()?;
         if let Some(s) = &self.sigma {
             if let Some(v) = s.position_m {

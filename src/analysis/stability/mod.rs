@@ -21,6 +21,12 @@
 //! `C_mqs(A, M)` itself. Both are linear in the terms, so their σ is the delta method of
 //! [`super::coefficients`], exact for a linear functional.
 //!
+//! A table of `C_mqs` ([`crate::physics::table`]) is linear in its knots too: its effective damping
+//! is `Σ_k W_k(A, M) c_k` with `W_k(A, M) = ⟨w_k(A|sin φ|, M) cos²φ⟩ / ⟨cos²φ⟩` over the table's
+//! weights `w_k`, computed by the midpoint rule on [`PLANAR_QUADRATURE_POINTS`] phases
+//! ([`planar_table_weights`]); `∂/∂A` by a central difference of it. A table of `C_A` enters
+//! `C_D` by its value at 0°, one of `C_N` enters `C_Nα` by its slope there.
+//!
 //! The inverse ([`local_from_effective`]) recovers a local polynomial `Σ c_ab α_t^a (M − M_ref)^b`
 //! from an effective-damping table (forced oscillation, CFD) by weighted least squares on the
 //! same linear map `C_eff = Σ c_ab w_a A^a (M − M_ref)^b`.
@@ -68,7 +74,7 @@
 pub mod compare;
 pub mod result;
 
-use super::coefficients::{monomial, Estimate, FittedCoefficients};
+use super::coefficients::{monomial, Estimate, FittedCoefficients, TableWeights};
 use super::FlightSample;
 use crate::fit::config::TermKey;
 use crate::physics::Coefficient;
@@ -103,6 +109,46 @@ pub fn planar_weight(alpha_power: u32) -> f64 {
         j *= f64::from(n - 1) / f64::from(n + 2);
     }
     4.0 / std::f64::consts::PI * j
+}
+
+/// Phases of the midpoint rule of a table's planar weights ([`planar_table_weights`]) over a
+/// quarter cycle: the integrand is smooth but for the interpolant's kinks (a linear table's
+/// knots), where the midpoint rule's error is O(h²): (π/2 / 256)² ≈ 4e-5 relative, below the
+/// printed digits of any damping.
+pub const PLANAR_QUADRATURE_POINTS: usize = 256;
+/// Amplitude step of `∂W/∂A` of a table's planar weights, rad (0.01°: the central difference's
+/// O(h²) error ~1e-8 of the curvature scale of a table with knots degrees apart).
+pub const TABLE_DA_STEP_RAD: f64 = 0.01 * std::f64::consts::PI / 180.0;
+
+/// The planar effective weights `W_k(A, M) = ⟨w_k(A|sin φ|, M) cos²φ⟩/⟨cos²φ⟩` of a table's knots
+/// (module page), `⟨·⟩` over a quarter cycle by the midpoint rule.
+pub fn planar_table_weights(
+    grid: &crate::physics::table::TableGrid,
+    amplitude_rad: f64,
+    mach: f64,
+) -> Vec<f64> {
+    let n = PLANAR_QUADRATURE_POINTS;
+    let mut out = vec![0.0; grid.n_knots()];
+    let mut norm = 0.0;
+    for i in 0..n {
+        let phi = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
+        let c2 = phi.cos().powi(2);
+        norm += c2;
+        let w = grid.weights((amplitude_rad * phi.sin()).to_degrees(), mach);
+        for (o, wk) in out.iter_mut().zip(w) {
+            *o += wk * c2;
+        }
+    }
+    out.iter_mut().for_each(|o| *o /= norm);
+    out
+}
+
+/// The knot weights one evaluation of ξ (or ∂ξ/∂A) needs: the tables of `C_A` (at 0°), `C_N`
+/// (slope at 0°) and `C_mqs` (planar effective weights, or their derivative in A).
+struct KnotWeights {
+    ca: TableWeights,
+    cn: TableWeights,
+    cmqs: TableWeights,
 }
 
 /// The body properties the stability analysis needs (the JSON `body`).
@@ -170,13 +216,68 @@ impl StabilityModel {
     /// Planar effective damping `C_mqs,eff(A, M)` with its 1σ.
     pub fn cmqs_planar(&self, amplitude_rad: f64, mach: f64) -> Estimate {
         let dm = mach - self.coefficients.mach_ref;
+        let tw = self.coefficients.table_weights(Coefficient::Cmqs, |g| {
+            planar_table_weights(g, amplitude_rad, mach)
+        });
         self.coefficients.functional(|k| {
-            (k.coefficient == Coefficient::Cmqs).then(|| {
-                planar_weight(k.alpha_power)
-                    * monomial(amplitude_rad, k.alpha_power)
-                    * monomial(dm, k.mach_power)
-            })
+            if k.coefficient != Coefficient::Cmqs {
+                return None;
+            }
+            match k.knot {
+                None => Some(
+                    planar_weight(k.alpha_power)
+                        * monomial(amplitude_rad, k.alpha_power)
+                        * monomial(dm, k.mach_power),
+                ),
+                Some(_) => FittedCoefficients::knot_weight(&tw, k),
+            }
         })
+    }
+
+    /// The knot weights of ξ (`q = Xi`) or ∂ξ/∂A at (A, M); none without tables.
+    fn knot_weights(&self, a: f64, mach: f64, q: Quantity) -> KnotWeights {
+        let fc = &self.coefficients;
+        if fc.tables.is_empty() {
+            return KnotWeights {
+                ca: None,
+                cn: None,
+                cmqs: None,
+            };
+        }
+        let at0 = |p: u32| {
+            fc.alpha_part_weights(
+                match p {
+                    0 => Coefficient::CA,
+                    _ => Coefficient::CN,
+                },
+                p,
+                mach,
+            )
+        };
+        let cmqs = fc.table_weights(Coefficient::Cmqs, |g| match q {
+            Quantity::Xi => planar_table_weights(g, a, mach),
+            Quantity::DxiDa => {
+                let h = TABLE_DA_STEP_RAD.min(a);
+                let hi = planar_table_weights(g, a + h, mach);
+                let lo = planar_table_weights(g, a - h, mach);
+                hi.iter()
+                    .zip(lo)
+                    .map(|(u, l)| (u - l) / (2.0 * h))
+                    .collect()
+            }
+        });
+        match q {
+            Quantity::Xi => KnotWeights {
+                ca: at0(0),
+                cn: at0(1),
+                cmqs,
+            },
+            Quantity::DxiDa => KnotWeights {
+                ca: None,
+                cn: None,
+                cmqs,
+            },
+        }
     }
 
     /// Circular-motion (coning) damping `C_mqs(A, M)` with its 1σ.
@@ -193,12 +294,27 @@ impl StabilityModel {
     /// Lift slope at zero incidence `C_Lα = C_Nα(M) − C_A0(M)`, 1/rad, with its 1σ.
     pub fn lift_slope(&self, mach: f64) -> Estimate {
         let dm = mach - self.coefficients.mach_ref;
-        self.coefficients
-            .functional(|k| match (k.coefficient, k.alpha_power) {
+        let (ca, cn) = (
+            self.coefficients
+                .alpha_part_weights(Coefficient::CA, 0, mach),
+            self.coefficients
+                .alpha_part_weights(Coefficient::CN, 1, mach),
+        );
+        self.coefficients.functional(|k| {
+            if k.knot.is_some() {
+                let w = |tw: &TableWeights| FittedCoefficients::knot_weight(tw, k);
+                return match k.coefficient {
+                    Coefficient::CN => w(&cn),
+                    Coefficient::CA => w(&ca).map(|v| -v),
+                    _ => None,
+                };
+            }
+            match (k.coefficient, k.alpha_power) {
                 (Coefficient::CN, 1) => Some(monomial(dm, k.mach_power)),
                 (Coefficient::CA, 0) => Some(-monomial(dm, k.mach_power)),
                 _ => None,
-            })
+            }
+        })
     }
 
     /// Static slope `C_mα = ∂C_m/∂α_t` at α_t → 0, 1/rad.
@@ -208,7 +324,24 @@ impl StabilityModel {
             .map_or(0.0, |e| e.value)
     }
 
-    fn xi_weight(&self, k: &TermKey, a: f64, dm: f64, q: Quantity) -> Option<f64> {
+    fn xi_weight(
+        &self,
+        k: &TermKey,
+        a: f64,
+        dm: f64,
+        q: Quantity,
+        kw: &KnotWeights,
+    ) -> Option<f64> {
+        if k.knot.is_some() {
+            let w = |tw: &TableWeights| FittedCoefficients::knot_weight(tw, k);
+            return match (q, k.coefficient) {
+                (Quantity::Xi, Coefficient::CA) => w(&kw.ca).map(|v| 2.0 * v),
+                (Quantity::Xi, Coefficient::CN) => w(&kw.cn).map(|v| -v),
+                (Quantity::DxiDa, Coefficient::CA | Coefficient::CN) => Some(0.0),
+                (_, Coefficient::Cmqs) => w(&kw.cmqs).map(|v| self.body.inertia_factor() * v),
+                _ => None,
+            };
+        }
         let mp = monomial(dm, k.mach_power);
         match (q, k.coefficient, k.alpha_power) {
             (Quantity::Xi, Coefficient::CA, 0) => Some(2.0 * mp),
@@ -235,22 +368,25 @@ impl StabilityModel {
     /// its 1σ (module page).
     pub fn xi(&self, amplitude_rad: f64, mach: f64) -> Estimate {
         let dm = mach - self.coefficients.mach_ref;
+        let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
-            .functional(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi))
+            .functional(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi, &kw))
     }
 
     /// The value of [`StabilityModel::xi`] alone (same bits, no σ): for scans.
     pub fn xi_value(&self, amplitude_rad: f64, mach: f64) -> f64 {
         let dm = mach - self.coefficients.mach_ref;
+        let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
-            .functional_value(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi))
+            .functional_value(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi, &kw))
     }
 
     /// `∂ξ/∂A` at `(A, M)`, 1/rad.
     pub fn dxi_da(&self, amplitude_rad: f64, mach: f64) -> f64 {
         let dm = mach - self.coefficients.mach_ref;
+        let kw = self.knot_weights(amplitude_rad, mach, Quantity::DxiDa);
         self.coefficients
-            .functional_value(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::DxiDa))
+            .functional_value(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::DxiDa, &kw))
     }
 
     /// Amplitude growth per metre `λ = ρ S ξ / (4m)` with its 1σ, 1/m.
@@ -504,4 +640,57 @@ pub fn local_from_effective(
         covariance,
         rms,
     })
+}
+
+#[cfg(test)]
+mod table_tests {
+    use super::*;
+    use crate::physics::table::{Interpolation, TableGrid};
+
+    /// The planar weights of a table against a direct (Simpson, 20 000 panels) cycle average of
+    /// the interpolant itself, for a linear and a cubic table and amplitudes inside and beyond the
+    /// knots.
+    #[test]
+    fn planar_table_weights_are_the_cycle_average_of_the_interpolant() {
+        let values = [
+            0.72, 0.68, 0.53, 0.28, -0.08, -0.25, -0.22, -0.08, -0.07, -0.07,
+        ];
+        let alpha = vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 25.0];
+        for interp in [Interpolation::Linear, Interpolation::Cubic] {
+            let g = TableGrid::new(Coefficient::Cmqs, alpha.clone(), vec![], interp).unwrap();
+            let f = |a_deg: f64| -> f64 {
+                g.weights(a_deg, 2.5)
+                    .iter()
+                    .zip(&values)
+                    .map(|(w, c)| w * c)
+                    .sum()
+            };
+            for amp_deg in [3.0, 9.5, 17.0, 30.0] {
+                let a = f64::to_radians(amp_deg);
+                let w = planar_table_weights(&g, a, 2.5);
+                let by_weights: f64 = w.iter().zip(&values).map(|(w, c)| w * c).sum();
+                let n = 20_000;
+                let (mut num, mut den) = (0.0, 0.0);
+                for i in 0..=n {
+                    let phi = i as f64 / n as f64 * std::f64::consts::FRAC_PI_2;
+                    let s = if i == 0 || i == n {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    let c2 = phi.cos().powi(2);
+                    num += s * f((a * phi.sin()).to_degrees()) * c2;
+                    den += s * c2;
+                }
+                let direct = num / den;
+                // The midpoint rule's O(h²) at the kinks (PLANAR_QUADRATURE_POINTS).
+                assert!(
+                    (by_weights - direct).abs() < 2e-4,
+                    "{interp:?} A = {amp_deg}°: {by_weights} vs {direct}"
+                );
+            }
+        }
+    }
 }

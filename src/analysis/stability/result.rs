@@ -112,7 +112,8 @@ impl StabilitySource {
                     g.mach_ref,
                     &shared.coefficients,
                     &shared.correlation,
-                ),
+                )
+                .with_tables(&first.tables),
                 body,
                 density_kg_m3: rho,
             },

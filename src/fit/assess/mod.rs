@@ -44,6 +44,7 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         dof: 0,
         reduced_chi2: f64::NAN,
         coefficients: vec![],
+        tables: vec![],
         initial_state: InitialStateEstimate {
             t_s: shot.observations.first().map(|o| o.t_s).unwrap_or(0.0),
             values: vec![],
@@ -384,6 +385,7 @@ fn fill_coefficients(
     cov: &Covariance,
 ) {
     let t975 = t_quantile_975(r.dof);
+    r.tables = problem.tables.iter().map(|g| (**g).clone()).collect();
     for term in &problem.aero_terms {
         let k = &term.key;
         let (value, sigma, crb, fixed, atb) = match term.param {
@@ -397,15 +399,13 @@ fn fill_coefficients(
             None => (term.held, None, None, true, false),
         };
         r.coefficients.push(CoefficientEstimate {
-            name: format!(
-                "{}{}",
-                k.coefficient,
-                crate::physics::aero::exponent_key(k.alpha_power, k.mach_power)
-            ),
+            name: k.name(),
             key: k.key(),
             coefficient: k.coefficient,
             alpha_power: k.alpha_power,
             mach_power: k.mach_power,
+            alpha_deg: k.knot.map(|n| n.alpha_deg()),
+            mach: k.knot.and_then(|n| n.mach()),
             value,
             sigma,
             sigma_crb: crb,

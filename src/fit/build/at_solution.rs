@@ -55,11 +55,7 @@ pub fn free_terms(fit: &FitResult) -> Vec<TermKey> {
     fit.coefficients
         .iter()
         .filter(|c| !c.fixed)
-        .map(|c| TermKey {
-            coefficient: c.coefficient,
-            alpha_power: c.alpha_power,
-            mach_power: c.mach_power,
-        })
+        .map(|c| c.term_key())
         .collect()
 }
 

@@ -3,6 +3,7 @@
 //! ([`at_solution`]).
 
 pub mod at_solution;
+pub mod tables;
 
 use crate::fit::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
 use crate::fit::core::problem::{AeroTerm, Cell, FitProblem, Param, ParamKind, ShotBlock};
@@ -186,6 +187,7 @@ impl ProblemSpec<'_> {
             params,
             blocks,
             constraints,
+            tables: config.tables.iter().map(|t| t.grid.clone()).collect(),
             integrator: IntegratorSettings {
                 tolerance: config.settings.integrator_tolerance,
                 // A real flight needs ~10³ steps; a trial point needing 50× more is a diverging
@@ -193,11 +195,22 @@ impl ProblemSpec<'_> {
                 max_steps: 50_000,
                 ..Default::default()
             },
-            jacobian_tolerance: Some(JACOBIAN_TOLERANCE),
+            jacobian_tolerance: jacobian_tolerance(config),
             cost: None,
         };
         Built { problem, p0 }
     }
+}
+
+/// The Jacobian's integrator tolerance while iterating: [`JACOBIAN_TOLERANCE`], or the accurate
+/// one (`None`) with a coefficient table. A table's interpolant has kinks (linear: at every knot;
+/// cubic: in its third derivative, and where it is clamped), which a coarse discretisation's
+/// derivative resolves badly — and a table's knots are strongly correlated, so the small errors of
+/// a coarse derivative steer the steps along its weak directions: on the capsule twin
+/// `tests/data/tables/T-CAP.toml` (5-knot cubic) the fit with the 1e-5 Jacobian stopped at its
+/// 100-iteration limit, with the accurate one it converged in 19 iterations.
+fn jacobian_tolerance(config: &FitConfig) -> Option<f64> {
+    config.tables.is_empty().then_some(JACOBIAN_TOLERANCE)
 }
 
 /// The configuration's linear constraints on the free terms of a stage, by parameter index (a row

@@ -11,6 +11,7 @@ use crate::fit::config::{TermKey, STATE_NAMES};
 use crate::input::Channel;
 use crate::physics::frames::{euler_from_quat, quat_from_euler, wrap_pi};
 use crate::physics::scalar::Scalar;
+use crate::physics::table::{Table, TableGrid};
 use crate::physics::{AeroModel, FlightContext, StateVector, Term};
 use crate::simulate::{propagate, replay, IntegratorSettings, SimError, StepRecord};
 use nalgebra::{Const, DMatrix, U1};
@@ -121,6 +122,8 @@ pub struct FitProblem {
     pub blocks: Vec<ShotBlock>,
     /// Linear constraints `Σ w_j p_j ≤ le` over parameter indices.
     pub constraints: Vec<(Vec<(usize, f64)>, f64)>,
+    /// The grids of the coefficient tables; their knots are among `aero_terms`.
+    pub tables: Vec<Arc<TableGrid>>,
     /// Integrator settings.
     pub integrator: IntegratorSettings,
     /// When set, the Jacobian is the exact derivative of a coarser discretisation at this
@@ -273,20 +276,43 @@ impl FitProblem {
 
     /// The aerodynamic model at parameters `p` (any scalar type).
     pub fn aero<T: Scalar>(&self, p: &[T]) -> AeroModel<T> {
-        AeroModel {
-            mach_ref: self.mach_ref,
-            terms: self
-                .aero_terms
-                .iter()
-                .map(|a| Term {
+        let value = |a: &AeroTerm| match a.param {
+            Some(i) => p[i],
+            None => T::from(a.held),
+        };
+        let mut values: Vec<Vec<T>> = self
+            .tables
+            .iter()
+            .map(|g| vec![T::from(0.0); g.n_knots()])
+            .collect();
+        let mut terms = Vec::with_capacity(self.aero_terms.len());
+        for a in &self.aero_terms {
+            let Some(k) = a.key.knot else {
+                terms.push(Term {
                     coefficient: a.key.coefficient,
                     alpha_power: a.key.alpha_power,
                     mach_power: a.key.mach_power,
-                    value: match a.param {
-                        Some(i) => p[i],
-                        None => T::from(a.held),
-                    },
-                })
+                    value: value(a),
+                });
+                continue;
+            };
+            let slot = self.tables.iter().enumerate().find_map(|(t, g)| {
+                (g.coefficient == a.key.coefficient)
+                    .then(|| g.knot_index(k.alpha_milli, k.mach_milli).map(|i| (t, i)))
+                    .flatten()
+            });
+            if let Some((t, i)) = slot {
+                values[t][i] = value(a);
+            }
+        }
+        AeroModel {
+            mach_ref: self.mach_ref,
+            terms,
+            tables: self
+                .tables
+                .iter()
+                .zip(values)
+                .map(|(g, v)| Table::new(g.clone(), v))
                 .collect(),
         }
     }
@@ -318,6 +344,22 @@ impl FitProblem {
         self.count_result(&prop, |p| p.record.len(), self.integrator.max_steps);
         let prop = prop?;
         Ok((prop.states, prop.record))
+    }
+
+    /// Each station's (α_t deg, Mach) along block `b`'s trajectory at `p`, or `None` when it
+    /// cannot be simulated.
+    pub fn station_flows(&self, b: usize, p: &[f64]) -> Option<Vec<(f64, f64)>> {
+        let (states, _) = self.simulate_block(b, p).ok()?;
+        let ctx = &self.blocks[b].ctx;
+        Some(
+            states
+                .iter()
+                .map(|y| {
+                    let fa = crate::physics::eom::flow_angles(y, ctx);
+                    (fa.alpha_t_rad.to_degrees(), fa.mach)
+                })
+                .collect(),
+        )
     }
 
     fn block_residuals(&self, b: usize, states: &[StateVector<f64>], out: &mut Vec<f64>) {

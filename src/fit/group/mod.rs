@@ -14,7 +14,7 @@ pub mod repeatability;
 pub mod start;
 
 use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
-use crate::fit::build::{Built, ProblemSpec, Stage};
+use crate::fit::build::{tables, Built, ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, StateParam, TermKey};
 use crate::fit::core::problem::{AeroTerm, FitProblem};
 use crate::fit::core::solver::{solve, SolveOptions};
@@ -67,6 +67,8 @@ pub fn fit_group(
 ) -> Result<GroupFitResult, FitError> {
     let t0 = Instant::now();
     let starts = member_fits(shots, config, singles)?;
+    let (held_config, unreached, flows) = tables::hold_unreached_in_group(config, &starts);
+    let config = &held_config;
     let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
     let mach_ref = config.mach_ref.unwrap_or_else(|| {
         let m: f64 = starts
@@ -139,7 +141,9 @@ pub fn fit_group(
             states: 0,
         });
     };
-    let (correlation, flags) = group.flags(&lay.problem, solved.as_ref(), &members, consistency);
+    let (correlation, mut flags) =
+        group.flags(&lay.problem, solved.as_ref(), &members, consistency);
+    flags.extend(tables::not_identified_flag(&unreached, &flows));
     let repeatability = group.repeatability(&first, &correlation);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members

@@ -464,14 +464,7 @@ fn member_estimate(
             .coefficients
             .iter()
             .filter(|e| e.fixed)
-            .map(|e| {
-                let key = TermKey {
-                    coefficient: e.coefficient,
-                    alpha_power: e.alpha_power,
-                    mach_power: e.mach_power,
-                };
-                (key, e.value)
-            })
+            .map(|e| (e.term_key(), e.value))
             .collect();
         let (a, offset) = reference_shift(free, &held, delta).map_err(|key| {
             format!(

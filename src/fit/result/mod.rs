@@ -4,6 +4,8 @@ pub mod group;
 pub mod studies;
 pub mod summary;
 
+use crate::fit::config::TermKey;
+use crate::physics::table::{Table, TableGrid};
 use crate::physics::{AeroModel, Atmosphere, BodyProperties, Coefficient, Term};
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +69,12 @@ pub struct CoefficientEstimate {
     pub alpha_power: u32,
     /// Exponent of (M − M_ref).
     pub mach_power: u32,
+    /// α_t of a table knot, deg (absent for a power term).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_deg: Option<f64>,
+    /// Mach of a table knot (absent for a power term and a table in α_t alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mach: Option<f64>,
     /// Estimate (or the held value).
     pub value: f64,
     /// 1-σ, covariance scaled by the reduced χ²; `None` when fixed or at a bound.
@@ -83,6 +91,29 @@ pub struct CoefficientEstimate {
     /// [`crate::fit::studies::whiteness`]); absent in results written before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_colored: Option<f64>,
+}
+
+impl CoefficientEstimate {
+    /// The term's key (a power term, or a table knot when `alpha_deg` is given).
+    pub fn term_key(&self) -> TermKey {
+        match self.alpha_deg {
+            None => TermKey::power(self.coefficient, self.alpha_power, self.mach_power),
+            Some(a) => TermKey {
+                coefficient: self.coefficient,
+                alpha_power: 0,
+                mach_power: 0,
+                knot: Some(crate::fit::config::Knot {
+                    alpha_milli: crate::physics::table::milli(a),
+                    mach_milli: self.mach.map(crate::physics::table::milli),
+                }),
+            },
+        }
+    }
+
+    /// Whether the term is a table knot.
+    pub fn is_knot(&self) -> bool {
+        self.alpha_deg.is_some()
+    }
 }
 
 /// One initial-state parameter of the result (at `InitialStateEstimate::t_s`).
@@ -228,6 +259,8 @@ pub enum FlagKind {
     /// A multiple fit whose members disagree with the shared model in a trend with Mach: the model
     /// needs Mach terms, or the group a narrower Mach bin ([`crate::fit::group::mach_trend`]).
     MachTrend,
+    /// Table knots the data do not reach, held at their starts ([`crate::fit::build::tables`]).
+    NotIdentified,
     /// A kind this version does not know (read from a newer file).
     #[serde(other)]
     Other,
@@ -247,6 +280,7 @@ impl FlagKind {
             FlagKind::Chi2 => "chi2",
             FlagKind::ColoredResiduals => "colored_residuals",
             FlagKind::MachTrend => "mach_trend",
+            FlagKind::NotIdentified => "not_identified",
             FlagKind::Other => "other",
         }
     }
@@ -397,8 +431,11 @@ pub struct FitResult {
     pub dof: usize,
     /// χ² / dof.
     pub reduced_chi2: f64,
-    /// Aerodynamic terms.
+    /// Aerodynamic terms (power terms, then table knots).
     pub coefficients: Vec<CoefficientEstimate>,
+    /// The grids of the coefficient tables whose knots are among `coefficients`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tables: Vec<TableGrid>,
     /// Initial state with σ's.
     pub initial_state: InitialStateEstimate,
     /// Residual RMS per channel.
@@ -451,11 +488,28 @@ impl FitResult {
             terms: self
                 .coefficients
                 .iter()
+                .filter(|c| !c.is_knot())
                 .map(|c| Term {
                     coefficient: c.coefficient,
                     alpha_power: c.alpha_power,
                     mach_power: c.mach_power,
                     value: c.value,
+                })
+                .collect(),
+            tables: self
+                .tables
+                .iter()
+                .map(|g| {
+                    let values = (0..g.n_knots())
+                        .map(|k| {
+                            let key = TermKey::knot_of(g, k);
+                            self.coefficients
+                                .iter()
+                                .find(|c| c.term_key() == key)
+                                .map_or(0.0, |c| c.value)
+                        })
+                        .collect();
+                    Table::new(std::sync::Arc::new(g.clone()), values)
                 })
                 .collect(),
         }

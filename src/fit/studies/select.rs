@@ -118,11 +118,7 @@ pub fn settings_from_file(
                     "select.candidates.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ)"
                 ))
             })?;
-            let k = TermKey {
-                coefficient: c,
-                alpha_power: a,
-                mach_power: m,
-            };
+            let k = TermKey::power(c, a, m);
             if config.is_some_and(|c| c.free.contains(&k) || c.fixed.iter().any(|f| f.0 == k)) {
                 return Err(err(format!(
                     "select.candidates.{coef}: '{e}' is already in [terms] or [fixed]; candidates are terms that may be added"

@@ -1,0 +1,182 @@
+//! Coefficient tables (issue 18): the fit configuration's `[tables]` (keys, validation), a table
+//! as simulation truth, a twin fit of its knots, and knots the data do not reach.
+
+mod common;
+
+use common::root;
+use rangefit::fit::config::{FitConfigFile, TermKey};
+use rangefit::fit::result::FlagKind;
+use rangefit::fit::{fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::input::{load_shot, Shot};
+use std::path::Path;
+
+fn config(text: &str) -> Result<FitConfig, String> {
+    let file: FitConfigFile = toml::from_str(text).map_err(|e| e.to_string())?;
+    FitConfig::from_file(file, Path::new("fit.toml")).map_err(|e| e.to_string())
+}
+
+const STATIC_TERMS: &str = "mach_ref = 2.5\n[terms]\nCA = [\"a0\", \"a2\", \"m1\"]\nCN = [\"a1\"]\nCm = [\"a1\", \"a3\"]\n";
+
+/// The twin shot `tests/data/tables/T-CAP.toml` simulated into a temporary folder.
+fn twin_shot(dir: &Path) -> Shot {
+    let w = common::simulate_spec_file(&root().join("tests/data/tables/T-CAP.toml"), dir);
+    load_shot(&w.shot).unwrap()
+}
+
+fn knot<'a>(fit: &'a FitResult, key: &str) -> &'a rangefit::fit::result::CoefficientEstimate {
+    fit.term(key)
+        .unwrap_or_else(|| panic!("no {key} in the result"))
+}
+
+#[test]
+fn bad_tables_are_refused_with_the_field() {
+    let bad = |table: &str| config(&format!("{STATIC_TERMS}[tables.Cmqs]\n{table}\n")).unwrap_err();
+    let cases = [
+        ("alpha_deg = [0, 8, 4]", "tables.Cmqs.alpha_deg[2]"),
+        ("alpha_deg = [0, 200]", "tables.Cmqs.alpha_deg[1]"),
+        ("alpha_deg = [-2, 4]", "tables.Cmqs.alpha_deg[0]"),
+        (
+            "alpha_deg = [0, 4]\nmach = [3.0, 2.0]",
+            "tables.Cmqs.mach[1]",
+        ),
+        (
+            "alpha_deg = [0, 4, 8]\nvalues = [1.0, 2.0]",
+            "tables.Cmqs.values: 2 values for 3 knots",
+        ),
+        (
+            "alpha_deg = [0, 4]\ninterpolation = \"akima\"",
+            "tables.Cmqs.interpolation",
+        ),
+    ];
+    for (table, field) in cases {
+        let e = bad(table);
+        assert!(e.starts_with("fit.toml: "), "{e}");
+        assert!(e.contains(field), "{table}: {e}");
+    }
+    let e = config(&format!("{STATIC_TERMS}[tables.Cxx]\nalpha_deg = [0, 4]\n")).unwrap_err();
+    assert!(e.contains("tables.Cxx: unknown coefficient"), "{e}");
+    // A power term the table spans is degenerate with it; a Mach term beside a table in α_t is not.
+    let e = config(&format!(
+        "{STATIC_TERMS}Cmqs = [\"a0\"]\n[tables.Cmqs]\nalpha_deg = [0, 4]\n"
+    ))
+    .unwrap_err();
+    assert!(
+        e.contains("terms.Cmqs: 'a0' is free beside [tables.Cmqs]"),
+        "{e}"
+    );
+    config(&format!(
+        "{STATIC_TERMS}Cmqs = [\"m1\"]\n[tables.Cmqs]\nalpha_deg = [0, 4]\n"
+    ))
+    .unwrap();
+}
+
+#[test]
+fn knots_are_terms_with_stable_keys() {
+    let c = config(&format!(
+        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 10, 22.5]\nmach = [2.0, 2.5]\n\
+         [fixed]\n\"Cmqs@a22.5m2\" = -0.1\n[bounds]\n\"Cmqs@a0m2.5\" = [-1.0, 2.0]\n\
+         [[constraint]]\nterms = {{ \"Cmqs@a10m2\" = 1.0 }}\nle = 0.0\n"
+    ))
+    .unwrap();
+    let keys: Vec<String> = c
+        .free
+        .iter()
+        .filter(|k| !k.is_power())
+        .map(|k| k.key())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "Cmqs@a0m2",
+            "Cmqs@a10m2",
+            "Cmqs@a0m2.5",
+            "Cmqs@a10m2.5",
+            "Cmqs@a22.5m2.5"
+        ]
+    );
+    assert_eq!(c.fixed.len(), 1);
+    assert_eq!(c.fixed[0].0.key(), "Cmqs@a22.5m2");
+    for k in &keys {
+        assert_eq!(TermKey::parse(k).unwrap().key(), *k);
+    }
+    let e = config(&format!(
+        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 10]\n[fixed]\n\"Cmqs@a5\" = 0.1\n"
+    ))
+    .unwrap_err();
+    assert!(
+        e.contains("fixed.\"Cmqs@a5\": not a knot of [tables.Cmqs] (its knots: Cmqs@a0, Cmqs@a10)"),
+        "{e}"
+    );
+    // A directional coefficient's table holds its 0° knot at 0; without [terms] the default set
+    // leaves the tabled coefficient out.
+    let c = config("[tables.Cm]\nalpha_deg = [0, 10, 20]\n").unwrap();
+    assert!(c
+        .free
+        .iter()
+        .all(|k| k.coefficient != rangefit::physics::Coefficient::Cm || !k.is_power()));
+    assert_eq!(
+        c.fixed.iter().map(|f| (f.0.key(), f.1)).collect::<Vec<_>>(),
+        [("Cm@a0".to_string(), 0.0)]
+    );
+}
+
+/// One twin (fixed seed): the table's knots inside the data are recovered within 3σ (a 0.3 %
+/// two-sided chance per knot on a correct σ), the fit converges, and the result file's model
+/// evaluates as the fit's.
+#[test]
+fn a_table_twin_recovers_its_knots() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let cfg = config(&format!(
+        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30]\ninterpolation = \"cubic\"\n"
+    ))
+    .unwrap();
+    let fit = fit_shot(&shot, &cfg).unwrap();
+    assert_eq!(fit.status, FitStatus::Converged, "{}", fit.message);
+    let truth = [0.72, 0.28, -0.22, -0.07, -0.07];
+    for (a, t) in [0, 6, 12, 18, 30].iter().zip(truth) {
+        let k = knot(&fit, &format!("Cmqs@a{a}"));
+        assert_eq!(k.alpha_deg, Some(f64::from(*a)));
+        if k.fixed {
+            continue;
+        }
+        let s = k.sigma.unwrap();
+        assert!(
+            (k.value - t).abs() < 3.0 * s,
+            "Cmqs@a{a}: {} ± {s}, truth {t}",
+            k.value
+        );
+    }
+    let text = serde_json::to_string(&fit).unwrap();
+    let back: FitResult = serde_json::from_str(&text).unwrap();
+    let (m0, m1) = (fit.aero_model(), back.aero_model());
+    for a in [0.02, 0.1, 0.2, 0.3, 0.5] {
+        let (v0, v1) = (m0.evaluate(a, 2.4), m1.evaluate(a, 2.4));
+        assert_eq!(v0.v, v1.v);
+    }
+}
+
+/// A knot beyond the largest α_t of the data is held at its start and flagged, not fitted.
+#[test]
+fn a_knot_the_data_do_not_reach_is_held_and_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let cfg = config(&format!(
+        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30, 60]\ninterpolation = \"cubic\"\n"
+    ))
+    .unwrap();
+    let fit = fit_shot(&shot, &cfg).unwrap();
+    let k60 = knot(&fit, "Cmqs@a60");
+    assert!(k60.fixed && k60.sigma.is_none(), "{k60:?}");
+    assert!(!knot(&fit, "Cmqs@a12").fixed);
+    let flag = fit
+        .flags
+        .iter()
+        .find(|f| f.kind == FlagKind::NotIdentified)
+        .expect("a not_identified flag");
+    assert!(
+        flag.message.contains("Cmqs@a60") && !flag.message.contains("Cmqs@a12"),
+        "{}",
+        flag.message
+    );
+}
