@@ -16,7 +16,8 @@
 //!   cell around it — the fit's model is evaluated, `C = Σ c_j α_t^a_j (M − M_ref)^b_j`, with the
 //!   delta-method 1σ `√(gᵀΣg)`, `g_j = α_t^a_j (M − M_ref)^b_j`, `Σ_jk = ρ_jk σ_j σ_k` from the fit's
 //!   correlation matrix looked up by term key (held terms add no variance), by the one evaluator
-//!   [`crate::analysis::coefficients`]. Other cells are empty.
+//!   [`crate::analysis::coefficients`] — a table knot with its table's weight at the cell, so a
+//!   tabled coefficient's cells carry the full covariance of its knots. Other cells are empty.
 //!
 //! The CSV (`database.csv`) has a row per grid point: `mach, alpha_t_deg, source, C_A, σ, …`, empty
 //! fields for empty cells.
@@ -25,6 +26,7 @@ use super::file::DatabaseFile;
 use super::run::CampaignRun;
 use crate::analysis::coefficients::FittedCoefficients;
 use crate::fit::result::{CoefficientEstimate, Correlation};
+use crate::physics::table::TableGrid;
 use crate::physics::Coefficient;
 use std::borrow::Cow;
 use std::fmt::Write as _;
@@ -66,12 +68,15 @@ pub struct FitSource<'a> {
     pub coefficients: Cow<'a, [CoefficientEstimate]>,
     /// Their correlation.
     pub correlation: Cow<'a, Correlation>,
+    /// The grids of the tables whose knots are among the terms.
+    pub tables: &'a [TableGrid],
 }
 
 impl FitSource<'_> {
     /// The evaluator of this source's terms ([`FittedCoefficients`]).
     pub fn fitted(&self) -> FittedCoefficients {
         FittedCoefficients::new(self.mach_ref, &self.coefficients, &self.correlation)
+            .with_tables(self.tables)
     }
 
     /// `C(α_t, M)` and its delta-method 1σ (`None` when no term of `which` has a σ).
@@ -110,6 +115,7 @@ pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
                 mach_ref: r.mach_ref,
                 coefficients: shared.coefficients,
                 correlation: shared.correlation,
+                tables: r.members.first().map_or(&[], |m| &m.tables[..]),
             });
         }
     }
@@ -124,6 +130,7 @@ pub fn sources(run: &CampaignRun) -> Vec<FitSource<'_>> {
                 mach_ref: f.mach_ref,
                 coefficients: Cow::Borrowed(&f.coefficients),
                 correlation: Cow::Borrowed(&f.correlation),
+                tables: &f.tables,
             });
         }
     }
@@ -339,6 +346,7 @@ mod tests {
             mach_ref: 2.5,
             coefficients: Cow::Borrowed(&ca),
             correlation: Cow::Borrowed(&corr),
+            tables: &[],
         };
         let group = FitSource {
             name: "G".into(),

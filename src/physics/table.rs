@@ -4,16 +4,17 @@
 //!
 //! ## The interpolant
 //!
-//! Along α_t, between the knots, either piecewise linear or a **cubic spline** (C², zero second
-//! derivative at the end knots — natural — except the even start below; de Boor, *A Practical
-//! Guide to Splines*, 1978, ch. IV):
+//! Along α_t, between the knots, either piecewise linear or a **cubic spline** (C²; de Boor, *A
+//! Practical Guide to Splines*, 1978, ch. IV; natural — zero second derivative — at a directional
+//! coefficient's first knot, zero slope at a scalar one's first knot at 0° and at every table's
+//! last knot, so that the clamped extension beyond it stays C¹):
 //! on [x_i, x_{i+1}], h = x_{i+1} − x_i, t = (x − x_i)/h,
 //!
 //! s(x) = (1 − t) c_i + t c_{i+1} + h²/6 [((1 − t)³ − (1 − t)) M_i + (t³ − t) M_{i+1}],
 //!
 //! where the second derivatives M = R c solve the tridiagonal continuity equations
 //! h_{i−1} M_{i−1} + 2 (h_{i−1} + h_i) M_i + h_i M_{i+1} = 6 [(c_{i+1} − c_i)/h_i − (c_i − c_{i−1})/h_{i−1}].
-//! The natural spline was chosen over a monotone (Fritsch–Carlson) Hermite cubic because it is
+//! The interpolating spline was chosen over a monotone (Fritsch–Carlson) Hermite cubic because it is
 //! **linear in the knot values**: the coefficient at any α_t is Σ_k w_k(α_t) c_k with weights that
 //! do not depend on the values, so the fit's Jacobian is smooth in the knots, a knot's σ propagates
 //! to the curve exactly, and the effective damping of a table is an exact linear functional of its
@@ -25,7 +26,7 @@
 //! **Smooth at α_t = 0.** The force and moment must be smooth functions of the cross-flow velocity
 //! (v, w), and α_t = |(v, w)|/u near 0 is not. A directional coefficient (`CN`, `Cm`, `Cnp`, applied
 //! along e_c = (0, v, w)/|(v, w)|) must be odd in α_t: it vanishes at 0° (a fit holds such a table's
-//! 0° knot at 0, `fit::config`) and the natural end (M₀ = 0) makes its odd extension C². A scalar one
+//! 0° knot at 0, `fit::config`) and a natural end (M₀ = 0) makes its odd extension C². A scalar one
 //! (`CA`, `Cmqs`, `Clp`, `Cl0`) must be even: a cubic table starting at 0° is clamped there with zero
 //! slope (s′(0) = 0), so that it has no cone point at α_t = 0 — one the trajectory passes near on
 //! every cycle of a planar oscillation (as the polynomial model's even powers have none). A linear
@@ -91,7 +92,7 @@ pub struct TableGrid {
     pub mach: Vec<f64>,
     /// Interpolation along α_t.
     pub interpolation: Interpolation,
-    /// The natural spline's operator R (second derivatives, per deg², at the α knots = R c),
+    /// The spline's operator R (second derivatives, per deg², at the α knots = R c),
     /// row-major K × K; empty for linear interpolation.
     #[serde(skip)]
     spline: Vec<f64>,
@@ -438,51 +439,49 @@ fn cubic_parts(t: f64, h: f64) -> (f64, f64) {
     (f * (u * u * u - u), f * (t * t * t - t))
 }
 
-/// The spline's operator R (module page): M = R c, row-major K × K. Natural ends (M = 0) except,
-/// when `even`, a clamped first end with zero slope: 2 h₀ M₀ + h₀ M₁ = 6 (c₁ − c₀)/h₀ (de Boor 1978,
-/// ch. IV, the "complete" end condition with s′(x₀) = 0).
+/// The spline's operator R (module page): M = R c, row-major K × K. The far end is clamped with
+/// zero slope (s′(x_{K−1}) = 0), so that the constant extension beyond it is C¹; the first end is
+/// clamped the same way when `even`, else natural (M₀ = 0). The clamped rows are de Boor's
+/// (1978, ch. IV) "complete" end conditions with zero slope: 2 h₀ M₀ + h₀ M₁ = 6 (c₁ − c₀)/h₀ and
+/// h M_{K−2} + 2 h M_{K−1} = −6 (c_{K−1} − c_{K−2})/h.
 fn spline_operator(x: &[f64], even: bool) -> Vec<f64> {
     let n = x.len();
     let mut r = vec![0.0; n * n];
-    let first = usize::from(!even);
-    if n < 2 || n - 1 <= first {
-        return r;
-    }
-    // Unknowns M_first … M_{n−2}; M_{n−1} = 0 (natural far end), M_0 = 0 unless even.
-    let m = n - 1 - first;
+    let lo = usize::from(!even);
+    // Unknowns M_lo … M_{n−1}.
+    let m = n - lo;
     let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
     let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
     let mut d = nalgebra::DMatrix::<f64>::zeros(m, n);
     for j in 0..m {
-        let i = j + first;
-        if i == 0 {
-            a[(j, j)] = 2.0 * h[0];
-            if j + 1 < m {
-                a[(j, j + 1)] = h[0];
-            }
-            d[(j, 0)] = -6.0 / h[0];
-            d[(j, 1)] = 6.0 / h[0];
-            continue;
-        }
-        a[(j, j)] = 2.0 * (h[i - 1] + h[i]);
+        let i = j + lo;
+        // (coefficient of M_{i−1}, of M_i, of M_{i+1}) and the right-hand side's c weights.
+        let (left, diag, right) = match i {
+            0 => (0.0, 2.0 * h[0], h[0]),
+            _ if i == n - 1 => (h[i - 1], 2.0 * h[i - 1], 0.0),
+            _ => (h[i - 1], 2.0 * (h[i - 1] + h[i]), h[i]),
+        };
+        a[(j, j)] = diag;
         if j > 0 {
-            a[(j, j - 1)] = h[i - 1];
+            a[(j, j - 1)] = left;
         }
         if j + 1 < m {
-            a[(j, j + 1)] = h[i];
+            a[(j, j + 1)] = right;
         }
-        d[(j, i - 1)] = 6.0 / h[i - 1];
-        d[(j, i)] = -6.0 / h[i - 1] - 6.0 / h[i];
-        d[(j, i + 1)] = 6.0 / h[i];
+        if i > 0 {
+            d[(j, i - 1)] += 6.0 / h[i - 1];
+            d[(j, i)] -= 6.0 / h[i - 1];
+        }
+        if i + 1 < n {
+            d[(j, i)] -= 6.0 / h[i];
+            d[(j, i + 1)] += 6.0 / h[i];
+        }
     }
-    // A is diagonally dominant (2(h₋ + h₊) > h₋ + h₊; the clamped row 2h₀ > h₀), so it is regular.
-    let inner = a
-        .lu()
-        .solve(&d)
-        .expect("a diagonally dominant matrix is regular");
+    // A is diagonally dominant (2(h₋ + h₊) > h₋ + h₊; the clamped rows 2h > h), so it is regular.
+    let inner = a.lu().solve(&d).expect("a diagonally dominant matrix is regular");
     for j in 0..m {
         for k in 0..n {
-            r[(j + first) * n + k] = inner[(j, k)];
+            r[(j + lo) * n + k] = inner[(j, k)];
         }
     }
     r

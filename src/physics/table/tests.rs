@@ -82,12 +82,13 @@ fn the_spline_is_twice_continuously_differentiable_and_smooth_at_zero() {
             "at {a}: {left} vs {right}"
         );
     }
-    // A scalar coefficient (Cmqs) is even: zero slope at 0°; natural at the far end.
+    // A scalar coefficient (Cmqs) is even: zero slope at 0°; every table is flat at its last
+    // knot, so that its constant extension is C¹.
     let slope0 = (f(h) - f(0.0)) / h;
     assert!(slope0.abs() < 1e-3, "slope at 0°: {slope0}");
     let last = g.alpha_deg[g.n_alpha() - 1];
-    let at_end = (f(last - 2.0 * h) - 2.0 * f(last - h) + f(last)) / (h * h);
-    assert!(at_end.abs() < 1e-3, "natural far end: {at_end}");
+    let slope_end = (f(last) - f(last - h)) / h;
+    assert!(slope_end.abs() < 1e-3, "slope at the last knot: {slope_end}");
     // A directional one (Cm) is odd: natural (zero curvature) at 0°, its slope kept.
     let gm = Arc::new(
         TableGrid::new(
