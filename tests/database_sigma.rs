@@ -80,6 +80,7 @@ fn database_sigma_uses_the_correlations() {
         mach_ref: fit.mach_ref,
         coefficients: std::borrow::Cow::Borrowed(&fit.coefficients),
         correlation: std::borrow::Cow::Borrowed(&fit.correlation),
+        tables: &fit.tables,
     };
     let db = AeroDatabase::from_sources(
         &[source],

@@ -127,10 +127,8 @@ fn knots_are_terms_with_stable_keys() {
 fn a_table_twin_recovers_its_knots() {
     let dir = tempfile::tempdir().unwrap();
     let shot = twin_shot(dir.path());
-    let cfg = config(&format!(
-        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30]\ninterpolation = \"cubic\"\n"
-    ))
-    .unwrap();
+    // The configuration of the README's worked example.
+    let cfg = FitConfig::load(&root().join("tests/data/tables/t-cap.fit.toml")).unwrap();
     let fit = fit_shot(&shot, &cfg).unwrap();
     assert_eq!(fit.status, FitStatus::Converged, "{}", fit.message);
     let truth = [0.72, 0.28, -0.22, -0.07, -0.07];

@@ -478,7 +478,10 @@ fn spline_operator(x: &[f64], even: bool) -> Vec<f64> {
         }
     }
     // A is diagonally dominant (2(h₋ + h₊) > h₋ + h₊; the clamped rows 2h > h), so it is regular.
-    let inner = a.lu().solve(&d).expect("a diagonally dominant matrix is regular");
+    let inner = a
+        .lu()
+        .solve(&d)
+        .expect("a diagonally dominant matrix is regular");
     for j in 0..m {
         for k in 0..n {
             r[(j + lo) * n + k] = inner[(j, k)];

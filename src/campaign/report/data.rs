@@ -65,6 +65,7 @@ impl<'a> CampaignData<'a> {
             .flat_map(|s| {
                 s.coefficients
                     .iter()
+                    .filter(|c| !c.is_knot())
                     .map(|c| (c.coefficient, c.alpha_power))
             })
             .collect();

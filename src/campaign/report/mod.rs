@@ -41,7 +41,8 @@ pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, Rep
         d.run.campaign.name
     ));
     sections::front_pages(&mut doc, d, made);
-    for (i, fig) in CampaignFigure::ALL.iter().enumerate() {
+    let figures = CampaignFigure::present(d);
+    for (i, fig) in figures.iter().enumerate() {
         doc.push_page(kit::figure_page(fig, i + 1, d)?);
     }
     let g = &d.run.campaign.database;
@@ -55,7 +56,7 @@ pub fn report_pages(d: &CampaignData, made: [u16; 6]) -> Result<Vec<String>, Rep
     crate::report::stability::campaign_stability_sections(
         &mut doc,
         &d.stability,
-        CampaignFigure::ALL.len() + 1,
+        figures.len() + 1,
     )?;
     Ok(doc.finish(&date_string(made)))
 }
@@ -74,7 +75,7 @@ pub fn write_campaign_report(
     let made = utc_now();
     let (figures, pdf) = rayon::join(
         || {
-            CampaignFigure::ALL
+            CampaignFigure::present(&d)
                 .par_iter()
                 .map(|fig| {
                     let path = out.join(format!("campaign-{}.png", fig.slug()));

@@ -88,7 +88,10 @@ fn the_spline_is_twice_continuously_differentiable_and_smooth_at_zero() {
     assert!(slope0.abs() < 1e-3, "slope at 0°: {slope0}");
     let last = g.alpha_deg[g.n_alpha() - 1];
     let slope_end = (f(last) - f(last - h)) / h;
-    assert!(slope_end.abs() < 1e-3, "slope at the last knot: {slope_end}");
+    assert!(
+        slope_end.abs() < 1e-3,
+        "slope at the last knot: {slope_end}"
+    );
     // A directional one (Cm) is odd: natural (zero curvature) at 0°, its slope kept.
     let gm = Arc::new(
         TableGrid::new(

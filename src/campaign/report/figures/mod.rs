@@ -2,6 +2,7 @@
 
 mod amplitude;
 mod coefficients;
+mod tables;
 
 use super::data::CampaignData;
 use crate::report::kit::frame::Marker;
@@ -21,11 +22,25 @@ pub enum CampaignFigure {
     Coefficients,
     /// α_t and its envelope against Mach number, all shots.
     Amplitude,
+    /// Coefficient tables against α_t (only when a fit has one).
+    Tables,
 }
 
 impl CampaignFigure {
-    /// Both figures, in report order.
-    pub const ALL: [CampaignFigure; 2] = [CampaignFigure::Coefficients, CampaignFigure::Amplitude];
+    /// Every figure, in report order.
+    pub const ALL: [CampaignFigure; 3] = [
+        CampaignFigure::Coefficients,
+        CampaignFigure::Amplitude,
+        CampaignFigure::Tables,
+    ];
+
+    /// The figures of this report: the tables figure only when a fit has a table.
+    pub fn present(d: &CampaignData) -> Vec<CampaignFigure> {
+        CampaignFigure::ALL
+            .into_iter()
+            .filter(|f| *f != CampaignFigure::Tables || !tables::tabled(d).is_empty())
+            .collect()
+    }
 }
 
 impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
@@ -34,6 +49,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
         match *self {
             CampaignFigure::Coefficients => "coefficients",
             CampaignFigure::Amplitude => "amplitude",
+            CampaignFigure::Tables => "tables",
         }
     }
 
@@ -42,6 +58,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
         match *self {
             CampaignFigure::Coefficients => "Aerodynamic terms against Mach number",
             CampaignFigure::Amplitude => "Amplitude growth: \u{3b1}_t against Mach number",
+            CampaignFigure::Tables => "Coefficient tables against \u{3b1}_t",
         }
     }
 
@@ -53,6 +70,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
                 (1400, 200 + 330 * rows)
             }
             CampaignFigure::Amplitude => (1400, 1450),
+            CampaignFigure::Tables => (1400, 200 + 560 * tables::tabled(d).len().max(1) as u32),
         }
     }
 
@@ -78,6 +96,16 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
                  flies from right (high Mach) to left. {} shots.",
                 d.shots.len()
             ),
+            CampaignFigure::Tables => format!(
+                "Each tabled coefficient against α_t at each fit's mean Mach number: the knots (points, \
+                 ±1σ bars) and the interpolant (curve; for group fits with its delta-method ±1σ \
+                 band from the knots' full covariance{}). Solid where the fit's stations reached, \
+                 dashed beyond. Blue: single-shot fits; black: group fits.",
+                match d.run.campaign.uncertainty {
+                    crate::fit::result::group::Uncertainty::Total => ", total: with the shot-to-shot scatter",
+                    crate::fit::result::group::Uncertainty::Statistical => "",
+                }
+            ),
         }
     }
 
@@ -91,6 +119,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
         match *self {
             CampaignFigure::Coefficients => coefficients::coefficients(d, area, self.title()),
             CampaignFigure::Amplitude => amplitude::amplitude(d, area, self.title()),
+            CampaignFigure::Tables => tables::tables(d, area, self.title()),
         }
     }
 }

@@ -1,0 +1,151 @@
+//! Twin calibration of coefficient tables (issue 18): campaigns of four capsule shots whose true
+//! C_mqs is the 5-knot cubic of `tests/data/tables/T-CAP.toml` (the Genesis curve at Mach 2.5),
+//! fired at four amplitudes (α_t up to ~18, 24, 31 and 36°), fitted alone and then as one multiple
+//! fit with the same table free; the joint fit's knots and its planar effective damping at three
+//! amplitudes inside the data are compared with the truth in units of their statistical σ.
+//!
+//! Ignored (minutes): `cargo test --release --test tables_calibration -- --ignored --nocapture`;
+//! `RANGEFIT_TABLE_SEEDS` sets the number of campaigns (default 60).
+//!
+//! Asserted: |z| ≤ 1 in 68 ± 6 % and |z| ≤ 2 in 95 ± 4 % of the pooled knots and effective
+//! dampings (the issue's bands), and every group converged.
+
+mod common;
+
+use common::root;
+use rangefit::analysis::coefficients::FittedCoefficients;
+use rangefit::analysis::stability::planar_table_weights;
+use rangefit::fit::config::FitConfigFile;
+use rangefit::fit::{fit_group, fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::input::{load_shot, Shot};
+use rangefit::physics::Coefficient;
+use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot};
+use rangefit::simulate::write::write_shot;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The four shots' initial pitch / yaw, deg (α_t reaches ~18, 24, 31 and 36°).
+const ANGLES: [(f64, f64); 4] = [(9.0, -2.0), (14.0, -4.0), (19.0, -6.0), (24.0, -8.0)];
+/// Amplitudes of the effective damping compared, deg: inside every campaign's data.
+const AMPLITUDES_DEG: [f64; 3] = [8.0, 15.0, 22.0];
+
+fn config() -> FitConfig {
+    let text = "mach_ref = 2.5\n[terms]\nCA = [\"a0\", \"a2\", \"m1\"]\nCN = [\"a1\"]\nCm = [\"a1\", \"a3\"]\n\
+                [tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30]\ninterpolation = \"cubic\"\n";
+    let f: FitConfigFile = toml::from_str(text).unwrap();
+    FitConfig::from_file(f, Path::new("<table calibration>")).unwrap()
+}
+
+fn fly(seed: u64, dir: &Path) -> Vec<Shot> {
+    let base = load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    ANGLES
+        .iter()
+        .enumerate()
+        .map(|(i, (pitch, yaw))| {
+            let mut spec = base.clone();
+            spec.id = format!("T{seed}-{i}");
+            spec.seed = 10_000 + 10 * seed + i as u64;
+            spec.initial.pitch_deg = *pitch;
+            spec.initial.yaw_deg = *yaw;
+            let facility = resolve_facility(&spec).unwrap();
+            let synthetic = simulate_shot(&spec, &facility).unwrap();
+            let written = write_shot(&synthetic, &spec, &facility, dir).unwrap();
+            load_shot(&written.shot).unwrap()
+        })
+        .collect()
+}
+
+/// One campaign: the z-scores of the joint fit's free knots and effective dampings, or why not.
+fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
+    let dir = tempfile::tempdir().unwrap();
+    let shots = fly(seed, dir.path());
+    let cfg = config();
+    let singles: Vec<Option<FitResult>> = shots.iter().map(|s| fit_shot(s, &cfg).ok()).collect();
+    let refs: Vec<&Shot> = shots.iter().collect();
+    let g = fit_group("all", &refs, &cfg, &singles).map_err(|e| e.to_string())?;
+    if g.status != FitStatus::Converged {
+        return Err(format!("seed {seed}: group {}", g.message));
+    }
+    let mut z = vec![];
+    let grid = &g.members[0].tables[0];
+    for (k, t) in truth.iter().enumerate() {
+        let key = rangefit::fit::config::TermKey::knot_of(grid, k).key();
+        let c = g.coefficients.iter().find(|c| c.key == key).unwrap();
+        if let Some(s) = c.sigma {
+            z.push((c.value - t) / s);
+        }
+    }
+    let fitted = FittedCoefficients::of_group(&g);
+    for a in AMPLITUDES_DEG {
+        let w = planar_table_weights(grid, a.to_radians(), 2.5);
+        let t: f64 = w.iter().zip(truth).map(|(w, c)| w * c).sum();
+        let tw = fitted.table_weights(Coefficient::Cmqs, |g| {
+            planar_table_weights(g, a.to_radians(), 2.5)
+        });
+        let e = fitted.functional(|k| FittedCoefficients::knot_weight(&tw, k));
+        z.push((e.value - t) / e.sigma.unwrap());
+    }
+    Ok(z)
+}
+
+#[test]
+#[ignore = "minutes: run with --ignored --nocapture"]
+fn table_twins_are_calibrated() {
+    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    let truth = load_spec(&root().join("tests/data/tables/T-CAP.toml"))
+        .unwrap()
+        .tables["Cmqs"]
+        .values
+        .clone()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let results: Vec<Result<Vec<f64>, String>> = (0..n)
+        .into_par_iter()
+        .map(|s| campaign(s, &truth))
+        .collect();
+    let failed: Vec<&String> = results.iter().filter_map(|r| r.as_ref().err()).collect();
+    let z: Vec<Vec<f64>> = results
+        .iter()
+        .filter_map(|r| r.as_ref().ok().cloned())
+        .collect();
+    let share = |col: Option<usize>, k: f64| {
+        let v: Vec<f64> = match col {
+            Some(c) => z.iter().filter_map(|r| r.get(c).copied()).collect(),
+            None => z.iter().flatten().copied().collect(),
+        };
+        100.0 * v.iter().filter(|x| x.abs() <= k).count() as f64 / v.len().max(1) as f64
+    };
+    println!(
+        "{n} campaigns, {} converged, {:.0} s",
+        z.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    let labels = [
+        "Cmqs@a0",
+        "Cmqs@a6",
+        "Cmqs@a12",
+        "Cmqs@a18",
+        "Cmqs@a30",
+        "C_eff(8°)",
+        "C_eff(15°)",
+        "C_eff(22°)",
+    ];
+    for (c, l) in labels.iter().enumerate() {
+        println!(
+            "  {l:<11} |z|≤1 {:5.1} %  |z|≤2 {:5.1} %",
+            share(Some(c), 1.0),
+            share(Some(c), 2.0)
+        );
+    }
+    let (p1, p2) = (share(None, 1.0), share(None, 2.0));
+    println!("  pooled      |z|≤1 {p1:5.1} %  |z|≤2 {p2:5.1} %");
+    for f in &failed {
+        println!("  failed: {f}");
+    }
+    assert!(failed.is_empty(), "{} campaigns failed", failed.len());
+    assert!((p1 - 68.0).abs() <= 6.0, "|z| ≤ 1 in {p1:.1} %");
+    assert!((p2 - 95.0).abs() <= 4.0, "|z| ≤ 2 in {p2:.1} %");
+}
