@@ -8,7 +8,8 @@
 //! `RANGEFIT_TABLE_SEEDS` sets the number of campaigns (default 60).
 //!
 //! Asserted: |z| ≤ 1 in 68 ± 6 % and |z| ≤ 2 in 95 ± 4 % of the pooled knots and effective
-//! dampings (the bands), and every group converged.
+//! dampings (the bands), and every group converged. A second test flies a variant whose
+//! truth has a stable limit cycle inside the data and compares the joint fit's cycle with it.
 
 mod common;
 
@@ -148,4 +149,136 @@ fn table_twins_are_calibrated() {
     assert!(failed.is_empty(), "{} campaigns failed", failed.len());
     assert!((p1 - 68.0).abs() <= 6.0, "|z| ≤ 1 in {p1:.1} %");
     assert!((p2 - 95.0).abs() <= 4.0, "|z| ≤ 2 in {p2:.1} %");
+}
+
+/// A variant of the twin whose true damping table dips deeper (knots 0, 6, 12, 18, 30°: +0.2,
+/// −0.2, −0.9, −0.2, +0.1), so that ξ = 2C_A0 − C_Nα + 13.6 C_mqs,eff falls through zero near
+/// 12.6°: a stable limit cycle inside the data of every shot. The joint fit's cycle at Mach 2.5 is
+/// compared with the truth's in units of its implicit-function σ (`StabilityModel::limit_cycles`).
+const CYCLE_TRUTH: [f64; 5] = [0.2, -0.2, -0.9, -0.2, 0.1];
+
+fn fly_light(seed: u64, dir: &Path) -> Vec<Shot> {
+    let base = load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    ANGLES
+        .iter()
+        .enumerate()
+        .map(|(i, (pitch, yaw))| {
+            let mut spec = base.clone();
+            spec.id = format!("L{seed}-{i}");
+            spec.seed = 20_000 + 10 * seed + i as u64;
+            spec.tables.get_mut("Cmqs").unwrap().values = Some(CYCLE_TRUTH.to_vec());
+            spec.initial.pitch_deg = *pitch;
+            spec.initial.yaw_deg = *yaw;
+            let facility = resolve_facility(&spec).unwrap();
+            let synthetic = simulate_shot(&spec, &facility).unwrap();
+            let written = write_shot(&synthetic, &spec, &facility, dir).unwrap();
+            load_shot(&written.shot).unwrap()
+        })
+        .collect()
+}
+
+/// The true static terms of T-CAP.toml, by key.
+const TRUE_STATIC: [(&str, f64); 6] = [
+    ("CA.a0", 1.55),
+    ("CA.a2", -1.2),
+    ("CA.m1", -0.10),
+    ("CN.a1", 0.25),
+    ("Cm.a1", -0.12),
+    ("Cm.a3", 0.05),
+];
+
+/// One campaign: for each true cycle inside the data, (z of the fitted cycle of the same kind, or
+/// `None` when the fit has no such cycle).
+fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> {
+    use rangefit::analysis::stability::result::StabilitySource;
+    use rangefit::analysis::stability::StabilityModel;
+    use rangefit::fit::result::group::Uncertainty;
+    let dir = tempfile::tempdir().unwrap();
+    let shots = fly_light(seed, dir.path());
+    let cfg = config();
+    let singles: Vec<Option<FitResult>> = shots.iter().map(|s| fit_shot(s, &cfg).ok()).collect();
+    let refs: Vec<&Shot> = shots.iter().collect();
+    let g = fit_group("all", &refs, &cfg, &singles).map_err(|e| e.to_string())?;
+    if !g.status.is_success() {
+        return Err(format!("seed {seed}: group {}", g.message));
+    }
+    let src = StabilitySource::of_group(&g, Uncertainty::Statistical).unwrap();
+    let grid = &g.members[0].tables[0];
+    let true_terms: Vec<_> = g
+        .coefficients
+        .iter()
+        .map(|c| {
+            let mut t = c.clone();
+            t.value = match TRUE_STATIC.iter().find(|(k, _)| *k == c.key) {
+                Some((_, v)) => *v,
+                None => {
+                    let k = (0..grid.n_knots())
+                        .find(|&k| rangefit::fit::config::TermKey::knot_of(grid, k) == c.term_key())
+                        .unwrap();
+                    truth[k]
+                }
+            };
+            t.sigma = None;
+            t
+        })
+        .collect();
+    let truth_model = StabilityModel {
+        coefficients: FittedCoefficients::new(g.mach_ref, &true_terms, &g.correlation)
+            .with_tables(&g.members[0].tables),
+        ..src.model.clone()
+    };
+    let reach = g.alpha_t_range_deg[1].to_radians();
+    let fitted = src.model.limit_cycles(2.5);
+    Ok(truth_model
+        .limit_cycles(2.5)
+        .iter()
+        .filter(|t| t.amplitude_rad <= reach)
+        .map(|t| {
+            fitted
+                .iter()
+                .filter(|f| f.stable == t.stable)
+                .min_by(|a, b| {
+                    (a.amplitude_rad - t.amplitude_rad)
+                        .abs()
+                        .total_cmp(&(b.amplitude_rad - t.amplitude_rad).abs())
+                })
+                .and_then(|f| f.sigma_rad.map(|s| (f.amplitude_rad - t.amplitude_rad) / s))
+        })
+        .collect())
+}
+
+#[test]
+#[ignore = "minutes: run with --ignored --nocapture"]
+fn table_limit_cycles_are_found_within_two_sigma() {
+    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    let results: Vec<Result<Vec<Option<f64>>, String>> = (0..n)
+        .into_par_iter()
+        .map(|s| cycle_campaign(s, &CYCLE_TRUTH))
+        .collect();
+    let ok: Vec<&Vec<Option<f64>>> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let cycles: Vec<Option<f64>> = ok.iter().flat_map(|v| v.iter().copied()).collect();
+    let missed = cycles.iter().filter(|z| z.is_none()).count();
+    let within2 = cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= 2.0)).count();
+    let within1 = cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= 1.0)).count();
+    println!(
+        "{n} campaigns, {} fitted; {} true cycles inside the data: {} without a fitted cycle of their kind, |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
+        ok.len(),
+        cycles.len(),
+        missed,
+        100.0 * within1 as f64 / cycles.len().max(1) as f64,
+        100.0 * within2 as f64 / cycles.len().max(1) as f64
+    );
+    for r in results.iter().filter_map(|r| r.as_ref().err()) {
+        println!("  failed: {r}");
+    }
+    assert!(!cycles.is_empty(), "the truth has no cycle inside the data");
+    // 95 % expected; 90 % is 2.5 binomial σ below it at 120 cycles.
+    assert!(
+        within2 as f64 >= 0.9 * cycles.len() as f64,
+        "{within2} of {} cycles within 2σ",
+        cycles.len()
+    );
 }
