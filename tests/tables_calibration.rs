@@ -261,8 +261,14 @@ fn table_limit_cycles_are_found_within_two_sigma() {
     let ok: Vec<&Vec<Option<f64>>> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
     let cycles: Vec<Option<f64>> = ok.iter().flat_map(|v| v.iter().copied()).collect();
     let missed = cycles.iter().filter(|z| z.is_none()).count();
-    let within2 = cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= 2.0)).count();
-    let within1 = cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= 1.0)).count();
+    let within2 = cycles
+        .iter()
+        .filter(|z| z.is_some_and(|z| z.abs() <= 2.0))
+        .count();
+    let within1 = cycles
+        .iter()
+        .filter(|z| z.is_some_and(|z| z.abs() <= 1.0))
+        .count();
     println!(
         "{n} campaigns, {} fitted; {} true cycles inside the data: {} without a fitted cycle of their kind, |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
         ok.len(),

@@ -92,6 +92,7 @@ fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &A
         inside,
         stroke(style::FIT, style::CURVE_W + 1),
     ))?;
+    draw_knots(d, c, &mut chart, &yr)?;
     // The terms, in the upper-left corner of the plotting area.
     let mut note_text = format!("terms: {}", c.terms.join(", "));
     if !c.any_free {
@@ -113,5 +114,45 @@ fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &A
         (a_max * 0.02, y),
         text_style(style::TICK_PX, &style::MUTED, HPos::Left, v),
     )))?;
+    Ok(())
+}
+
+/// A table's knots (the slice nearest the shot's mean Mach) as points with their ±1σ bars, clipped
+/// to the panel.
+fn draw_knots<DB: Backend>(
+    d: &ReportData,
+    c: &CoefficientCurve,
+    chart: &mut crate::report::kit::axes::Chart<DB>,
+    yr: &std::ops::Range<f64>,
+) -> Drawn {
+    let Some(grid) = d.fit.tables.iter().find(|g| g.coefficient == c.coefficient) else {
+        return Ok(());
+    };
+    let mean = 0.5 * (d.fit.mach_range[0] + d.fit.mach_range[1]);
+    let slice = grid
+        .mach
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - mean).abs().total_cmp(&(b - mean).abs()));
+    let clip = |y: f64| y.clamp(yr.start, yr.end);
+    for k in d
+        .fit
+        .coefficients
+        .iter()
+        .filter(|k| k.coefficient == c.coefficient && k.is_knot() && k.mach == slice)
+    {
+        let a = k.alpha_deg.unwrap_or(0.0);
+        if let Some(s) = k.sigma {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(a, clip(k.value - s)), (a, clip(k.value + s))],
+                stroke(style::FIT, 1),
+            )))?;
+        }
+        chart.draw_series(std::iter::once(Circle::new(
+            (a, clip(k.value)),
+            style::POINT_R + 1,
+            fill(style::FIT),
+        )))?;
+    }
     Ok(())
 }
