@@ -16,7 +16,6 @@ mod common;
 use common::root as manifest;
 
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 use rangefit::fit::build::{ProblemSpec, Stage};
 use rangefit::fit::core::problem::{outputs, state_from_params, FitProblem, ParamKind};
 use rangefit::fit::{fit_shot, FitConfig};
@@ -29,19 +28,6 @@ use std::sync::OnceLock;
 
 /// Cases: each is one 6-DoF simulation, three 8-wide dual replays and 72 f64 replays.
 const CASES: u32 = 16;
-
-/// The cases are drawn from this fixed seed, so that a run is the same on every machine (a random
-/// seed made the suite's outcome depend on the run).
-const SEED: u64 = 18;
-
-/// Every property's configuration: [`CASES`] cases from [`SEED`].
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: CASES,
-        rng_seed: RngSeed::Fixed(SEED),
-        ..ProptestConfig::default()
-    }
-}
 
 /// Step of the finite differences, as a fraction of the parameter's perturbation scale (itself
 /// ~3 % of a term, a few mm, 0.3°…). The residuals replayed over ~10³ steps carry rounding noise
@@ -149,7 +135,7 @@ fn residuals_from_record(problem: &FitProblem, p: &[f64], record: &StepRecord) -
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::proptest_config(CASES))]
 
     /// The dual Jacobian equals central differences of the same discretisation, column by column.
     #[test]

@@ -833,12 +833,7 @@ fn interesting_byte() -> impl Strategy<Value = u8> {
 }
 
 proptest! {
-    // Fixed seed: the same cases on every run and machine.
-    #![proptest_config(ProptestConfig {
-        cases: 200,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(18),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(common::proptest_config(200))]
 
     #[test]
     fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {

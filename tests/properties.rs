@@ -2,10 +2,11 @@
 //! differences, replay against propagation, quaternion-scale invariance; and an integrator tolerance
 //! study on the reference capsule (printed, loosely asserted).
 
+mod common;
+
 use nalgebra::{Const, U1};
 use num_dual::DualSVec64;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
 use rangefit::physics::eom::derivative;
 use rangefit::physics::frames::{dcm, euler_from_quat, quat_from_euler, wrap_pi};
 use rangefit::physics::{
@@ -18,25 +19,6 @@ use serde::Deserialize;
 
 /// Cases per property: enough to sample the flight envelope, few enough to run in seconds.
 const CASES: u32 = 64;
-
-/// The cases are drawn from this fixed seed, so that a run is the same on every machine (a random
-/// seed made the suite's outcome depend on the run).
-const SEED: u64 = 18;
-
-/// Every property's configuration: [`CASES`] cases from [`SEED`].
-///
-/// A random run (CI, 2026-12-17, before the seed was fixed) found a flight where
-/// `trajectory_derivative_matches_finite_differences` fails: output 11, y7, input 6, dual
-/// −5.028184e-4 against the replay's difference −5.028206e-4 (4e-6 relative, tolerance 3e-9;
-/// proptest seed `cc 67694418d473999af661181bac541734633239a9c50aef609ea48d33328b3e71`). It fails
-/// the same way on the code of before that session: open, not yet explained.
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: CASES,
-        rng_seed: RngSeed::Fixed(SEED),
-        ..ProptestConfig::default()
-    }
-}
 
 /// Term shapes `(coefficient, alpha_power, mach_power)` of the random RHS models: every coefficient,
 /// α and Mach dependence.
@@ -229,7 +211,7 @@ fn row_scale(value: f64, row: &[f64], scales: &[f64]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::proptest_config(CASES))]
 
     /// The value of the RHS in dual numbers equals the f64 RHS to a few ulps of its scale.
     #[test]
@@ -523,7 +505,7 @@ const PROPAGATE_FD_FLOOR: f64 = 1e-9;
 const PROPAGATE_FD_STEP: f64 = 1e-4;
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::proptest_config(CASES))]
 
     /// `replay` in f64 on `propagate`'s record reproduces its states exactly: same steps, same
     /// arithmetic.
@@ -541,6 +523,12 @@ proptest! {
     /// The dual-number derivative of a replayed trajectory w.r.t. initial-state components and aero
     /// terms agrees with central differences of f64 replays on the same steps, and roughly with
     /// differences of fresh propagations.
+    ///
+    /// A random run (CI, 2026-12-17, before the seed was fixed) found a flight where
+    /// `trajectory_derivative_matches_finite_differences` fails: output 11, y7, input 6, dual
+    /// −5.028184e-4 against the replay's difference −5.028206e-4 (4e-6 relative, tolerance 3e-9;
+    /// proptest seed `cc 67694418d473999af661181bac541734633239a9c50aef609ea48d33328b3e71`). It fails
+    /// the same way on the code of before that session: open, not yet explained.
     #[test]
     fn trajectory_derivative_matches_finite_differences(case in flight_case()) {
         let cap = capsule();

@@ -178,3 +178,39 @@ fn a_knot_the_data_do_not_reach_is_held_and_flagged() {
         flag.message
     );
 }
+
+/// The twin's truth is the bundled Genesis transcription (`tests/data/aero-tables/`) at Mach 2.5,
+/// read at the twin's knots (linearly between the transcription's, flat beyond its last).
+#[test]
+fn the_twin_truth_is_the_genesis_table_at_its_knots() {
+    let text =
+        std::fs::read_to_string(root().join("tests/data/aero-tables/genesis-60deg-cmqs.csv"))
+            .unwrap();
+    let curve: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            (v[1] == 2.5).then_some((v[0], v[2]))
+        })
+        .collect();
+    let at = |a: f64| -> f64 {
+        let last = curve[curve.len() - 1];
+        if a >= last.0 {
+            return last.1;
+        }
+        let i = curve.iter().rposition(|p| p.0 <= a).unwrap();
+        let ((a0, c0), (a1, c1)) = (curve[i], curve[i + 1]);
+        c0 + (c1 - c0) * (a - a0) / (a1 - a0)
+    };
+    let spec =
+        rangefit::simulate::synth::load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    let table = &spec.tables["Cmqs"];
+    for (a, v) in table.alpha_deg.iter().zip(table.values.as_ref().unwrap()) {
+        assert!(
+            (at(*a) - v).abs() < 1e-12,
+            "at {a}°: spec {v}, Genesis {}",
+            at(*a)
+        );
+    }
+}

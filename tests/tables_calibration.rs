@@ -37,15 +37,25 @@ fn config() -> FitConfig {
     FitConfig::from_file(f, Path::new("<table calibration>")).unwrap()
 }
 
-fn fly(seed: u64, dir: &Path) -> Vec<Shot> {
-    let base = load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+/// The four shots of campaign `seed` (ids `<prefix><seed>-<i>`, noise seeds from `noise_base`),
+/// with the twin's C_mqs values replaced by `cmqs` when given.
+fn fly(
+    seed: u64,
+    dir: &Path,
+    (prefix, noise_base): (&str, u64),
+    cmqs: Option<&[f64]>,
+) -> Vec<Shot> {
+    let mut base = load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    if let Some(v) = cmqs {
+        base.tables.get_mut("Cmqs").unwrap().values = Some(v.to_vec());
+    }
     ANGLES
         .iter()
         .enumerate()
         .map(|(i, (pitch, yaw))| {
             let mut spec = base.clone();
-            spec.id = format!("T{seed}-{i}");
-            spec.seed = 10_000 + 10 * seed + i as u64;
+            spec.id = format!("{prefix}{seed}-{i}");
+            spec.seed = noise_base + 10 * seed + i as u64;
             spec.initial.pitch_deg = *pitch;
             spec.initial.yaw_deg = *yaw;
             let facility = resolve_facility(&spec).unwrap();
@@ -59,7 +69,7 @@ fn fly(seed: u64, dir: &Path) -> Vec<Shot> {
 /// One campaign: the z-scores of the joint fit's free knots and effective dampings, or why not.
 fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
     let dir = tempfile::tempdir().unwrap();
-    let shots = fly(seed, dir.path());
+    let shots = fly(seed, dir.path(), ("T", 10_000), None);
     let cfg = config();
     let singles: Vec<Option<FitResult>> = shots.iter().map(|s| fit_shot(s, &cfg).ok()).collect();
     let refs: Vec<&Shot> = shots.iter().collect();
@@ -157,26 +167,6 @@ fn table_twins_are_calibrated() {
 /// compared with the truth's in units of its implicit-function σ (`StabilityModel::limit_cycles`).
 const CYCLE_TRUTH: [f64; 5] = [0.2, -0.2, -0.9, -0.2, 0.1];
 
-fn fly_light(seed: u64, dir: &Path) -> Vec<Shot> {
-    let base = load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
-    ANGLES
-        .iter()
-        .enumerate()
-        .map(|(i, (pitch, yaw))| {
-            let mut spec = base.clone();
-            spec.id = format!("L{seed}-{i}");
-            spec.seed = 20_000 + 10 * seed + i as u64;
-            spec.tables.get_mut("Cmqs").unwrap().values = Some(CYCLE_TRUTH.to_vec());
-            spec.initial.pitch_deg = *pitch;
-            spec.initial.yaw_deg = *yaw;
-            let facility = resolve_facility(&spec).unwrap();
-            let synthetic = simulate_shot(&spec, &facility).unwrap();
-            let written = write_shot(&synthetic, &spec, &facility, dir).unwrap();
-            load_shot(&written.shot).unwrap()
-        })
-        .collect()
-}
-
 /// The true static terms of T-CAP.toml, by key.
 const TRUE_STATIC: [(&str, f64); 6] = [
     ("CA.a0", 1.55),
@@ -194,7 +184,7 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> 
     use rangefit::analysis::stability::StabilityModel;
     use rangefit::fit::result::group::Uncertainty;
     let dir = tempfile::tempdir().unwrap();
-    let shots = fly_light(seed, dir.path());
+    let shots = fly(seed, dir.path(), ("L", 20_000), Some(truth));
     let cfg = config();
     let singles: Vec<Option<FitResult>> = shots.iter().map(|s| fit_shot(s, &cfg).ok()).collect();
     let refs: Vec<&Shot> = shots.iter().collect();

@@ -11,6 +11,19 @@ use rangefit::simulate::synth::{load_spec, resolve_facility, simulate_shot, Simu
 use rangefit::simulate::write::{write_shot, Written};
 use std::path::{Path, PathBuf};
 
+/// The seed every property test draws its cases from, so that a run is the same on every machine
+/// (a random seed made the suite's outcome depend on the run).
+pub const PROPTEST_SEED: u64 = 18;
+
+/// A property test's configuration: `cases` cases from [`PROPTEST_SEED`].
+pub fn proptest_config(cases: u32) -> proptest::test_runner::Config {
+    proptest::test_runner::Config {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(PROPTEST_SEED),
+        ..proptest::test_runner::Config::default()
+    }
+}
+
 /// The crate root (where `Cargo.toml`, `ranges/` and `tests/data/` are).
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

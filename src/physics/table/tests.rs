@@ -11,7 +11,8 @@ fn grid(interpolation: Interpolation, mach: Vec<f64>) -> TableGrid {
     .unwrap()
 }
 
-/// The Genesis transcription at Mach 2.5 (`tests/data/aero-tables/`), and at 3.0 for a Mach axis.
+/// The Genesis transcription at Mach 2.5 (`tests/data/aero-tables/genesis-60deg-cmqs.csv`), and at
+/// 3.0 for a Mach axis.
 const GENESIS_M25: [f64; 10] = [
     0.72, 0.68, 0.53, 0.28, -0.08, -0.25, -0.22, -0.08, -0.07, -0.07,
 ];
