@@ -238,8 +238,12 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     };
     let winner = best.index;
     let (prob1, p1, mut log) = fit.continue_winner(best);
-    // Table knots no station reaches are held at their starts from here on (build::tables).
-    let flows = prob1.station_flows(0, &p1).unwrap_or_default();
+    // Table knots no station reaches are held at their starts from here on (build::tables); the
+    // stations' flow needs one more simulation, made only when there is a table.
+    let flows = match config.tables.is_empty() {
+        true => vec![],
+        false => prob1.station_flows(0, &p1).unwrap_or_default(),
+    };
     let unreached = tables::unreached_knots(config, &flows);
     let aero1 = prob1.aero(&p1);
     let held_config = tables::hold(config, &unreached, |k| {
