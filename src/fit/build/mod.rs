@@ -195,22 +195,28 @@ impl ProblemSpec<'_> {
                 max_steps: 50_000,
                 ..Default::default()
             },
-            jacobian_tolerance: jacobian_tolerance(config),
+            jacobian_tolerance: None,
             cost: None,
         };
+        let problem = with_jacobian_tolerance(problem);
         Built { problem, p0 }
     }
 }
 
-/// The Jacobian's integrator tolerance while iterating: [`JACOBIAN_TOLERANCE`], or the accurate
-/// one (`None`) with a coefficient table. A table's interpolant has kinks (linear: at every knot;
-/// cubic: in its third derivative, and where it is clamped), which a coarse discretisation's
-/// derivative resolves badly — and a table's knots are strongly correlated, so the small errors of
-/// a coarse derivative steer the steps along its weak directions: on the capsule twin
-/// `tests/data/tables/T-CAP.toml` (5-knot cubic) the fit with the 1e-5 Jacobian stopped at its
-/// 100-iteration limit, with the accurate one it converged in 19 iterations.
-fn jacobian_tolerance(config: &FitConfig) -> Option<f64> {
-    config.tables.is_empty().then_some(JACOBIAN_TOLERANCE)
+/// `problem` with the Jacobian's integrator tolerance while iterating: [`JACOBIAN_TOLERANCE`], or
+/// the accurate one (`None`) when the model has a table ([`FitProblem::has_table`]; a stage
+/// holding its tables at 0, the staged start's, is smooth). A table's interpolant has kinks
+/// (linear: at every knot; cubic: in its third derivative, and where it is clamped), where a
+/// coarse discretisation's local error is of low order, and its knots are strongly correlated, so
+/// the errors of a coarse derivative steer the steps along their weak directions: on the capsule
+/// twin `tests/data/tables/T-CAP.toml` the fits with a 1e-5 Jacobian ran to the iteration limit
+/// with 5 and with 8 knots (1e-6 and 1e-7: 55–107 iterations, some converging short of the
+/// minimum); with the accurate one they converge in 15 and 21.
+fn with_jacobian_tolerance(problem: FitProblem) -> FitProblem {
+    FitProblem {
+        jacobian_tolerance: (!problem.has_table()).then_some(JACOBIAN_TOLERANCE),
+        ..problem
+    }
 }
 
 /// The configuration's linear constraints on the free terms of a stage, by parameter index (a row

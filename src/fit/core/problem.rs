@@ -160,6 +160,9 @@ pub struct Linearisation {
     /// Per block: the parameter indices of the block's Jacobian columns and the dense block
     /// (rows = the block's residuals). The full Jacobian is block-sparse.
     pub blocks: Vec<(Vec<usize>, DMatrix<f64>)>,
+    /// The accurate simulation's step record of each block at this point (the mesh on which
+    /// trial points near it are evaluated, [`FitProblem::evaluate_on`]).
+    pub records: Vec<StepRecord>,
 }
 
 impl Linearisation {
@@ -262,6 +265,14 @@ impl FitProblem {
             Err(SimError::TooManySteps { .. }) => self.count(max),
             Err(_) => {}
         }
+    }
+
+    /// Whether the model has a coefficient table: a free knot, or a held one that is not 0 (a
+    /// stage that holds its tables at 0, the staged start's, is a smooth polynomial model).
+    pub fn has_table(&self) -> bool {
+        self.aero_terms
+            .iter()
+            .any(|a| a.key.knot.is_some() && (a.param.is_some() || a.held != 0.0))
     }
 
     /// Number of free parameters.
@@ -408,6 +419,40 @@ impl FitProblem {
         Ok(Evaluation { r, records })
     }
 
+    /// Weighted residuals at `p` on the fixed step sequences `records` (a frozen mesh, e.g. that
+    /// of a nearby point's accurate simulation): a smooth function of `p` whose derivative is the
+    /// Jacobian's, without the jumps of a re-chosen adaptive mesh. The records are returned with
+    /// the residuals.
+    pub fn evaluate_on(&self, p: &[f64], records: &[StepRecord]) -> Result<Evaluation, SimError> {
+        use rayon::prelude::*;
+        let per_block: Vec<Result<Vec<f64>, SimError>> = (0..self.blocks.len())
+            .into_par_iter()
+            .map(|b| {
+                let blk = &self.blocks[b];
+                let aero = self.aero(p);
+                let y0 = state_from_params(&self.state_params(b, p));
+                let states = replay(&blk.ctx, &aero, y0, &records[b]);
+                if self.cost.is_some() {
+                    self.count(records[b].len());
+                }
+                if states.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err(SimError::NonFinite { t_s: blk.times_s[0] });
+                }
+                let mut r = Vec::with_capacity(blk.cells.len());
+                self.block_residuals(b, &states, &mut r);
+                Ok(r)
+            })
+            .collect();
+        let mut r = Vec::with_capacity(self.n_residuals());
+        for blk in per_block {
+            r.extend(blk?);
+        }
+        Ok(Evaluation {
+            r,
+            records: records.to_vec(),
+        })
+    }
+
     /// Parameter indices that influence block `b`: the free aero terms then its own free states.
     pub fn block_columns(&self, b: usize) -> Vec<usize> {
         let mut cols: Vec<usize> = self.aero_terms.iter().filter_map(|a| a.param).collect();
@@ -428,12 +473,16 @@ impl FitProblem {
         use rayon::prelude::*;
         let per_block: Vec<Result<_, SimError>> = e
             .records
-            .into_par_iter()
+            .par_iter()
             .enumerate()
-            .map(|(b, accurate)| self.linearise_block(b, p, accurate))
+            .map(|(b, accurate)| self.linearise_block(b, p, accurate.clone()))
             .collect();
         let blocks = per_block.into_iter().collect::<Result<Vec<_>, _>>()?;
-        Ok(Linearisation { r: e.r, blocks })
+        Ok(Linearisation {
+            r: e.r,
+            blocks,
+            records: e.records,
+        })
     }
 
     /// Columns and Jacobian of block `b` at `p`, from the step record of its accurate simulation.

@@ -45,6 +45,7 @@ mod tests_support {
         let mut lin = Linearisation {
             r: vec![],
             blocks: vec![],
+            records: vec![],
         };
         for b in 0..blocks {
             let mut cols: Vec<usize> = (0..na).collect();
