@@ -5,7 +5,8 @@
 //! amplitudes inside the data are compared with the truth in units of their statistical σ.
 //!
 //! Ignored (minutes): `cargo test --release --test tables_calibration -- --ignored --nocapture`;
-//! `RANGEFIT_TABLE_SEEDS` sets the number of campaigns (default 60).
+//! `RANGEFIT_TABLE_SEEDS` sets the number of campaigns (default 60), `RANGEFIT_TABLE_SEED_FROM` the
+//! first (0).
 //!
 //! Asserted: |z| ≤ 1 in 68 ± 6 % and |z| ≤ 2 in 95 ± 4 % of the pooled knots and effective
 //! dampings (the bands), and every group converged. A second test flies a variant whose
@@ -75,7 +76,12 @@ fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
     let refs: Vec<&Shot> = shots.iter().collect();
     let g = fit_group("all", &refs, &cfg, &singles).map_err(|e| e.to_string())?;
     if g.status != FitStatus::Converged {
-        return Err(format!("seed {seed}: group {}", g.message));
+        let h: Vec<String> = g.members[0].history.iter().map(|r| format!("{:.4}", r.chi2)).collect();
+        return Err(format!(
+            "seed {seed}: group {} (χ² history {})",
+            g.message,
+            h.join(" ")
+        ));
     }
     let mut z = vec![];
     let grid = &g.members[0].tables[0];
@@ -106,6 +112,11 @@ fn table_twins_are_calibrated() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(60);
+    // The first seed, to rerun one campaign: RANGEFIT_TABLE_SEED_FROM=25 RANGEFIT_TABLE_SEEDS=1.
+    let from: u64 = std::env::var("RANGEFIT_TABLE_SEED_FROM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
     let truth = load_spec(&root().join("tests/data/tables/T-CAP.toml"))
         .unwrap()
         .tables["Cmqs"]
@@ -113,7 +124,7 @@ fn table_twins_are_calibrated() {
         .clone()
         .unwrap();
     let t0 = std::time::Instant::now();
-    let results: Vec<Result<Vec<f64>, String>> = (0..n)
+    let results: Vec<Result<Vec<f64>, String>> = (from..from + n)
         .into_par_iter()
         .map(|s| campaign(s, &truth))
         .collect();

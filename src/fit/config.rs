@@ -669,6 +669,24 @@ impl FitConfig {
         Ok(())
     }
 
+    /// This configuration with `[tables.<coef>]` = `file` added in place of the free power terms
+    /// of `coef` that the table spans (every one but a Mach power beside a table in α_t alone):
+    /// the table alternative of model selection ([`crate::fit::studies::select`]). An error
+    /// names the field (`tables.Cmqs.alpha_deg[2]: …`) or says the coefficient has a table.
+    pub fn with_table(&self, coef: &str, file: &TableFile) -> Result<FitConfig, String> {
+        let spec = TableSpec::from_file(coef, file)?;
+        let c = spec.grid.coefficient;
+        if self.table(c).is_some() {
+            return Err(format!("tables.{coef}: the configuration already has a {c} table"));
+        }
+        let alpha_only = spec.grid.mach.is_empty();
+        let mut out = self.clone();
+        out.free
+            .retain(|k| !(k.coefficient == c && k.is_power() && !(alpha_only && k.mach_power > 0)));
+        out.add_tables(&BTreeMap::from([(coef.to_string(), file.clone())]), false)?;
+        Ok(out)
+    }
+
     /// `[fixed]` of a knot (`name` as written): moved from the free terms to the held ones.
     fn hold_knot(&mut self, key: TermKey, name: &str, v: f64) -> Result<(), String> {
         if self.fixed.iter().any(|f| f.0 == key) {

@@ -6,7 +6,8 @@
 //! replicas ([`crate::fit::studies::monte_carlo`]) and the warm starts of model selection ([`crate::fit::studies::select`]).
 
 use crate::fit::build::{ProblemSpec, Stage};
-use crate::fit::config::{FitConfig, TermKey, STATE_NAMES};
+use crate::fit::config::{FitConfig, TableSpec, TermKey, STATE_NAMES};
+use std::sync::Arc;
 use crate::fit::core::problem::{FitProblem, Linearisation};
 use crate::fit::result::FitResult;
 use crate::input::{Channel, Shot};
@@ -60,7 +61,8 @@ pub fn free_terms(fit: &FitResult) -> Vec<TermKey> {
 }
 
 /// The configuration that produced `fit`: `config` itself, or with the free terms of the model
-/// that model selection chose (`fit.selection`) at the fit's reference Mach.
+/// that model selection chose (`fit.selection`, with its table when it chose one) at the fit's
+/// reference Mach; the knots the fit held are held at their values.
 pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
     let mut used = config.clone();
     if let Some(sel) = &fit.selection {
@@ -70,6 +72,24 @@ pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
             .filter_map(|k| TermKey::parse(k))
             .collect();
         used.mach_ref = Some(fit.mach_ref);
+        // A table the selection chose, on the fit's own grid.
+        for g in &fit.tables {
+            if used.table(g.coefficient).is_none() {
+                used.tables.push(TableSpec {
+                    grid: Arc::new(g.clone()),
+                    starts: None,
+                });
+            }
+        }
+    }
+    // The knots the fit held (not reached by the data, or a directional table's 0° knot) at
+    // their held values.
+    for c in fit.coefficients.iter().filter(|c| c.fixed && c.is_knot()) {
+        if let Some(k) = TermKey::parse(&c.key) {
+            if !used.fixed.iter().any(|f| f.0 == k) {
+                used.fixed.push((k, c.value));
+            }
+        }
     }
     used
 }
@@ -77,6 +97,7 @@ pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
 /// Rebuild the single-shot problem of `fit` (made of `shot` with `config`) and linearise it at
 /// the solution with the accurate integrator. `None` when the model cannot be simulated there.
 pub fn at_solution(shot: &Shot, config: &FitConfig, fit: &FitResult) -> Option<AtSolution> {
+    let config = &chosen_config(config, fit);
     let ctx = shot.flight_context();
     let free = free_terms(fit);
     let value = |k: &TermKey| fit.term(&k.key()).map(|c| c.value).unwrap_or(0.0);

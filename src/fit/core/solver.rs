@@ -551,6 +551,16 @@ impl BoundedLm {
             self.outcome = Some(LmOutcome::Converged);
         }
         let k = self.history.len();
+        // A crawl at the minimum: the last accepted steps together lowered χ² (each point's
+        // own, on its own mesh) by less than the tolerance, while the undamped step still
+        // promises more — a flat, curved valley whose quadratic model is poor, as when no
+        // damping finds a lower χ² at all ([`BoundedLm::stalled`]). Going on would only crawl.
+        if self.outcome.is_none()
+            && k > NO_PROGRESS_ITERATIONS
+            && self.history[k - 1 - NO_PROGRESS_ITERATIONS].chi2 - new_chi2 < tol
+        {
+            self.outcome = Some(LmOutcome::Converged);
+        }
         // A crawl, not a slow approach: the undamped step still promises more than
         // NO_PROGRESS_PREDICTED scaled units of χ² that the steps do not deliver. A poor
         // model near its own (poor) minimum promises little and is left to converge.

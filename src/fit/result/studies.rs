@@ -76,6 +76,8 @@ pub enum Step {
     Add(String),
     /// One term removed.
     Remove(String),
+    /// The chosen polynomial terms of a coefficient (its key) replaced by the offered table.
+    Table(String),
 }
 
 impl std::fmt::Display for Step {
@@ -85,6 +87,7 @@ impl std::fmt::Display for Step {
             Step::Largest => f.write_str("largest"),
             Step::Add(k) => write!(f, "+{k}"),
             Step::Remove(k) => write!(f, "−{k}"),
+            Step::Table(c) => write!(f, "{c} table"),
         }
     }
 }
@@ -106,9 +109,11 @@ impl TryFrom<String> for Step {
                     Ok(Step::Add(k.to_string()))
                 } else if let Some(k) = s.strip_prefix('−').or_else(|| s.strip_prefix('-')) {
                     Ok(Step::Remove(k.to_string()))
+                } else if let Some(c) = s.strip_suffix(" table") {
+                    Ok(Step::Table(c.to_string()))
                 } else {
                     Err(format!(
-                        "expected `start`, `largest`, `+key` or `−key`, found `{s}`"
+                        "expected `start`, `largest`, `+key`, `−key` or `<coefficient> table`, found `{s}`"
                     ))
                 }
             }
@@ -129,7 +134,7 @@ pub struct ModelRecord {
     pub criterion_value: Option<f64>,
     /// Partial F of the term by which it differs from the model it was reached from.
     pub f: Option<f64>,
-    /// How it was reached (in the file `start`, `+Cm.a3`, `−Cmqs.a4`, `largest`).
+    /// How it was reached (in the file `start`, `+Cm.a3`, `−Cmqs.a4`, `largest`, `Cmqs table`).
     pub step: Step,
     /// Whether its fit converged (a model whose fit did not is never chosen).
     pub converged: bool,

@@ -32,8 +32,10 @@
 //! the `selection` block.
 
 use crate::fit::build::at_solution::{rejected_cells, state_of};
-use crate::fit::build::{ProblemSpec, Stage};
-use crate::fit::config::{read_config, toml_error, ConfigError, FitConfig, FitConfigFile, TermKey};
+use crate::fit::build::{tables, ProblemSpec, Stage};
+use crate::fit::config::{
+    read_config, toml_error, ConfigError, FitConfig, FitConfigFile, TableSpec, TermKey,
+};
 use crate::fit::core::solver::{solve, LmOutcome, SolveOptions};
 pub use crate::fit::result::studies::Criterion;
 use crate::fit::result::studies::{ModelRecord, Selection, Step};
@@ -41,6 +43,7 @@ use crate::fit::result::FitResult;
 use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
 use crate::physics::aero::parse_exponent_key;
+use crate::physics::table::TableFile;
 use crate::physics::{Coefficient, FlightContext};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -63,6 +66,10 @@ pub struct SelectFile {
     /// Enforce the hierarchy of powers (default true).
     #[serde(default)]
     pub hierarchical: Option<bool>,
+    /// Tables offered in place of a coefficient's polynomial terms (`[select.tables.Cmqs]`,
+    /// written as `[tables]`).
+    #[serde(default)]
+    pub tables: BTreeMap<String, TableFile>,
 }
 
 /// Resolved selection settings.
@@ -74,6 +81,9 @@ pub struct SelectSettings {
     pub criterion: Criterion,
     /// Enforce the hierarchy of powers.
     pub hierarchical: bool,
+    /// Tables offered in place of a coefficient's polynomial terms (coefficient key, table), in
+    /// coefficient order.
+    pub tables: Vec<(String, TableFile)>,
 }
 
 impl SelectSettings {
@@ -83,6 +93,7 @@ impl SelectSettings {
             candidates,
             criterion,
             hierarchical: true,
+            tables: vec![],
         }
     }
 }
@@ -130,13 +141,23 @@ pub fn settings_from_file(
             candidates.push(k);
         }
     }
-    if candidates.is_empty() {
-        return Err(err("select.candidates: no candidate term".into()));
+    for (coef, t) in &f.tables {
+        match config {
+            Some(c) => c.with_table(coef, t).map(|_| ()),
+            None => TableSpec::from_file(coef, t).map(|_| ()),
+        }
+        .map_err(|e| err(format!("select.{e}")))?;
+    }
+    if candidates.is_empty() && f.tables.is_empty() {
+        return Err(err(
+            "select: no candidate term and no table (select.candidates, select.tables)".into(),
+        ));
     }
     Ok(SelectSettings {
         candidates,
         criterion: f.criterion.unwrap_or(Criterion::Bic),
         hierarchical: f.hierarchical.unwrap_or(true),
+        tables: f.tables.clone().into_iter().collect(),
     })
 }
 
@@ -274,24 +295,18 @@ fn stepwise(
     config: &FitConfig,
     settings: &SelectSettings,
     start: Fitted,
-) -> (Vec<TermKey>, Vec<ModelRecord>) {
+) -> (Vec<TermKey>, Vec<ModelRecord>, Scorer) {
     let order = st.order.clone();
     let base: BTreeSet<TermKey> = config.free.iter().copied().collect();
     let mut current = st.fit(&base, &start);
     // PSE needs the error variance of the largest model.
     let all: BTreeSet<TermKey> = order.iter().copied().collect();
     let largest = st.fit(&all, &current);
-    let s2_max = largest.chi2 / (largest.m.saturating_sub(largest.n_free)).max(1) as f64;
-    let crit = |f: &Fitted| -> f64 {
-        if !f.converged {
-            return f64::INFINITY;
-        }
-        let (m, n) = (f.m as f64, f.n_free as f64);
-        match settings.criterion {
-            Criterion::Bic => f.chi2 + n * m.ln(),
-            Criterion::Pse => f.chi2 / m + 2.0 * s2_max * n / m,
-        }
+    let scorer = Scorer {
+        criterion: settings.criterion,
+        s2_max: largest.chi2 / (largest.m.saturating_sub(largest.n_free)).max(1) as f64,
     };
+    let crit = |f: &Fitted| scorer.score(f);
     let mut models = vec![];
     let record =
         |terms: &BTreeSet<TermKey>, f: &Fitted, fstat: Option<f64>, step: Step| ModelRecord {
@@ -382,7 +397,115 @@ fn stepwise(
             .filter(|k| model.contains(k))
             .collect(),
         models,
+        scorer,
     )
+}
+
+/// The selection criterion of a fitted model (module page; ∞ when it did not converge).
+#[derive(Debug, Clone, Copy)]
+struct Scorer {
+    criterion: Criterion,
+    /// PSE's error variance: the reduced χ² of the largest polynomial model.
+    s2_max: f64,
+}
+
+impl Scorer {
+    fn score(&self, f: &Fitted) -> f64 {
+        if !f.converged {
+            return f64::INFINITY;
+        }
+        let (m, n) = (f.m as f64, f.n_free as f64);
+        match self.criterion {
+            Criterion::Bic => f.chi2 + n * m.ln(),
+            Criterion::Pse => f.chi2 / m + 2.0 * self.s2_max * n / m,
+        }
+    }
+}
+
+/// The offered tables against the model the stepwise search chose (module page): each replaces
+/// the chosen polynomial terms of its coefficient that it spans; its knots start on their curve
+/// (its `values` when given), those no station's (α_t, Mach) in `flows` reaches are held there
+/// ([`tables::unreached_knots`]); the table is kept when its criterion is lower. Returns the
+/// configuration of the winner (the chosen terms free, the table's knots among them when it won;
+/// the unreached knots left to the final fit to hold and flag) and its free terms.
+fn offer_tables(
+    st: &mut Stepper,
+    settings: &SelectSettings,
+    scorer: Scorer,
+    chosen: Vec<TermKey>,
+    flows: &[(f64, f64)],
+    models: &mut Vec<ModelRecord>,
+) -> (FitConfig, Vec<TermKey>) {
+    let mut best_cfg = st.config.clone();
+    best_cfg.free = chosen.clone();
+    let chosen_set: BTreeSet<TermKey> = chosen.iter().copied().collect();
+    let Some(poly) = st.cache.get(&chosen_set).cloned() else {
+        return (best_cfg, chosen);
+    };
+    let (mut best, mut best_terms) = (poly.clone(), chosen.clone());
+    for (coef, file) in &settings.tables {
+        let Ok(with) = best_cfg_of(st, &chosen).with_table(coef, file) else {
+            continue;
+        };
+        let removed: Vec<(TermKey, f64)> = chosen
+            .iter()
+            .filter(|k| !with.free.contains(k))
+            .map(|k| (*k, poly.values.get(k).copied().unwrap_or(0.0)))
+            .collect();
+        let start = |k: &TermKey| {
+            with.knot_start(k)
+                .unwrap_or_else(|| polynomial_at_knot(&removed, k, st.mach_ref))
+        };
+        let unreached = tables::unreached_knots(&with, flows);
+        let held = tables::hold(&with, &unreached, start);
+        let mut from = poly.clone();
+        for k in &held.free {
+            if k.knot.is_some() {
+                from.values.insert(*k, start(k));
+            }
+            if !st.order.contains(k) {
+                st.order.push(*k);
+            }
+        }
+        let terms: BTreeSet<TermKey> = held.free.iter().copied().collect();
+        let saved = std::mem::replace(&mut st.config, held.clone());
+        let f = st.fit(&terms, &from);
+        st.config = saved;
+        models.push(ModelRecord {
+            terms: keys(&st.order, &terms),
+            chi2: f.chi2.is_finite().then_some(f.chi2),
+            n_free: f.n_free,
+            criterion_value: Some(scorer.score(&f)).filter(|v| v.is_finite()),
+            f: partial_f(&poly, &f),
+            step: Step::Table(coef.clone()),
+            converged: f.converged,
+        });
+        if scorer.score(&f) < scorer.score(&best) {
+            best = f;
+            best_terms = with.free.clone();
+            best_cfg = with;
+        }
+    }
+    (best_cfg, best_terms)
+}
+
+/// The stepper's configuration with `chosen` free.
+fn best_cfg_of(st: &Stepper, chosen: &[TermKey]) -> FitConfig {
+    let mut c = st.config.clone();
+    c.free = chosen.to_vec();
+    c
+}
+
+/// The value of the polynomial terms `terms` (key, value) at knot `k`'s α_t and Mach (the reference
+/// Mach for a table in α_t alone).
+fn polynomial_at_knot(terms: &[(TermKey, f64)], k: &TermKey, mach_ref: f64) -> f64 {
+    let Some(n) = k.knot else { return 0.0 };
+    let a = n.alpha_deg().to_radians();
+    let dm = n.mach_milli.map_or(0.0, |m| m as f64 / 1000.0 - mach_ref);
+    terms
+        .iter()
+        .map(|(t, v)| v * a.powi(t.alpha_power as i32) * dm.powi(t.mach_power as i32))
+        .sum()
 }
 
 /// The search order: the configuration's free terms, then the candidates not among them.
@@ -431,9 +554,9 @@ pub fn select_and_fit(
         cache: BTreeMap::new(),
     };
     let start = fitted_of(&base_fit.coefficients, vec![state_of(&base_fit)]);
-    let (chosen, models) = stepwise(&mut st, config, settings, start);
-    let mut final_cfg = cfg;
-    final_cfg.free = chosen.clone();
+    let (chosen, mut models, scorer) = stepwise(&mut st, config, settings, start);
+    let flows = tables::member_flows(std::slice::from_ref(&base_fit));
+    let (final_cfg, chosen) = offer_tables(&mut st, settings, scorer, chosen, &flows, &mut models);
     let mut fit = fit_shot(shot, &final_cfg)?;
     fit.selection = Some(selection_block(settings, &chosen, models));
     Ok(fit)
@@ -483,9 +606,17 @@ pub fn select_group(
         &base.coefficients,
         base.members.iter().map(state_of).collect(),
     );
-    let (chosen, models) = stepwise(&mut st, config, settings, start);
-    let mut final_cfg = cfg;
-    final_cfg.free = chosen.clone();
+    let (chosen, mut models, scorer) = stepwise(&mut st, config, settings, start);
+    let flows = tables::member_flows(&base.members);
+    let (final_cfg, chosen) = offer_tables(&mut st, settings, scorer, chosen, &flows, &mut models);
+    // The members' single fits start a group fit of their own model; a table they lack is
+    // started from fits with it.
+    let fresh = vec![None; shots.len()];
+    let singles = if final_cfg.tables.len() > config.tables.len() {
+        &fresh[..]
+    } else {
+        singles
+    };
     let mut group = crate::fit::group::fit_group(name, shots, &final_cfg, singles)?;
     let sel = selection_block(settings, &chosen, models);
     for m in &mut group.members {
