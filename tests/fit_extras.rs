@@ -205,6 +205,22 @@ fn select_config_errors_name_the_field() {
         ),
         ("[select]\ncandidates = {}\n", "no candidate term"),
         (
+            "[select.tables.Cmqs]\nalpha_deg = [0, 10, 5]\n",
+            "select.tables.Cmqs.alpha_deg[2]: knots must increase",
+        ),
+        (
+            "[select.tables.Cmqs]\nalpha_deg = [0, 10]\ninterpolation = \"spline\"\n",
+            "select.tables.Cmqs.interpolation: 'spline' is not one of",
+        ),
+        (
+            "[select.tables.Cmqs]\nalpha_deg = [0, 10]\nvalues = [1.0]\n",
+            "select.tables.Cmqs.values: 1 values for 2 knots",
+        ),
+        (
+            "[tables.Cmqs]\nalpha_deg = [0, 10]\n[select.tables.Cmqs]\nalpha_deg = [0, 5, 10]\n",
+            "select.tables.Cmqs: the configuration already has a Cmqs table",
+        ),
+        (
             "[select]\ncriterion = \"aic\"\ncandidates = { Cm = [\"a3\"] }\n",
             "select:",
         ),

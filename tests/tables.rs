@@ -214,3 +214,29 @@ fn the_twin_truth_is_the_genesis_table_at_its_knots() {
         );
     }
 }
+
+/// `rangefit plan` with a table (issue 18): the predicted σ of each knot (and of the static terms)
+/// at the twin's conditions within 10 % of the fit's CRB on the twin (the same bound at the
+/// estimate instead of the truth, as `tests/plan.rs` checks for REF-CAP-01); a knot whose σ
+/// exceeds its value is reported not identified.
+#[test]
+fn planned_knot_sigma_matches_the_twin_fit() {
+    use rangefit::plan::{evaluate, load_plan};
+    let plan = load_plan(&root().join("tests/data/tables/t-cap.plan.toml")).unwrap();
+    let r = evaluate(&plan, &|_| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let cfg = FitConfig::load(&root().join("tests/data/tables/t-cap.fit.toml")).unwrap();
+    let fit = fit_shot(&shot, &cfg).unwrap();
+    assert_eq!(fit.status, FitStatus::Converged);
+    let terms = &r.shots[0].terms;
+    assert!(terms.iter().filter(|t| t.key.starts_with("Cmqs@")).count() == 5);
+    for t in terms {
+        let crb = knot(&fit, &t.key).sigma_crb.unwrap();
+        let p = t.sigma_predicted.unwrap();
+        println!("{:<9} predicted {p:.4e}  fit CRB {crb:.4e}", t.key);
+        assert!((p / crb - 1.0).abs() < 0.10, "{}: {p} vs {crb}", t.key);
+        assert_eq!(t.identified, p <= t.value.abs() && r.shots[0].condition < 1e10);
+    }
+    assert!(!terms.iter().find(|t| t.key == "Cmqs@a0").unwrap().identified);
+}

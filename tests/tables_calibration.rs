@@ -10,7 +10,9 @@
 //!
 //! Asserted: |z| ≤ 1 in 68 ± 6 % and |z| ≤ 2 in 95 ± 4 % of the pooled knots and effective
 //! dampings (the issue's bands), and every group converged. A second test flies a variant whose
-//! truth has a stable limit cycle inside the data and compares the joint fit's cycle with it.
+//! truth has a stable limit cycle inside the data and compares the joint fit's cycle with it; two more
+//! check that model selection picks the table over polynomial terms on these campaigns (one
+//! campaign, not ignored; and over many).
 
 mod common;
 
@@ -288,4 +290,100 @@ fn table_limit_cycles_are_found_within_two_sigma() {
         "{within2} of {} cycles within 2σ",
         cycles.len()
     );
+}
+
+/// `[select]` with the 5-knot table offered beside polynomial candidates of C_mqs, from the linear
+/// C_mqs.a0: `(candidates, table)` as configuration text.
+const SELECT_TEXT: &str = "mach_ref = 2.5\n[terms]\nCA = [\"a0\", \"a2\", \"m1\"]\nCN = [\"a1\"]\nCm = [\"a1\", \"a3\"]\nCmqs = [\"a0\"]\n\
+     [select]\ncandidates = { Cmqs = [\"a2\", \"a4\", \"a6\"] }\n\
+     [select.tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30]\ninterpolation = \"cubic\"\n";
+
+fn select_settings() -> (FitConfig, rangefit::fit::studies::select::SelectSettings) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("select.toml");
+    std::fs::write(&path, SELECT_TEXT).unwrap();
+    let (config, select) = rangefit::fit::studies::select::load_config(&path).unwrap();
+    (config, select.unwrap())
+}
+
+/// Model selection between the table and polynomial terms of the same coefficient (issue 18): on
+/// a campaign of the table twin (four shots, α_t to 18–36°, fitted together) BIC picks the table
+/// over the best polynomial C_mqs the stepwise search finds; on REF-CAP-01, whose truth is
+/// polynomial (C_mqs a0 + a2 α_t²), it keeps the polynomial.
+#[test]
+fn selection_picks_the_table_on_table_shots_and_keeps_the_polynomial_otherwise() {
+    use rangefit::fit::result::studies::Step;
+    use rangefit::fit::studies::select::{select_and_fit, select_group};
+    let (config, settings) = select_settings();
+    let dir = tempfile::tempdir().unwrap();
+    let shots = fly(3, dir.path(), ("S", 30_000), None);
+    let refs: Vec<&Shot> = shots.iter().collect();
+    let singles: Vec<Option<FitResult>> = shots.iter().map(|s| fit_shot(s, &config).ok()).collect();
+    let g = select_group("all", &refs, &config, &singles, &settings).unwrap();
+    assert!(g.status.is_success(), "{}", g.message);
+    let sel = g.members[0].selection.as_ref().unwrap();
+    let table = sel
+        .models
+        .iter()
+        .find(|m| m.step == Step::Table("Cmqs".into()))
+        .expect("the table alternative was fitted");
+    let best_polynomial = sel
+        .models
+        .iter()
+        .filter(|m| m.step != Step::Table("Cmqs".into()))
+        .filter_map(|m| m.criterion_value)
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "twin campaign: table BIC {:?} (χ² {:?}), best polynomial {best_polynomial:.2}; chosen {:?}",
+        table.criterion_value, table.chi2, sel.chosen
+    );
+    assert!(sel.chosen.iter().any(|k| k.starts_with("Cmqs@")), "{:?}", sel.chosen);
+    assert!(!sel.chosen.iter().any(|k| k.starts_with("Cmqs.")), "{:?}", sel.chosen);
+    assert!(g.coefficients.iter().any(|c| c.key == "Cmqs@a12"));
+    assert!(table.criterion_value.unwrap() < best_polynomial);
+
+    let cap = load_shot(&root().join("tests/data/reference/REF-CAP-01.toml")).unwrap();
+    let fit = select_and_fit(&cap, &config, &settings).unwrap();
+    let sel = fit.selection.as_ref().unwrap();
+    let table = sel
+        .models
+        .iter()
+        .find(|m| m.step == Step::Table("Cmqs".into()))
+        .expect("the table alternative was fitted");
+    println!(
+        "REF-CAP-01: table BIC {:?} (χ² {:?}); chosen {:?}",
+        table.criterion_value, table.chi2, sel.chosen
+    );
+    assert!(sel.chosen.contains(&"Cmqs.a2".to_string()), "{:?}", sel.chosen);
+    assert!(!sel.chosen.iter().any(|k| k.contains('@')), "{:?}", sel.chosen);
+    assert!(fit.tables.is_empty());
+}
+
+/// The selection of the test above over many campaigns: how often the table wins on the twin
+/// (`RANGEFIT_TABLE_SEEDS`, default 20). Asserted: in at least 95 % of them.
+#[test]
+#[ignore = "minutes: run with --ignored --nocapture"]
+fn selection_picks_the_table_in_most_twin_campaigns() {
+    use rangefit::fit::studies::select::select_group;
+    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
+    let (config, settings) = select_settings();
+    let picks: Vec<bool> = (0..n)
+        .into_par_iter()
+        .map(|seed| {
+            let dir = tempfile::tempdir().unwrap();
+            let shots = fly(seed, dir.path(), ("S", 30_000), None);
+            let refs: Vec<&Shot> = shots.iter().collect();
+            let singles: Vec<Option<FitResult>> =
+                shots.iter().map(|s| fit_shot(s, &config).ok()).collect();
+            let g = select_group("all", &refs, &config, &singles, &settings).unwrap();
+            let chosen = &g.members[0].selection.as_ref().unwrap().chosen;
+            chosen.iter().any(|k| k.starts_with("Cmqs@"))
+        })
+        .collect();
+    let wins = picks.iter().filter(|p| **p).count();
+    println!("the table chosen in {wins} of {n} twin campaigns");
+    assert!(wins as f64 >= 0.95 * n as f64);
 }

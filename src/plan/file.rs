@@ -19,6 +19,9 @@
 //! [terms]                        # the terms to be fitted (as a fit configuration's)
 //! CA = ["a0", "a2"]
 //! [fixed]                        # held terms (as a fit configuration's)
+//! [tables.Cmqs]                  # optional expected tables, fitted knot by knot
+//! alpha_deg = [0, 6, 12, 18, 30]
+//! values = [0.72, 0.28, -0.22, -0.07, -0.07]
 //! [[shot]]
 //! mach = 2.8
 //! alpha0_deg = 6.0
@@ -34,6 +37,7 @@ use crate::fit::config::{FitConfig, FitConfigFile};
 use crate::input::error::read_text;
 use crate::input::facility::is_facility_path;
 use crate::input::{find_facility, load_facility_at, FacilityLocation, InputError};
+use crate::physics::table::{tables_from_file, TableFile};
 use crate::physics::{Atmosphere, BodyProperties};
 use crate::simulate::spec::{aero_from_file, AeroTermsFile, InitialStateFile};
 use crate::simulate::synth::{AtmosphereSpec, ModelSpec, SigmaSpec, SimulationSpec};
@@ -95,6 +99,9 @@ pub struct PlanFile {
     pub sigma: Option<SigmaSpec>,
     /// Expected coefficients.
     pub aero: AeroTermsFile,
+    /// Expected coefficient tables, fitted knot by knot (`[tables.Cmqs]` with its `values`).
+    #[serde(default)]
+    pub tables: BTreeMap<String, TableFile>,
     /// Terms to be fitted.
     pub terms: BTreeMap<String, Vec<String>>,
     /// Held terms.
@@ -158,11 +165,17 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
             ));
         }
     }
-    let aero = aero_from_file(&f.aero, f.mach_ref).map_err(|e| field("aero", e))?;
+    let mut aero = aero_from_file(&f.aero, f.mach_ref).map_err(|e| field("aero", e))?;
+    // The expected tables need their values (`tables.Cmqs.values: missing …`).
+    aero.tables = tables_from_file(&f.tables).map_err(|e| match e.split_once(": ") {
+        Some((name, m)) => field(name, m.into()),
+        None => field("tables", e),
+    })?;
     let cfg_file = FitConfigFile {
         mach_ref: Some(f.mach_ref),
         terms: Some(f.terms.clone()),
         fixed: f.fixed.clone(),
+        tables: f.tables.clone(),
         ..FitConfigFile::default()
     };
     // The configuration's messages start with their field (`terms.Cm: …`, `fixed."Clp.a0": …`,
@@ -195,7 +208,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         atmosphere: f.atmosphere,
         mach_ref: f.mach_ref,
         aero: f.aero.clone(),
-        tables: Default::default(),
+        tables: f.tables.clone(),
         scatter: None,
         sigma: f.sigma,
         // Replaced by each planned shot's initial state.

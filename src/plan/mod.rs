@@ -222,10 +222,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
     let shots: Vec<&Shot> = flights.iter().map(|f| &f.shot).collect();
     let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
     let free = plan.config.free.clone();
-    let truth = |k: &TermKey| {
-        plan.aero
-            .term_value(k.coefficient, k.alpha_power, k.mach_power)
-    };
+    let truth = |k: &TermKey| crate::fit::build::tables::value_of(&plan.aero, k);
     let states: Vec<[f64; 12]> = flights.iter().map(|f| f.state).collect();
     let rejected = vec![BTreeSet::new(); flights.len()];
     let lay = ProblemSpec {
