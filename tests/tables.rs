@@ -240,3 +240,59 @@ fn planned_knot_sigma_matches_the_twin_fit() {
     }
     assert!(!terms.iter().find(|t| t.key == "Cmqs@a0").unwrap().identified);
 }
+
+/// A campaign whose fits have a table writes `database-tables.csv`: each source's table on its own
+/// knots, the value and σ of the whole coefficient there (here the knot itself: C_mqs has no other
+/// term), a held knot without σ; a campaign without tables writes no such file.
+#[test]
+fn campaign_writes_the_tables_on_their_own_grid() {
+    use rangefit::campaign::file::Campaign;
+    use rangefit::campaign::database::AeroDatabase;
+    use rangefit::campaign::outputs::write_outputs;
+    use rangefit::campaign::run::{run_campaign, RunOptions, Silent};
+    let dir = tempfile::tempdir().unwrap();
+    let shot = common::simulate_spec_file(&root().join("tests/data/tables/T-CAP.toml"), dir.path());
+    // The 5-knot table plus a 40° knot beyond every station: held and flagged.
+    let cfg = dir.path().join("fit.toml");
+    std::fs::write(
+        &cfg,
+        format!("{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 6, 12, 18, 30, 40]\n"),
+    )
+    .unwrap();
+    let path = dir.path().join("t.campaign.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"tables\"\nshots = [\"{}\"]\nconfig = \"fit.toml\"\n",
+            shot.shot.display()
+        ),
+    )
+    .unwrap();
+    let run = run_campaign(&Campaign::load(&path).unwrap(), RunOptions { jobs: 1 }, &Silent).unwrap();
+    let out = dir.path().join("out");
+    let db = AeroDatabase::build(&run, &run.campaign.database);
+    write_outputs(&run, &db, &out).unwrap();
+    let text = std::fs::read_to_string(out.join("database-tables.csv")).unwrap();
+    let fit = run.shots[0].fit.as_ref().unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    for r in &rows {
+        assert_eq!((r[0], r[1], r[2]), ("T-CAP", "shot", "Cmqs"));
+        let c = knot(fit, r[3]);
+        let v: f64 = r[6].parse().unwrap();
+        assert!((v - c.value).abs() <= 1e-12 * c.value.abs().max(1.0), "{r:?}");
+        match c.sigma.filter(|_| !c.fixed) {
+            Some(s) => assert!((r[7].parse::<f64>().unwrap() / s - 1.0).abs() < 1e-9, "{r:?}"),
+            None => assert_eq!(r[7], "", "{r:?}"),
+        }
+    }
+    assert_eq!(rows[5][3], "Cmqs@a40");
+    assert_eq!(rows[5][7], "");
+    // Without a table: no file.
+    std::fs::write(&cfg, format!("{STATIC_TERMS}Cmqs = [\"a0\"]\n")).unwrap();
+    let run = run_campaign(&Campaign::load(&path).unwrap(), RunOptions { jobs: 1 }, &Silent).unwrap();
+    let out = dir.path().join("out2");
+    let db = AeroDatabase::build(&run, &run.campaign.database);
+    write_outputs(&run, &db, &out).unwrap();
+    assert!(!out.join("database-tables.csv").exists());
+}

@@ -298,6 +298,49 @@ fn round_grid(v: f64) -> f64 {
     (v * 1e9).round() / 1e9
 }
 
+/// The tables of the converged fits on their own grids (`database-tables.csv`; `None` when no
+/// source has a table): a row per source and knot, `source, source_kind, coefficient, knot,
+/// alpha_t_deg, mach, value, sigma`. The value is the whole coefficient at the knot — its table plus
+/// any polynomial (Mach) terms beside it — at the knot's Mach, or at the source's mean Mach for a
+/// table in α_t alone, with the delta-method 1σ over the source's full covariance (the same
+/// evaluator as the cells, [`FittedCoefficients`]); a held knot (not reached by the data, or a
+/// directional table's 0° knot) has its held value and no σ.
+pub fn tables_csv(src: &[FitSource]) -> Option<String> {
+    if src.iter().all(|s| s.tables.is_empty()) {
+        return None;
+    }
+    let mut out =
+        String::from("source,source_kind,coefficient,knot,alpha_t_deg,mach,value,sigma\n");
+    for s in src {
+        let fitted = s.fitted();
+        let kind = match s.kind {
+            SourceKind::Group => "group",
+            SourceKind::Single => "shot",
+        };
+        for g in s.tables {
+            for k in 0..g.n_knots() {
+                let (alpha_deg, mach) = g.knot(k);
+                let mach = mach.unwrap_or(s.mean_mach);
+                let e = fitted.evaluate(g.coefficient, alpha_deg.to_radians(), mach);
+                let key = crate::fit::config::TermKey::knot_of(g, k).key();
+                let held = s.coefficients.iter().any(|c| c.key == key && c.fixed);
+                let _ = writeln!(
+                    out,
+                    "{},{kind},{},{},{alpha_deg},{mach},{},{}",
+                    csv_field(&s.name),
+                    g.coefficient,
+                    csv_field(&key),
+                    e.value,
+                    e.sigma
+                        .filter(|_| !held)
+                        .map_or(String::new(), |v| format!("{v}"))
+                );
+            }
+        }
+    }
+    Some(out)
+}
+
 /// Quote a CSV field when it needs it.
 pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {

@@ -7,11 +7,12 @@
 //! | `<group>.group.json` | one group's result, file name from [`group_slug`] (serde of [`crate::fit::GroupFitResult`]) |
 //! | `<id>.fit.json`, `<id>.residuals.csv` | one shot's fit (serde of [`crate::fit::FitResult`]) and residuals |
 //! | `database.csv` | the aerodynamic database ([`super::database`]) |
+//! | `database-tables.csv` | the fits' coefficient tables on their own grids, when there are any ([`super::database::tables_csv`]) |
 //! | `timing.json` | wall times (the only file that depends on the machine and `--jobs`) |
 //!
 //! The summaries hold no wall times, so they are byte-identical whatever the number of jobs.
 
-use super::database::{csv_field, AeroDatabase};
+use super::database::{csv_field, sources, tables_csv, AeroDatabase};
 use super::run::{CampaignRun, GroupOrigin, Outcome};
 use crate::fit::result::summary::residual_csv;
 use crate::fit::result::{CoefficientEstimate, ResidualRms};
@@ -420,6 +421,9 @@ pub fn write_outputs(
         }
     }
     put("database.csv".into(), db.to_csv().into_bytes())?;
+    if let Some(t) = tables_csv(&sources(run)) {
+        put("database-tables.csv".into(), t.into_bytes())?;
+    }
     put("timing.json".into(), json(&run.timing))?;
     Ok(written)
 }
