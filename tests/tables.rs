@@ -296,3 +296,70 @@ fn campaign_writes_the_tables_on_their_own_grid() {
     write_outputs(&run, &db, &out).unwrap();
     assert!(!out.join("database-tables.csv").exists());
 }
+
+/// The forced-oscillation inverse on a table grid (`analysis::stability::table_from_effective`):
+/// from the planar effective damping of the twin's true table at amplitudes 2–28°, the knots come
+/// back to rounding; with amplitudes only below 5° the 12–30° knots are not determined and the
+/// inverse says so. `--compare` of the twin's fit against that true effective damping: every row
+/// inside the data within 3σ.
+#[test]
+fn table_inverse_and_compare_work_on_a_table() {
+    use rangefit::analysis::stability::compare::{compare, CompareRow};
+    use rangefit::analysis::stability::result::StabilitySource;
+    use rangefit::analysis::stability::{
+        planar_table_weights, table_from_effective, EffectivePoint,
+    };
+    use rangefit::physics::table::TableFile;
+    let spec = rangefit::simulate::synth::load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    let file: &TableFile = &spec.tables["Cmqs"];
+    let grid = file.grid("Cmqs").unwrap();
+    let truth = file.values.clone().unwrap();
+    let eff = |a_deg: f64| -> f64 {
+        planar_table_weights(&grid, a_deg.to_radians(), 2.5)
+            .iter()
+            .zip(&truth)
+            .map(|(w, c)| w * c)
+            .sum()
+    };
+    let points = |amps: &[f64]| -> Vec<EffectivePoint> {
+        amps.iter()
+            .map(|&a| EffectivePoint {
+                mach: 2.5,
+                amplitude_rad: a.to_radians(),
+                cmqs_eff: eff(a),
+                sigma: Some(0.01),
+            })
+            .collect()
+    };
+    let amps: Vec<f64> = (1..=14).map(|k| 2.0 * k as f64).collect();
+    let inv = table_from_effective(&points(&amps), &grid).unwrap();
+    for (v, t) in inv.values.iter().zip(&truth) {
+        assert!((v - t).abs() < 1e-9, "{:?} vs {truth:?}", inv.values);
+    }
+    assert!(inv.rms < 1e-10);
+    assert!(inv.covariance[(4, 4)].sqrt() > inv.covariance[(2, 2)].sqrt());
+    assert!(table_from_effective(&points(&[1.0, 2.0, 3.0, 4.0, 5.0, 4.5]), &grid).is_err());
+
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let cfg = FitConfig::load(&root().join("tests/data/tables/t-cap.fit.toml")).unwrap();
+    let fit = fit_shot(&shot, &cfg).unwrap();
+    let src = StabilitySource::of_fit(&fit);
+    let mach = 0.5 * (fit.mach_range[0] + fit.mach_range[1]);
+    let rows: Vec<CompareRow> = [8.0, 15.0, 22.0]
+        .iter()
+        .map(|&a| CompareRow {
+            mach,
+            amplitude_deg: a,
+            cmqs: eff(a),
+            cmqs_sigma: None,
+            source: "truth".into(),
+            line: 0,
+        })
+        .collect();
+    for r in compare(&src, &rows) {
+        let z = r.difference_sigma.unwrap();
+        println!("A {:>4.1}°: fit {:+.3} ± {:.3}, truth {:+.3}, z {z:+.2}", r.amplitude_deg, r.cmqs_fit, r.cmqs_fit_sigma.unwrap(), r.cmqs_table);
+        assert!(z.abs() < 3.0, "{r:?}");
+    }
+}

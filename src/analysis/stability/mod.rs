@@ -578,7 +578,69 @@ pub fn local_from_effective(
     powers: &[(u32, u32)],
     mach_ref: f64,
 ) -> Result<LocalFit, InverseError> {
-    let (n, p) = (points.len(), powers.len());
+    let design = |i: usize, j: usize| {
+        let (e, (ka, kb)) = (&points[i], powers[j]);
+        planar_weight(ka) * monomial(e.amplitude_rad, ka) * monomial(e.mach - mach_ref, kb)
+    };
+    let (x, covariance, rms) = effective_least_squares(points, powers.len(), design)?;
+    Ok(LocalFit {
+        mach_ref,
+        terms: powers
+            .iter()
+            .enumerate()
+            .map(|(j, &(ka, kb))| (ka, kb, x[j]))
+            .collect(),
+        covariance,
+        rms,
+    })
+}
+
+/// A C_mqs table recovered from an effective-damping table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableInverse {
+    /// The grid.
+    pub grid: crate::physics::table::TableGrid,
+    /// Knot values, α-fastest.
+    pub values: Vec<f64>,
+    /// Their covariance, as [`LocalFit::covariance`].
+    pub covariance: DMatrix<f64>,
+    /// RMS of the table residuals, effective-damping units.
+    pub rms: f64,
+}
+
+/// The inverse of the effective damping for a table: the knot values `c_k` of a `C_mqs` table on
+/// `grid` whose planar effective damping `Σ_k W_k(A, M) c_k` ([`planar_table_weights`], exact
+/// because the table is linear in its knots) best fits the points (weighted least squares, as
+/// [`local_from_effective`]). A knot no point's cycle reaches (all amplitudes below its
+/// neighbour) leaves the design rank-deficient: [`InverseError::Underdetermined`].
+pub fn table_from_effective(
+    points: &[EffectivePoint],
+    grid: &crate::physics::table::TableGrid,
+) -> Result<TableInverse, InverseError> {
+    let rows: Vec<Vec<f64>> = points
+        .iter()
+        .map(|e| planar_table_weights(grid, e.amplitude_rad, e.mach))
+        .collect();
+    let (values, covariance, rms) =
+        effective_least_squares(points, grid.n_knots(), |i, j| rows[i][j])?;
+    Ok(TableInverse {
+        grid: grid.clone(),
+        values,
+        covariance,
+        rms,
+    })
+}
+
+/// Weighted least squares of effective-damping points on `p` unknowns with design
+/// `design(point index, unknown index)` (SVD, rank-checked at [`INVERSE_RANK_TOL`]): the unknowns, their covariance
+/// `(AᵀWA)⁻¹` (scaled by the residual variance when some point has no σ and there are more points
+/// than unknowns) and the RMS residual.
+fn effective_least_squares(
+    points: &[EffectivePoint],
+    p: usize,
+    design: impl Fn(usize, usize) -> f64,
+) -> Result<(Vec<f64>, DMatrix<f64>, f64), InverseError> {
+    let n = points.len();
     let under = InverseError::Underdetermined {
         points: n,
         terms: p,
@@ -587,14 +649,7 @@ pub fn local_from_effective(
         return Err(under);
     }
     let weight = |e: &EffectivePoint| e.sigma.filter(|s| *s > 0.0).map_or(1.0, |s| 1.0 / s);
-    let a = DMatrix::from_fn(n, p, |i, j| {
-        let e = &points[i];
-        let (ka, kb) = powers[j];
-        weight(e)
-            * planar_weight(ka)
-            * monomial(e.amplitude_rad, ka)
-            * monomial(e.mach - mach_ref, kb)
-    });
+    let a = DMatrix::from_fn(n, p, |i, j| weight(&points[i]) * design(i, j));
     let b = DVector::from_fn(n, |i, _| weight(&points[i]) * points[i].cmqs_eff);
     let svd = a.clone().svd(true, true);
     let smax = svd.singular_values.max();
@@ -609,18 +664,8 @@ pub fn local_from_effective(
         .ok_or_else(|| under.clone())?;
     let resid: Vec<f64> = points
         .iter()
-        .map(|e| {
-            let model: f64 = powers
-                .iter()
-                .enumerate()
-                .map(|(j, &(ka, kb))| {
-                    x[j] * planar_weight(ka)
-                        * monomial(e.amplitude_rad, ka)
-                        * monomial(e.mach - mach_ref, kb)
-                })
-                .sum();
-            e.cmqs_eff - model
-        })
+        .enumerate()
+        .map(|(i, e)| e.cmqs_eff - (0..p).map(|j| x[j] * design(i, j)).sum::<f64>())
         .collect();
     let rms = (resid.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
     let all_sigma = points.iter().all(|e| e.sigma.is_some_and(|s| s > 0.0));
@@ -630,16 +675,7 @@ pub fn local_from_effective(
     } else {
         ata_inv
     };
-    Ok(LocalFit {
-        mach_ref,
-        terms: powers
-            .iter()
-            .enumerate()
-            .map(|(j, &(ka, kb))| (ka, kb, x[j]))
-            .collect(),
-        covariance,
-        rms,
-    })
+    Ok((x.iter().copied().collect(), covariance, rms))
 }
 
 #[cfg(test)]
