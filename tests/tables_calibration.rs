@@ -69,6 +69,9 @@ fn fly(
         .collect()
 }
 
+/// The z-scores of the knots as a group's total uncertainty takes them, over the campaigns run.
+static TOTAL_Z: std::sync::Mutex<Vec<f64>> = std::sync::Mutex::new(Vec::new());
+
 /// One campaign: the z-scores of the joint fit's free knots and effective dampings, or why not.
 fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
     let dir = tempfile::tempdir().unwrap();
@@ -94,6 +97,19 @@ fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
             z.push((c.value - t) / s);
         }
     }
+    // For the record (printed, not asserted): the same knots as the campaign's default
+    // `uncertainty = "total"` takes them, the random-effects values with σ_total.
+    let total = g.shared_terms(rangefit::fit::result::group::Uncertainty::Total);
+    let mut z_total = vec![];
+    for (k, t) in truth.iter().enumerate() {
+        let key = rangefit::fit::config::TermKey::knot_of(grid, k).key();
+        if let Some(c) = total.coefficients.iter().find(|c| c.key == key) {
+            if let (Some(s), rangefit::fit::result::group::Uncertainty::Total) = (c.sigma, total.used) {
+                z_total.push((c.value - t) / s);
+            }
+        }
+    }
+    TOTAL_Z.lock().unwrap().extend(z_total);
     let fitted = FittedCoefficients::of_group(&g);
     for a in AMPLITUDES_DEG {
         let w = planar_table_weights(grid, a.to_radians(), 2.5);
@@ -166,6 +182,14 @@ fn table_twins_are_calibrated() {
     }
     let (p1, p2) = (share(None, 1.0), share(None, 2.0));
     println!("  pooled      |z|≤1 {p1:5.1} %  |z|≤2 {p2:5.1} %");
+    let zt = TOTAL_Z.lock().unwrap();
+    let within = |k: f64| 100.0 * zt.iter().filter(|x| x.abs() <= k).count() as f64 / zt.len().max(1) as f64;
+    println!(
+        "  knots as uncertainty = \"total\" takes them (random effects, σ_total; {} knots): |z|≤1 {:5.1} %  |z|≤2 {:5.1} %",
+        zt.len(),
+        within(1.0),
+        within(2.0)
+    );
     for f in &failed {
         println!("  failed: {f}");
     }

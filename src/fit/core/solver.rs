@@ -20,7 +20,11 @@
 //! This is Bock's internal numerical differentiation applied to the step test (H. G. Bock,
 //! "Numerical treatment of inverse problems in chemical reaction kinetics", Springer Series in
 //! Chemical Physics 18, 1981, 102–125). An accepted point is simulated afresh on its own mesh,
-//! whose χ² it carries.
+//! whose χ² it carries. This is done for a model with a table ([`FitProblem::has_table`]) only: a
+//! polynomial model is smooth, its re-chosen mesh moves the residuals by far less (finite
+//! differences agree with its Jacobian to 1e-6 on the same twin), and the fresh simulation of each
+//! accepted point would cost 13 % of its fit (criterion, `--bench tables`: 42.8 → 48.4 ms) for the
+//! same minimum.
 
 use crate::fit::core::normal::NormalEquations;
 use crate::fit::core::problem::{FitProblem, Linearisation};
@@ -258,7 +262,11 @@ fn geodesic_step(
     scale: &[f64],
 ) -> Vec<f64> {
     let probe: Vec<f64> = p.iter().zip(&v).map(|(a, b)| a + GEODESIC_H * b).collect();
-    let Ok(r_h) = problem.evaluate_on(&probe, &lin.records).map(|e| e.r) else {
+    let probed = match problem.has_table() {
+        true => problem.evaluate_on(&probe, &lin.records).map(|e| e.r),
+        false => problem.residuals(&probe),
+    };
+    let Ok(r_h) = probed else {
         return v;
     };
     if r_h.len() != lin.r.len() {
@@ -422,17 +430,24 @@ impl Solver<FitProblem, LmState> for BoundedLm {
             let pred = it.ne.predicted_reduction(&d);
             let mut trial: Vec<f64> = p.iter().zip(&d).map(|(a, b)| a + b).collect();
             clamp(fp, &mut trial);
-            // The trial is evaluated on the current point's mesh (a smooth function of the
-            // parameters, consistent with the Jacobian); once it lowers χ² there it is simulated
-            // afresh (its own adaptive mesh) and differentiated.
-            let new_chi2 = fp
-                .evaluate_on(&trial, &lin.records)
-                .map(|e| e.chi2())
-                .unwrap_or(f64::INFINITY);
+            // With a table the trial is evaluated on the current point's mesh (a smooth
+            // function of the parameters, consistent with the Jacobian); once it lowers χ² there
+            // it is simulated afresh (its own adaptive mesh) and differentiated (module page).
+            let frozen = fp.has_table();
+            let trial_eval = match frozen {
+                true => fp.evaluate_on(&trial, &lin.records),
+                false => fp.evaluate(&trial),
+            }
+            .ok();
+            let new_chi2 = trial_eval
+                .as_ref()
+                .map_or(f64::INFINITY, |e| e.chi2());
             let actual = chi2 - new_chi2;
-            let fresh = (new_chi2.is_finite() && actual > 0.0)
-                .then(|| fp.evaluate(&trial).ok())
-                .flatten();
+            let fresh = match (new_chi2.is_finite() && actual > 0.0, frozen) {
+                (false, _) => None,
+                (true, true) => fp.evaluate(&trial).ok(),
+                (true, false) => trial_eval,
+            };
             let fresh_chi2 = fresh.as_ref().map_or(f64::INFINITY, |e| e.chi2());
             // The mesh was too coarse for the step when the decrease is not there afresh and the
             // two differ by more than the tolerance: a rejected step (a smaller one follows).
