@@ -363,3 +363,34 @@ fn table_inverse_and_compare_work_on_a_table() {
         assert!(z.abs() < 3.0, "{r:?}");
     }
 }
+
+/// Monte Carlo σ of a table fit (issue 18: "everything downstream takes tables"): 16 replicas of
+/// the twin refit with its table, every one converged, each knot's Monte Carlo σ within a factor
+/// 1.6 of its statistical σ (16 replicas: a standard deviation's sampling error is 18 %, so the
+/// band is 2.6 of those; these replicas give 0.86–1.31, 20 replicas of seed 0 gave 0.81–1.09).
+#[test]
+fn monte_carlo_takes_a_table() {
+    use rangefit::fit::studies::monte_carlo::{monte_carlo, MonteCarloSettings};
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let cfg = FitConfig::load(&root().join("tests/data/tables/t-cap.fit.toml")).unwrap();
+    let fit = fit_shot(&shot, &cfg).unwrap();
+    let mc = monte_carlo(
+        &shot,
+        &cfg,
+        &fit,
+        MonteCarloSettings {
+            n: 16,
+            seed: 3,
+            jobs: 2,
+        },
+        &|| {},
+    )
+    .unwrap();
+    assert_eq!(mc.converged, 16);
+    for t in mc.terms.iter().filter(|t| t.key.contains('@')) {
+        let r = t.sigma_mc / t.sigma.unwrap();
+        println!("{}: σ_mc / σ = {r:.2}", t.key);
+        assert!((1.0 / 1.6..1.6).contains(&r), "{}: {r}", t.key);
+    }
+}
