@@ -214,9 +214,9 @@ const TRUE_STATIC: [(&str, f64); 6] = [
     ("Cm.a3", 0.05),
 ];
 
-/// One campaign: for each true cycle inside the data, (z of the fitted cycle of the same kind, or
-/// `None` when the fit has no such cycle).
-fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> {
+/// One campaign: for each true cycle inside the data, whether it is stable and the z of the
+/// fitted cycle of the same kind nearest it (`None` when the fit has no such cycle).
+fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<(bool, Option<f64>)>, String> {
     use rangefit::analysis::stability::result::StabilitySource;
     use rangefit::analysis::stability::StabilityModel;
     use rangefit::fit::result::group::Uncertainty;
@@ -261,7 +261,7 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> 
         .iter()
         .filter(|t| t.amplitude_rad <= reach)
         .map(|t| {
-            fitted
+            let z = fitted
                 .iter()
                 .filter(|f| f.stable == t.stable)
                 .min_by(|a, b| {
@@ -269,7 +269,8 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> 
                         .abs()
                         .total_cmp(&(b.amplitude_rad - t.amplitude_rad).abs())
                 })
-                .and_then(|f| f.sigma_rad.map(|s| (f.amplitude_rad - t.amplitude_rad) / s))
+                .and_then(|f| f.sigma_rad.map(|s| (f.amplitude_rad - t.amplitude_rad) / s));
+            (t.stable, z)
         })
         .collect())
 }
@@ -277,43 +278,66 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<Option<f64>>, String> 
 #[test]
 #[ignore = "minutes: run with --ignored --nocapture"]
 fn table_limit_cycles_are_found_within_two_sigma() {
+    cycle_twins(&CYCLE_TRUTH, 1);
+}
+
+/// A truth whose damping turns twice (knots 0, 6, 12, 18, 30°: −0.6, +0.1, +0.3, −0.9, −0.9): ξ
+/// rises through zero near 9.7° (an unstable cycle: smaller oscillations decay, larger grow) and
+/// falls through zero near 23.5° (a stable one), both inside the data; the four shots start on
+/// both sides of each.
+const TWO_CYCLES_TRUTH: [f64; 5] = [-0.6, 0.1, 0.3, -0.9, -0.9];
+
+#[test]
+#[ignore = "minutes: run with --ignored --nocapture"]
+fn table_unstable_and_stable_cycles_are_found_and_classified() {
+    cycle_twins(&TWO_CYCLES_TRUTH, 2);
+}
+
+/// The cycle twins of `truth` (which has `per_campaign` cycles inside the data) over
+/// `RANGEFIT_TABLE_SEEDS` campaigns: every true cycle has a fitted one of its kind, within 2σ in
+/// at least 90 % of them (95 % expected; 90 % is 2.5 binomial σ below it at 120 cycles), per kind.
+fn cycle_twins(truth: &[f64], per_campaign: usize) {
     let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(60);
-    let results: Vec<Result<Vec<Option<f64>>, String>> = (0..n)
+    let results: Vec<Result<Vec<(bool, Option<f64>)>, String>> = (0..n)
         .into_par_iter()
-        .map(|s| cycle_campaign(s, &CYCLE_TRUTH))
+        .map(|s| cycle_campaign(s, truth))
         .collect();
-    let ok: Vec<&Vec<Option<f64>>> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
-    let cycles: Vec<Option<f64>> = ok.iter().flat_map(|v| v.iter().copied()).collect();
-    let missed = cycles.iter().filter(|z| z.is_none()).count();
-    let within2 = cycles
-        .iter()
-        .filter(|z| z.is_some_and(|z| z.abs() <= 2.0))
-        .count();
-    let within1 = cycles
-        .iter()
-        .filter(|z| z.is_some_and(|z| z.abs() <= 1.0))
-        .count();
-    println!(
-        "{n} campaigns, {} fitted; {} true cycles inside the data: {} without a fitted cycle of their kind, |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
-        ok.len(),
-        cycles.len(),
-        missed,
-        100.0 * within1 as f64 / cycles.len().max(1) as f64,
-        100.0 * within2 as f64 / cycles.len().max(1) as f64
-    );
+    let ok: Vec<&Vec<(bool, Option<f64>)>> =
+        results.iter().filter_map(|r| r.as_ref().ok()).collect();
     for r in results.iter().filter_map(|r| r.as_ref().err()) {
         println!("  failed: {r}");
     }
-    assert!(!cycles.is_empty(), "the truth has no cycle inside the data");
-    // 95 % expected; 90 % is 2.5 binomial σ below it at 120 cycles.
-    assert!(
-        within2 as f64 >= 0.9 * cycles.len() as f64,
-        "{within2} of {} cycles within 2σ",
-        cycles.len()
-    );
+    assert!(ok.iter().all(|v| v.len() == per_campaign), "true cycles inside the data per campaign");
+    for stable in [false, true] {
+        let cycles: Vec<Option<f64>> = ok
+            .iter()
+            .flat_map(|v| v.iter().filter(|c| c.0 == stable).map(|c| c.1))
+            .collect();
+        if cycles.is_empty() {
+            continue;
+        }
+        let missed = cycles.iter().filter(|z| z.is_none()).count();
+        let within = |k: f64| cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= k)).count();
+        let kind = if stable { "stable" } else { "unstable" };
+        println!(
+            "{n} campaigns, {} fitted; {} true {kind} cycles inside the data: {missed} without a fitted cycle of their kind, |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
+            ok.len(),
+            cycles.len(),
+            100.0 * within(1.0) as f64 / cycles.len() as f64,
+            100.0 * within(2.0) as f64 / cycles.len() as f64
+        );
+        assert_eq!(missed, 0, "{kind} cycles without a fitted one of their kind");
+        assert!(
+            within(2.0) as f64 >= 0.9 * cycles.len() as f64,
+            "{} of {} {kind} cycles within 2σ",
+            within(2.0),
+            cycles.len()
+        );
+    }
+    assert_eq!(ok.len() as u64, n, "every campaign fitted");
 }
 
 /// `[select]` with the 5-knot table offered beside polynomial candidates of C_mqs, from the linear
