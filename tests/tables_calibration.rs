@@ -227,7 +227,11 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<(bool, Option<f64>)>, 
     let refs: Vec<&Shot> = shots.iter().collect();
     let g = fit_group("all", &refs, &cfg, &singles).map_err(|e| e.to_string())?;
     if !g.status.is_success() {
-        return Err(format!("seed {seed}: group {}", g.message));
+        let members: Vec<String> = singles
+            .iter()
+            .map(|s| s.as_ref().map_or("error".into(), |f| format!("{} χ²_ν {:.2}", f.status, f.reduced_chi2)))
+            .collect();
+        return Err(format!("seed {seed}: group {} (single fits: {})", g.message, members.join("; ")));
     }
     let src = StabilitySource::of_group(&g, Uncertainty::Statistical).unwrap();
     let grid = &g.members[0].tables[0];
@@ -301,7 +305,11 @@ fn cycle_twins(truth: &[f64], per_campaign: usize) {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(60);
-    let results: Vec<Result<Vec<(bool, Option<f64>)>, String>> = (0..n)
+    let from: u64 = std::env::var("RANGEFIT_TABLE_SEED_FROM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let results: Vec<Result<Vec<(bool, Option<f64>)>, String>> = (from..from + n)
         .into_par_iter()
         .map(|s| cycle_campaign(s, truth))
         .collect();

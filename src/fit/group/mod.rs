@@ -329,7 +329,7 @@ impl GroupFit<'_> {
             candidates.push(SharedStart {
                 name: "information-weighted mean",
                 terms: info.terms,
-                states: state_start,
+                states: state_start.clone(),
             });
         }
         let (first_held, first_chi2) =
@@ -339,6 +339,31 @@ impl GroupFit<'_> {
             let (h, chi2) = self.held_at(&self.term_fn(&s.terms), &s.states);
             if chi2 < start_chi2 {
                 (chosen, held, start_chi2) = (c, h, chi2);
+            }
+        }
+        // When no mean describes the members (χ² beyond GROUP_STAGE_RATIO × their single fits'),
+        // each converged member's own terms are tried too: the mean of poorly identified terms
+        // (a table's knots on single shots, σ's of several units) can be a model none of the
+        // members flies (the cycle twin of tests/tables_calibration.rs, seed 21: χ² 1.4e8 held at
+        // the mean, a wrong basin after it).
+        let single_chi2: f64 = self.starts.iter().map(|s| s.chi2).sum();
+        if start_chi2 > GROUP_STAGE_RATIO * single_chi2 {
+            for m in self.starts.iter().filter(|m| m.status.is_success()) {
+                let own = SharedStart {
+                    name: "a member's own terms",
+                    terms: self
+                        .config
+                        .free
+                        .iter()
+                        .map(|k| m.term(&k.key()).map_or(self.inverse_variance_mean(k), |c| c.value))
+                        .collect(),
+                    states: state_start.clone(),
+                };
+                let (h, chi2) = self.held_at(&self.term_fn(&own.terms), &own.states);
+                if chi2 < start_chi2 {
+                    candidates.push(own);
+                    (chosen, held, start_chi2) = (candidates.len() - 1, h, chi2);
+                }
             }
         }
         (candidates.swap_remove(chosen), held, start_chi2)
