@@ -17,7 +17,7 @@ use crate::fit::assess::{assemble_member, FitLog, Member, Solution, Solved};
 use crate::fit::build::{tables, Built, ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, StateParam, TermKey};
 use crate::fit::core::problem::{AeroTerm, FitProblem};
-use crate::fit::core::solver::{solve, SolveOptions};
+use crate::fit::core::solver::{solve, LmOutcome, LmRun, SolveOptions};
 use crate::fit::group::start::InformationStart;
 use crate::fit::result::group::Consistency;
 use crate::fit::result::group::{GroupFitResult, Repeatability};
@@ -33,6 +33,10 @@ use std::time::Instant;
 /// first refitted under the held shared start: 2 means the shared start adds more misfit than
 /// the members' own fits have, i.e. it does not describe them.
 pub const GROUP_STAGE_RATIO: f64 = 2.0;
+
+/// Members' own terms a failed group fit is retried from ([`GroupFit::retry_from_members`]): the
+/// two that describe the group best held; each try costs about one group fit.
+pub const MEMBER_RETRIES: usize = 2;
 
 /// A start of the joint fit.
 struct SharedStart {
@@ -101,11 +105,17 @@ pub fn fit_group(
     });
     let run = solve(&lay.problem, lay.p0.clone(), &group.options());
     log.push(&run);
+    let (run, lay, retried) = group.retry_from_members(run, lay, &mut log);
     let start = StartInfo {
         method: format!(
-            "multiple fit of {} shots started from their single fits (shared terms: {})",
+            "multiple fit of {} shots started from their single fits (shared terms: {}{})",
             shots.len(),
-            shared.name
+            shared.name,
+            if retried {
+                "; not converged from it, fitted again from a member's own terms"
+            } else {
+                ""
+            }
         ),
         candidates: vec![],
         winner: 0,
@@ -329,7 +339,7 @@ impl GroupFit<'_> {
             candidates.push(SharedStart {
                 name: "information-weighted mean",
                 terms: info.terms,
-                states: state_start.clone(),
+                states: state_start,
             });
         }
         let (first_held, first_chi2) =
@@ -341,32 +351,63 @@ impl GroupFit<'_> {
                 (chosen, held, start_chi2) = (c, h, chi2);
             }
         }
-        // When no mean describes the members (χ² beyond GROUP_STAGE_RATIO × their single fits'),
-        // each converged member's own terms are tried too: the mean of poorly identified terms
-        // (a table's knots on single shots, σ's of several units) can be a model none of the
-        // members flies (the cycle twin of tests/tables_calibration.rs, seed 21: χ² 1.4e8 held at
-        // the mean, a wrong basin after it).
-        let single_chi2: f64 = self.starts.iter().map(|s| s.chi2).sum();
-        if start_chi2 > GROUP_STAGE_RATIO * single_chi2 {
-            for m in self.starts.iter().filter(|m| m.status.is_success()) {
-                let own = SharedStart {
-                    name: "a member's own terms",
-                    terms: self
-                        .config
-                        .free
-                        .iter()
-                        .map(|k| m.term(&k.key()).map_or(self.inverse_variance_mean(k), |c| c.value))
-                        .collect(),
-                    states: state_start.clone(),
-                };
-                let (h, chi2) = self.held_at(&self.term_fn(&own.terms), &own.states);
-                if chi2 < start_chi2 {
-                    candidates.push(own);
-                    (chosen, held, start_chi2) = (candidates.len() - 1, h, chi2);
-                }
+        (candidates.swap_remove(chosen), held, start_chi2)
+    }
+
+    /// A final fit that did not converge from the shared start, fitted again from each converged
+    /// member's own terms in turn (their states restaged under them when needed), the best held
+    /// χ² first, at most [`MEMBER_RETRIES`], until one converges; otherwise the lowest χ² is kept.
+    /// The mean of poorly identified terms (a table's knots on single shots, σ's of several units)
+    /// can be a model none of the members flies: on the two-cycle table twin of
+    /// `tests/tables_calibration.rs` (seed 21) the mean's χ² held was 1.4e8 and the fit from it
+    /// ended in a wrong basin (χ²_ν 2974). Only after a failure, so a group that converges is
+    /// fitted as before (trying the members' starts first changed which start won in other
+    /// campaigns and made three of them fail).
+    fn retry_from_members(&self, run: LmRun, lay: Built, log: &mut FitLog) -> (LmRun, Built, bool) {
+        if matches!(run.outcome, LmOutcome::Converged | LmOutcome::TimeLimit) {
+            return (run, lay, false);
+        }
+        let chi2_of = |r: &LmRun| r.lin.as_ref().map_or(f64::INFINITY, |l| l.chi2());
+        let states: Vec<[f64; 12]> = self.starts.iter().map(state_of).collect();
+        let mut tries: Vec<(f64, Vec<f64>)> = self
+            .starts
+            .iter()
+            .filter(|m| m.status.is_success())
+            .map(|m| {
+                let terms: Vec<f64> = self
+                    .config
+                    .free
+                    .iter()
+                    .map(|k| m.term(&k.key()).map_or(self.inverse_variance_mean(k), |c| c.value))
+                    .collect();
+                let (_, held) = self.held_at(&self.term_fn(&terms), &states);
+                (held, terms)
+            })
+            .collect();
+        tries.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = (run, lay, false);
+        for (held_chi2, terms) in tries.into_iter().take(MEMBER_RETRIES) {
+            let (held, _) = self.held_at(&self.term_fn(&terms), &states);
+            let restaged = self.restage(&held, held_chi2, states.clone(), log);
+            let aero_start = self.term_fn(&terms);
+            let lay = self.spec().build(&Stage {
+                free_terms: &self.config.free,
+                zero_terms: &[],
+                aero_start: &aero_start,
+                states: &restaged,
+                rejected: &self.rejected,
+            });
+            let run = solve(&lay.problem, lay.p0.clone(), &self.options());
+            log.push(&run);
+            let converged = matches!(run.outcome, LmOutcome::Converged);
+            if converged || chi2_of(&run) < chi2_of(&best.0) {
+                best = (run, lay, true);
+            }
+            if converged {
+                break;
             }
         }
-        (candidates.swap_remove(chosen), held, start_chi2)
+        best
     }
 
     /// Each member's state alone under the shared start (the shared terms held). Members whose
