@@ -309,6 +309,38 @@ fn geodesic_step(
     v.iter().zip(&acc).map(|(a, b)| a + 0.5 * b).collect()
 }
 
+/// The trial point's χ² and, when it lowers χ² from `chi2`, the evaluation it is accepted with.
+/// With a table the trial is evaluated on the current point's mesh (a smooth function of the
+/// parameters, consistent with the Jacobian, module page); once it lowers χ² there it is simulated
+/// afresh (its own adaptive mesh), and rejected after all when the decrease is not there afresh and
+/// the two differ by more than the tolerance `tol` (the mesh was too coarse for the step: a
+/// smaller one follows). Without a table the trial's own simulation is both.
+fn trial_evaluation(
+    fp: &FitProblem,
+    trial: &[f64],
+    lin: &Linearisation,
+    chi2: f64,
+    tol: f64,
+) -> (f64, Option<crate::fit::core::problem::Evaluation>) {
+    let frozen = fp.has_table();
+    let eval = match frozen {
+        true => fp.evaluate_on(trial, &lin.records),
+        false => fp.evaluate(trial),
+    }
+    .ok();
+    let new_chi2 = eval.as_ref().map_or(f64::INFINITY, |e| e.chi2());
+    if !(new_chi2.is_finite() && new_chi2 < chi2) {
+        return (new_chi2, None);
+    }
+    if !frozen {
+        return (new_chi2, eval);
+    }
+    let fresh = fp.evaluate(trial).ok();
+    let fresh_chi2 = fresh.as_ref().map_or(f64::INFINITY, |e| e.chi2());
+    let spurious = fresh_chi2 > chi2 && (fresh_chi2 - new_chi2).abs() > tol;
+    (new_chi2, fresh.filter(|_| !spurious))
+}
+
 /// Project a point into the bounds (the QP can leave a point a hair outside by its tolerance).
 fn clamp(problem: &FitProblem, p: &mut [f64]) {
     for (v, prm) in p.iter_mut().zip(&problem.params) {
@@ -430,29 +462,9 @@ impl Solver<FitProblem, LmState> for BoundedLm {
             let pred = it.ne.predicted_reduction(&d);
             let mut trial: Vec<f64> = p.iter().zip(&d).map(|(a, b)| a + b).collect();
             clamp(fp, &mut trial);
-            // With a table the trial is evaluated on the current point's mesh (a smooth
-            // function of the parameters, consistent with the Jacobian); once it lowers χ² there
-            // it is simulated afresh (its own adaptive mesh) and differentiated (module page).
-            let frozen = fp.has_table();
-            let trial_eval = match frozen {
-                true => fp.evaluate_on(&trial, &lin.records),
-                false => fp.evaluate(&trial),
-            }
-            .ok();
-            let new_chi2 = trial_eval
-                .as_ref()
-                .map_or(f64::INFINITY, |e| e.chi2());
+            let (new_chi2, fresh) = trial_evaluation(fp, &trial, &lin, chi2, it.tol);
             let actual = chi2 - new_chi2;
-            let fresh = match (new_chi2.is_finite() && actual > 0.0, frozen) {
-                (false, _) => None,
-                (true, true) => fp.evaluate(&trial).ok(),
-                (true, false) => trial_eval,
-            };
-            let fresh_chi2 = fresh.as_ref().map_or(f64::INFINITY, |e| e.chi2());
-            // The mesh was too coarse for the step when the decrease is not there afresh and the
-            // two differ by more than the tolerance: a rejected step (a smaller one follows).
-            let spurious = fresh_chi2 > chi2 && (fresh_chi2 - new_chi2).abs() > tol;
-            if fresh.is_some() && !spurious {
+            if fresh.is_some() {
                 let step = Trial {
                     p: trial,
                     eval: fresh,

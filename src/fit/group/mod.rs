@@ -48,6 +48,19 @@ struct SharedStart {
     states: Vec<[f64; 12]>,
 }
 
+/// The group's start, in words: the shared terms it started from, and whether it was fitted again
+/// from a member's own terms ([`GroupFit::retry_from_members`]).
+fn start_method(n: usize, shared: &str, retried: bool) -> String {
+    format!(
+        "multiple fit of {n} shots started from their single fits (shared terms: {shared}{})",
+        if retried {
+            "; not converged from it, fitted again from a member's own terms"
+        } else {
+            ""
+        }
+    )
+}
+
 /// Whether a fit result holds a value of every initial-state parameter.
 fn has_every_state(fit: &FitResult) -> bool {
     StateParam::ALL
@@ -107,16 +120,7 @@ pub fn fit_group(
     log.push(&run);
     let (run, lay, retried) = group.retry_from_members(run, lay, &mut log);
     let start = StartInfo {
-        method: format!(
-            "multiple fit of {} shots started from their single fits (shared terms: {}{})",
-            shots.len(),
-            shared.name,
-            if retried {
-                "; not converged from it, fitted again from a member's own terms"
-            } else {
-                ""
-            }
-        ),
+        method: start_method(shots.len(), shared.name, retried),
         candidates: vec![],
         winner: 0,
     };
