@@ -34,7 +34,7 @@ use std::time::Instant;
 /// the members' own fits have, i.e. it does not describe them.
 pub const GROUP_STAGE_RATIO: f64 = 2.0;
 
-/// Members' own terms a failed group fit is retried from ([`GroupFit::retry_from_members`]): the
+/// Members' own terms a group fit in a wrong basin is retried from ([`GroupFit::retry_from_members`]): the
 /// two that describe the group best held; each try costs about one group fit.
 pub const MEMBER_RETRIES: usize = 2;
 
@@ -54,7 +54,7 @@ fn start_method(n: usize, shared: &str, retried: bool) -> String {
     format!(
         "multiple fit of {n} shots started from their single fits (shared terms: {shared}{})",
         if retried {
-            "; not converged from it, fitted again from a member's own terms"
+            "; in a wrong basin from it, fitted again from a member's own terms"
         } else {
             ""
         }
@@ -358,17 +358,19 @@ impl GroupFit<'_> {
         (candidates.swap_remove(chosen), held, start_chi2)
     }
 
-    /// A final fit that did not converge from the shared start, fitted again from each converged
-    /// member's own terms in turn (their states restaged under them when needed), the best held
+    /// A final fit that stopped in a wrong basin from the shared start ([`LmOutcome::NoProgress`]:
+    /// no progress while χ²_ν is far above the noise), fitted again from each converged member's
+    /// own terms in turn (their states restaged under them when needed), the best held
     /// χ² first, at most [`MEMBER_RETRIES`], until one converges; otherwise the lowest χ² is kept.
     /// The mean of poorly identified terms (a table's knots on single shots, σ's of several units)
     /// can be a model none of the members flies: on the two-cycle table twin of
     /// `tests/tables_calibration.rs` (seed 21) the mean's χ² held was 1.4e8 and the fit from it
-    /// ended in a wrong basin (χ²_ν 2974). Only after a failure, so a group that converges is
+    /// ended in a wrong basin (χ²_ν 2974). Only after that failure, so a group that converges is
     /// fitted as before (trying the members' starts first changed which start won in other
-    /// campaigns and made three of them fail).
+    /// campaigns and made three of them fail), and a group that reaches its iteration limit at a
+    /// model mismatch (the widest Mach bin of `tests/data/basic-finner`) is not fitted three times.
     fn retry_from_members(&self, run: LmRun, lay: Built, log: &mut FitLog) -> (LmRun, Built, bool) {
-        if matches!(run.outcome, LmOutcome::Converged | LmOutcome::TimeLimit) {
+        if run.outcome != LmOutcome::NoProgress {
             return (run, lay, false);
         }
         let chi2_of = |r: &LmRun| r.lin.as_ref().map_or(f64::INFINITY, |l| l.chi2());
