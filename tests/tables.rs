@@ -236,9 +236,18 @@ fn planned_knot_sigma_matches_the_twin_fit() {
         let p = t.sigma_predicted.unwrap();
         println!("{:<9} predicted {p:.4e}  fit CRB {crb:.4e}", t.key);
         assert!((p / crb - 1.0).abs() < 0.10, "{}: {p} vs {crb}", t.key);
-        assert_eq!(t.identified, p <= t.value.abs() && r.shots[0].condition < 1e10);
+        assert_eq!(
+            t.identified,
+            p <= t.value.abs() && r.shots[0].condition < 1e10
+        );
     }
-    assert!(!terms.iter().find(|t| t.key == "Cmqs@a0").unwrap().identified);
+    assert!(
+        !terms
+            .iter()
+            .find(|t| t.key == "Cmqs@a0")
+            .unwrap()
+            .identified
+    );
 }
 
 /// A campaign whose fits have a table writes `database-tables.csv`: each source's table on its own
@@ -246,8 +255,8 @@ fn planned_knot_sigma_matches_the_twin_fit() {
 /// term), a held knot without σ; a campaign without tables writes no such file.
 #[test]
 fn campaign_writes_the_tables_on_their_own_grid() {
-    use rangefit::campaign::file::Campaign;
     use rangefit::campaign::database::AeroDatabase;
+    use rangefit::campaign::file::Campaign;
     use rangefit::campaign::outputs::write_outputs;
     use rangefit::campaign::run::{run_campaign, RunOptions, Silent};
     let dir = tempfile::tempdir().unwrap();
@@ -268,21 +277,36 @@ fn campaign_writes_the_tables_on_their_own_grid() {
         ),
     )
     .unwrap();
-    let run = run_campaign(&Campaign::load(&path).unwrap(), RunOptions { jobs: 1 }, &Silent).unwrap();
+    let run = run_campaign(
+        &Campaign::load(&path).unwrap(),
+        RunOptions { jobs: 1 },
+        &Silent,
+    )
+    .unwrap();
     let out = dir.path().join("out");
     let db = AeroDatabase::build(&run, &run.campaign.database);
     write_outputs(&run, &db, &out).unwrap();
     let text = std::fs::read_to_string(out.join("database-tables.csv")).unwrap();
     let fit = run.shots[0].fit.as_ref().unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     assert_eq!(rows.len(), 6, "{text}");
     for r in &rows {
         assert_eq!((r[0], r[1], r[2]), ("T-CAP", "shot", "Cmqs"));
         let c = knot(fit, r[3]);
         let v: f64 = r[6].parse().unwrap();
-        assert!((v - c.value).abs() <= 1e-12 * c.value.abs().max(1.0), "{r:?}");
+        assert!(
+            (v - c.value).abs() <= 1e-12 * c.value.abs().max(1.0),
+            "{r:?}"
+        );
         match c.sigma.filter(|_| !c.fixed) {
-            Some(s) => assert!((r[7].parse::<f64>().unwrap() / s - 1.0).abs() < 1e-9, "{r:?}"),
+            Some(s) => assert!(
+                (r[7].parse::<f64>().unwrap() / s - 1.0).abs() < 1e-9,
+                "{r:?}"
+            ),
             None => assert_eq!(r[7], "", "{r:?}"),
         }
     }
@@ -290,7 +314,12 @@ fn campaign_writes_the_tables_on_their_own_grid() {
     assert_eq!(rows[5][7], "");
     // Without a table: no file.
     std::fs::write(&cfg, format!("{STATIC_TERMS}Cmqs = [\"a0\"]\n")).unwrap();
-    let run = run_campaign(&Campaign::load(&path).unwrap(), RunOptions { jobs: 1 }, &Silent).unwrap();
+    let run = run_campaign(
+        &Campaign::load(&path).unwrap(),
+        RunOptions { jobs: 1 },
+        &Silent,
+    )
+    .unwrap();
     let out = dir.path().join("out2");
     let db = AeroDatabase::build(&run, &run.campaign.database);
     write_outputs(&run, &db, &out).unwrap();
@@ -310,7 +339,8 @@ fn table_inverse_and_compare_work_on_a_table() {
         planar_table_weights, table_from_effective, EffectivePoint,
     };
     use rangefit::physics::table::TableFile;
-    let spec = rangefit::simulate::synth::load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
+    let spec =
+        rangefit::simulate::synth::load_spec(&root().join("tests/data/tables/T-CAP.toml")).unwrap();
     let file: &TableFile = &spec.tables["Cmqs"];
     let grid = file.grid("Cmqs").unwrap();
     let truth = file.values.clone().unwrap();
@@ -359,7 +389,13 @@ fn table_inverse_and_compare_work_on_a_table() {
         .collect();
     for r in compare(&src, &rows) {
         let z = r.difference_sigma.unwrap();
-        println!("A {:>4.1}°: fit {:+.3} ± {:.3}, truth {:+.3}, z {z:+.2}", r.amplitude_deg, r.cmqs_fit, r.cmqs_fit_sigma.unwrap(), r.cmqs_table);
+        println!(
+            "A {:>4.1}°: fit {:+.3} ± {:.3}, truth {:+.3}, z {z:+.2}",
+            r.amplitude_deg,
+            r.cmqs_fit,
+            r.cmqs_fit_sigma.unwrap(),
+            r.cmqs_table
+        );
         assert!(z.abs() < 3.0, "{r:?}");
     }
 }

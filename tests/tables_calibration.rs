@@ -81,7 +81,11 @@ fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
     let refs: Vec<&Shot> = shots.iter().collect();
     let g = fit_group("all", &refs, &cfg, &singles).map_err(|e| e.to_string())?;
     if g.status != FitStatus::Converged {
-        let h: Vec<String> = g.members[0].history.iter().map(|r| format!("{:.4}", r.chi2)).collect();
+        let h: Vec<String> = g.members[0]
+            .history
+            .iter()
+            .map(|r| format!("{:.4}", r.chi2))
+            .collect();
         return Err(format!(
             "seed {seed}: group {} (χ² history {})",
             g.message,
@@ -104,7 +108,9 @@ fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
     for (k, t) in truth.iter().enumerate() {
         let key = rangefit::fit::config::TermKey::knot_of(grid, k).key();
         if let Some(c) = total.coefficients.iter().find(|c| c.key == key) {
-            if let (Some(s), rangefit::fit::result::group::Uncertainty::Total) = (c.sigma, total.used) {
+            if let (Some(s), rangefit::fit::result::group::Uncertainty::Total) =
+                (c.sigma, total.used)
+            {
                 z_total.push((c.value - t) / s);
             }
         }
@@ -183,7 +189,8 @@ fn table_twins_are_calibrated() {
     let (p1, p2) = (share(None, 1.0), share(None, 2.0));
     println!("  pooled      |z|≤1 {p1:5.1} %  |z|≤2 {p2:5.1} %");
     let zt = TOTAL_Z.lock().unwrap();
-    let within = |k: f64| 100.0 * zt.iter().filter(|x| x.abs() <= k).count() as f64 / zt.len().max(1) as f64;
+    let within =
+        |k: f64| 100.0 * zt.iter().filter(|x| x.abs() <= k).count() as f64 / zt.len().max(1) as f64;
     println!(
         "  knots as uncertainty = \"total\" takes them (random effects, σ_total; {} knots): |z|≤1 {:5.1} %  |z|≤2 {:5.1} %",
         zt.len(),
@@ -214,9 +221,12 @@ const TRUE_STATIC: [(&str, f64); 6] = [
     ("Cm.a3", 0.05),
 ];
 
+/// Per true cycle inside a campaign's data: whether it is stable, and the z of the fitted one.
+type CycleZ = Vec<(bool, Option<f64>)>;
+
 /// One campaign: for each true cycle inside the data, whether it is stable and the z of the
 /// fitted cycle of the same kind nearest it (`None` when the fit has no such cycle).
-fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<(bool, Option<f64>)>, String> {
+fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<CycleZ, String> {
     use rangefit::analysis::stability::result::StabilitySource;
     use rangefit::analysis::stability::StabilityModel;
     use rangefit::fit::result::group::Uncertainty;
@@ -229,9 +239,17 @@ fn cycle_campaign(seed: u64, truth: &[f64]) -> Result<Vec<(bool, Option<f64>)>, 
     if !g.status.is_success() {
         let members: Vec<String> = singles
             .iter()
-            .map(|s| s.as_ref().map_or("error".into(), |f| format!("{} χ²_ν {:.2}", f.status, f.reduced_chi2)))
+            .map(|s| {
+                s.as_ref().map_or("error".into(), |f| {
+                    format!("{} χ²_ν {:.2}", f.status, f.reduced_chi2)
+                })
+            })
             .collect();
-        return Err(format!("seed {seed}: group {} (single fits: {})", g.message, members.join("; ")));
+        return Err(format!(
+            "seed {seed}: group {} (single fits: {})",
+            g.message,
+            members.join("; ")
+        ));
     }
     let src = StabilitySource::of_group(&g, Uncertainty::Statistical).unwrap();
     let grid = &g.members[0].tables[0];
@@ -309,16 +327,18 @@ fn cycle_twins(truth: &[f64], per_campaign: usize) {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(0);
-    let results: Vec<Result<Vec<(bool, Option<f64>)>, String>> = (from..from + n)
+    let results: Vec<Result<CycleZ, String>> = (from..from + n)
         .into_par_iter()
         .map(|s| cycle_campaign(s, truth))
         .collect();
-    let ok: Vec<&Vec<(bool, Option<f64>)>> =
-        results.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let ok: Vec<&CycleZ> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
     for r in results.iter().filter_map(|r| r.as_ref().err()) {
         println!("  failed: {r}");
     }
-    assert!(ok.iter().all(|v| v.len() == per_campaign), "true cycles inside the data per campaign");
+    assert!(
+        ok.iter().all(|v| v.len() == per_campaign),
+        "true cycles inside the data per campaign"
+    );
     for stable in [false, true] {
         let cycles: Vec<Option<f64>> = ok
             .iter()
@@ -328,7 +348,12 @@ fn cycle_twins(truth: &[f64], per_campaign: usize) {
             continue;
         }
         let missed = cycles.iter().filter(|z| z.is_none()).count();
-        let within = |k: f64| cycles.iter().filter(|z| z.is_some_and(|z| z.abs() <= k)).count();
+        let within = |k: f64| {
+            cycles
+                .iter()
+                .filter(|z| z.is_some_and(|z| z.abs() <= k))
+                .count()
+        };
         let kind = if stable { "stable" } else { "unstable" };
         println!(
             "{n} campaigns, {} fitted; {} true {kind} cycles inside the data: {missed} without a fitted cycle of their kind, |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
@@ -337,7 +362,10 @@ fn cycle_twins(truth: &[f64], per_campaign: usize) {
             100.0 * within(1.0) as f64 / cycles.len() as f64,
             100.0 * within(2.0) as f64 / cycles.len() as f64
         );
-        assert_eq!(missed, 0, "{kind} cycles without a fitted one of their kind");
+        assert_eq!(
+            missed, 0,
+            "{kind} cycles without a fitted one of their kind"
+        );
         assert!(
             within(2.0) as f64 >= 0.9 * cycles.len() as f64,
             "{} of {} {kind} cycles within 2σ",
@@ -393,8 +421,16 @@ fn selection_picks_the_table_on_table_shots_and_keeps_the_polynomial_otherwise()
         "twin campaign: table BIC {:?} (χ² {:?}), best polynomial {best_polynomial:.2}; chosen {:?}",
         table.criterion_value, table.chi2, sel.chosen
     );
-    assert!(sel.chosen.iter().any(|k| k.starts_with("Cmqs@")), "{:?}", sel.chosen);
-    assert!(!sel.chosen.iter().any(|k| k.starts_with("Cmqs.")), "{:?}", sel.chosen);
+    assert!(
+        sel.chosen.iter().any(|k| k.starts_with("Cmqs@")),
+        "{:?}",
+        sel.chosen
+    );
+    assert!(
+        !sel.chosen.iter().any(|k| k.starts_with("Cmqs.")),
+        "{:?}",
+        sel.chosen
+    );
     assert!(g.coefficients.iter().any(|c| c.key == "Cmqs@a12"));
     assert!(table.criterion_value.unwrap() < best_polynomial);
 
@@ -410,8 +446,16 @@ fn selection_picks_the_table_on_table_shots_and_keeps_the_polynomial_otherwise()
         "REF-CAP-01: table BIC {:?} (χ² {:?}); chosen {:?}",
         table.criterion_value, table.chi2, sel.chosen
     );
-    assert!(sel.chosen.contains(&"Cmqs.a2".to_string()), "{:?}", sel.chosen);
-    assert!(!sel.chosen.iter().any(|k| k.contains('@')), "{:?}", sel.chosen);
+    assert!(
+        sel.chosen.contains(&"Cmqs.a2".to_string()),
+        "{:?}",
+        sel.chosen
+    );
+    assert!(
+        !sel.chosen.iter().any(|k| k.contains('@')),
+        "{:?}",
+        sel.chosen
+    );
     assert!(fit.tables.is_empty());
 }
 

@@ -677,7 +677,9 @@ impl FitConfig {
         let spec = TableSpec::from_file(coef, file)?;
         let c = spec.grid.coefficient;
         if self.table(c).is_some() {
-            return Err(format!("tables.{coef}: the configuration already has a {c} table"));
+            return Err(format!(
+                "tables.{coef}: the configuration already has a {c} table"
+            ));
         }
         let alpha_only = spec.grid.mach.is_empty();
         let mut out = self.clone();

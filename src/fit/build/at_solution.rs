@@ -7,11 +7,11 @@
 
 use crate::fit::build::{ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, TableSpec, TermKey, STATE_NAMES};
-use std::sync::Arc;
 use crate::fit::core::problem::{FitProblem, Linearisation};
 use crate::fit::result::FitResult;
 use crate::input::{Channel, Shot};
 use std::collections::BTreeSet;
+use std::sync::Arc;
 
 /// A problem, the fitted parameter vector and the exact linearisation there.
 #[derive(Debug, Clone)]

@@ -436,7 +436,9 @@ impl FitProblem {
                     self.count(records[b].len());
                 }
                 if states.iter().flatten().any(|v| !v.is_finite()) {
-                    return Err(SimError::NonFinite { t_s: blk.times_s[0] });
+                    return Err(SimError::NonFinite {
+                        t_s: blk.times_s[0],
+                    });
                 }
                 let mut r = Vec::with_capacity(blk.cells.len());
                 self.block_residuals(b, &states, &mut r);

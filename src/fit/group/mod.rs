@@ -384,7 +384,10 @@ impl GroupFit<'_> {
                     .config
                     .free
                     .iter()
-                    .map(|k| m.term(&k.key()).map_or(self.inverse_variance_mean(k), |c| c.value))
+                    .map(|k| {
+                        m.term(&k.key())
+                            .map_or(self.inverse_variance_mean(k), |c| c.value)
+                    })
                     .collect();
                 let (_, held) = self.held_at(&self.term_fn(&terms), &states);
                 (held, terms)
