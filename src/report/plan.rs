@@ -3,6 +3,7 @@
 //! fit, with the identification limit σ = |value| drawn; and a PDF with the prediction tables.
 
 use super::kit::document::{BODY, MARGIN_X, SMALL};
+use super::kit::frame::Marker;
 use super::kit::{Align, Cell, Column, Document};
 use super::pdf::{assemble, DocumentInfo, Page};
 use super::style;
@@ -13,16 +14,24 @@ use std::path::{Path, PathBuf};
 /// Figure size, px.
 const SIZE: (u32, u32) = (1000, 640);
 
-/// A colour per swept term (Okabe–Ito order, cycling).
-fn colour(i: usize) -> RGBColor {
-    [
-        style::FIT,
-        style::ENVELOPE,
-        style::SECONDARY,
-        style::FLAGGED,
-        style::REJECTED,
-        style::MEASURED,
-    ][i % 6]
+/// The colours of the swept terms (Okabe–Ito order).
+const COLOURS: [RGBColor; 6] = [
+    style::FIT,
+    style::ENVELOPE,
+    style::SECONDARY,
+    style::FLAGGED,
+    style::REJECTED,
+    style::MEASURED,
+];
+
+/// A colour per swept term, and a marker that tells apart the terms that share it: a table's
+/// knots add a term each, so a plan often sweeps more terms than there are colours (T-CAP's:
+/// two polynomial terms and five knots).
+fn series_style(i: usize) -> (RGBColor, Marker) {
+    (
+        COLOURS[i % COLOURS.len()],
+        [Marker::Circle, Marker::Triangle, Marker::Cross][(i / COLOURS.len()) % 3],
+    )
 }
 
 fn draw_sweep<DB: DrawingBackend>(
@@ -94,21 +103,39 @@ fn draw_sweep<DB: DrawingBackend>(
         .label("σ = |value|: not identified above")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(style::MUTED, 1)));
     for (i, (k, pts)) in r.swept_terms.iter().zip(&rel).enumerate() {
-        let c = colour(i);
-        chart
+        let (c, m) = series_style(i);
+        let key = chart
             .draw_series(LineSeries::new(
                 pts.clone(),
                 style::stroke(c, style::CURVE_W),
             ))
             .map_err(|e| e.to_string())?
-            .label(k.as_str())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(c, 2)));
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&p| Circle::new(p, style::POINT_R, style::fill(c))),
-            )
-            .map_err(|e| e.to_string())?;
+            .label(k.as_str());
+        let line = move |(x, y)| {
+            EmptyElement::at((x, y)) + PathElement::new([(0, 0), (16, 0)], style::stroke(c, 2))
+        };
+        let r = style::POINT_R as i32;
+        let drawn = match m {
+            Marker::Triangle => {
+                key.legend(move |p| line(p) + TriangleMarker::new((8, 0), r + 2, style::fill(c)));
+                chart.draw_series(
+                    pts.iter()
+                        .map(|&p| TriangleMarker::new(p, r + 2, style::fill(c))),
+                )
+            }
+            Marker::Cross => {
+                key.legend(move |p| line(p) + Cross::new((8, 0), r + 1, style::stroke(c, 2)));
+                chart.draw_series(
+                    pts.iter()
+                        .map(|&p| Cross::new(p, r + 1, style::stroke(c, 2))),
+                )
+            }
+            _ => {
+                key.legend(move |p| line(p) + Circle::new((8, 0), r, style::fill(c)));
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, r, style::fill(c))))
+            }
+        };
+        drawn.map_err(|e| e.to_string())?;
     }
     crate::report::kit::axes::series_legend(&mut chart)?;
     Ok(())
