@@ -28,6 +28,20 @@ use rangefit::simulate::write::write_shot;
 use rayon::prelude::*;
 use std::path::Path;
 
+/// The campaigns' seeds: `RANGEFIT_TABLE_SEEDS` of them (default `default`) from
+/// `RANGEFIT_TABLE_SEED_FROM` (default 0), e.g. `RANGEFIT_TABLE_SEED_FROM=25 RANGEFIT_TABLE_SEEDS=1`
+/// to rerun one campaign.
+fn seeds(default: u64) -> std::ops::Range<u64> {
+    let var = |name: &str, d: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let from = var("RANGEFIT_TABLE_SEED_FROM", 0);
+    from..from + var("RANGEFIT_TABLE_SEEDS", default)
+}
+
 /// The four shots' initial pitch / yaw, deg (α_t reaches ~18, 24, 31 and 36°).
 const ANGLES: [(f64, f64); 4] = [(9.0, -2.0), (14.0, -4.0), (19.0, -6.0), (24.0, -8.0)];
 /// Amplitudes of the effective damping compared, deg: inside every campaign's data.
@@ -132,15 +146,8 @@ fn campaign(seed: u64, truth: &[f64]) -> Result<Vec<f64>, String> {
 #[test]
 #[ignore = "minutes: run with --ignored --nocapture"]
 fn table_twins_are_calibrated() {
-    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(60);
-    // The first seed, to rerun one campaign: RANGEFIT_TABLE_SEED_FROM=25 RANGEFIT_TABLE_SEEDS=1.
-    let from: u64 = std::env::var("RANGEFIT_TABLE_SEED_FROM")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0);
+    let seeds = seeds(60);
+    let n = seeds.end - seeds.start;
     let truth = load_spec(&root().join("tests/data/tables/T-CAP.toml"))
         .unwrap()
         .tables["Cmqs"]
@@ -148,10 +155,8 @@ fn table_twins_are_calibrated() {
         .clone()
         .unwrap();
     let t0 = std::time::Instant::now();
-    let results: Vec<Result<Vec<f64>, String>> = (from..from + n)
-        .into_par_iter()
-        .map(|s| campaign(s, &truth))
-        .collect();
+    let results: Vec<Result<Vec<f64>, String>> =
+        seeds.into_par_iter().map(|s| campaign(s, &truth)).collect();
     let failed: Vec<&String> = results.iter().filter_map(|r| r.as_ref().err()).collect();
     let z: Vec<Vec<f64>> = results
         .iter()
@@ -319,15 +324,9 @@ fn table_unstable_and_stable_cycles_are_found_and_classified() {
 /// `RANGEFIT_TABLE_SEEDS` campaigns: every true cycle has a fitted one of its kind, within 2σ in
 /// at least 90 % of them (95 % expected; 90 % is 2.5 binomial σ below it at 120 cycles), per kind.
 fn cycle_twins(truth: &[f64], per_campaign: usize) {
-    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(60);
-    let from: u64 = std::env::var("RANGEFIT_TABLE_SEED_FROM")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0);
-    let results: Vec<Result<CycleZ, String>> = (from..from + n)
+    let seeds = seeds(60);
+    let n = seeds.end - seeds.start;
+    let results: Vec<Result<CycleZ, String>> = seeds
         .into_par_iter()
         .map(|s| cycle_campaign(s, truth))
         .collect();
@@ -465,12 +464,10 @@ fn selection_picks_the_table_on_table_shots_and_keeps_the_polynomial_otherwise()
 #[ignore = "minutes: run with --ignored --nocapture"]
 fn selection_picks_the_table_in_most_twin_campaigns() {
     use rangefit::fit::studies::select::select_group;
-    let n: u64 = std::env::var("RANGEFIT_TABLE_SEEDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(20);
+    let seeds = seeds(20);
+    let n = seeds.end - seeds.start;
     let (config, settings) = select_settings();
-    let picks: Vec<bool> = (0..n)
+    let picks: Vec<bool> = seeds
         .into_par_iter()
         .map(|seed| {
             let dir = tempfile::tempdir().unwrap();

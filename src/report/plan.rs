@@ -3,7 +3,7 @@
 //! fit, with the identification limit σ = |value| drawn; and a PDF with the prediction tables.
 
 use super::kit::document::{BODY, MARGIN_X, SMALL};
-use super::kit::frame::Marker;
+use super::kit::frame::{series_style, Marker};
 use super::kit::{Align, Cell, Column, Document};
 use super::pdf::{assemble, DocumentInfo, Page};
 use super::style;
@@ -13,26 +13,6 @@ use std::path::{Path, PathBuf};
 
 /// Figure size, px.
 const SIZE: (u32, u32) = (1000, 640);
-
-/// The colours of the swept terms (Okabe–Ito order).
-const COLOURS: [RGBColor; 6] = [
-    style::FIT,
-    style::ENVELOPE,
-    style::SECONDARY,
-    style::FLAGGED,
-    style::REJECTED,
-    style::MEASURED,
-];
-
-/// A colour per swept term, and a marker that tells apart the terms that share it: a table's
-/// knots add a term each, so a plan often sweeps more terms than there are colours (T-CAP's:
-/// two polynomial terms and five knots).
-fn series_style(i: usize) -> (RGBColor, Marker) {
-    (
-        COLOURS[i % COLOURS.len()],
-        [Marker::Circle, Marker::Triangle, Marker::Cross][(i / COLOURS.len()) % 3],
-    )
-}
 
 fn draw_sweep<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
@@ -103,6 +83,8 @@ fn draw_sweep<DB: DrawingBackend>(
         .label("σ = |value|: not identified above")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], style::stroke(style::MUTED, 1)));
     for (i, (k, pts)) in r.swept_terms.iter().zip(&rel).enumerate() {
+        // A table's knots add a term each, so a plan often sweeps more terms than there are
+        // colours: the marker tells apart those that share one.
         let (c, m) = series_style(i);
         let key = chart
             .draw_series(LineSeries::new(
@@ -130,7 +112,17 @@ fn draw_sweep<DB: DrawingBackend>(
                         .map(|&p| Cross::new(p, r + 1, style::stroke(c, 2))),
                 )
             }
-            _ => {
+            Marker::Square => {
+                let sq = [(-r, -r), (r, r)];
+                key.legend(move |p| {
+                    line(p) + Rectangle::new([(8 - r, -r), (8 + r, r)], style::fill(c))
+                });
+                chart.draw_series(
+                    pts.iter()
+                        .map(|&p| EmptyElement::at(p) + Rectangle::new(sq, style::fill(c))),
+                )
+            }
+            Marker::Circle => {
                 key.legend(move |p| line(p) + Circle::new((8, 0), r, style::fill(c)));
                 chart.draw_series(pts.iter().map(|&p| Circle::new(p, r, style::fill(c))))
             }

@@ -106,18 +106,9 @@ pub fn fit_group(
     let info = crate::fit::group::start::information_start(&starts, &config.free, mach_ref);
     let consistency = info.as_ref().map(|i| i.consistency);
     let (shared, held, start_chi2) = group.shared_start(info);
-    let aero_start = group.term_fn(&shared.terms);
     let mut log = FitLog::default();
     let state_start = group.restage(&held, start_chi2, shared.states, &mut log);
-    let lay = group.spec().build(&Stage {
-        free_terms: &config.free,
-        zero_terms: &[],
-        aero_start: &aero_start,
-        states: &state_start,
-        rejected: &group.rejected,
-    });
-    let run = solve(&lay.problem, lay.p0.clone(), &group.options());
-    log.push(&run);
+    let (run, lay) = group.fit_from(&shared.terms, &state_start, &mut log);
     let (run, lay, retried) = group.retry_from_members(run, lay, &mut log);
     let start = StartInfo {
         method: start_method(shots.len(), shared.name, retried),
@@ -358,6 +349,22 @@ impl GroupFit<'_> {
         (candidates.swap_remove(chosen), held, start_chi2)
     }
 
+    /// The fit with every term free from shared terms `terms` (in the order of the free terms)
+    /// and the members' states `states`; its run goes into `log`.
+    fn fit_from(&self, terms: &[f64], states: &[[f64; 12]], log: &mut FitLog) -> (LmRun, Built) {
+        let aero_start = self.term_fn(terms);
+        let lay = self.spec().build(&Stage {
+            free_terms: &self.config.free,
+            zero_terms: &[],
+            aero_start: &aero_start,
+            states,
+            rejected: &self.rejected,
+        });
+        let run = solve(&lay.problem, lay.p0.clone(), &self.options());
+        log.push(&run);
+        (run, lay)
+    }
+
     /// A final fit that stopped in a wrong basin from the shared start ([`LmOutcome::NoProgress`]:
     /// no progress while χ²_ν is far above the noise), fitted again from each converged member's
     /// own terms in turn (their states restaged under them when needed), the best held
@@ -375,7 +382,7 @@ impl GroupFit<'_> {
         }
         let chi2_of = |r: &LmRun| r.lin.as_ref().map_or(f64::INFINITY, |l| l.chi2());
         let states: Vec<[f64; 12]> = self.starts.iter().map(state_of).collect();
-        let mut tries: Vec<(f64, Vec<f64>)> = self
+        let mut tries: Vec<(f64, Vec<f64>, Built)> = self
             .starts
             .iter()
             .filter(|m| m.status.is_success())
@@ -389,25 +396,15 @@ impl GroupFit<'_> {
                             .map_or(self.inverse_variance_mean(k), |c| c.value)
                     })
                     .collect();
-                let (_, held) = self.held_at(&self.term_fn(&terms), &states);
-                (held, terms)
+                let (held, chi2) = self.held_at(&self.term_fn(&terms), &states);
+                (chi2, terms, held)
             })
             .collect();
         tries.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut best = (run, lay, false);
-        for (held_chi2, terms) in tries.into_iter().take(MEMBER_RETRIES) {
-            let (held, _) = self.held_at(&self.term_fn(&terms), &states);
+        for (held_chi2, terms, held) in tries.into_iter().take(MEMBER_RETRIES) {
             let restaged = self.restage(&held, held_chi2, states.clone(), log);
-            let aero_start = self.term_fn(&terms);
-            let lay = self.spec().build(&Stage {
-                free_terms: &self.config.free,
-                zero_terms: &[],
-                aero_start: &aero_start,
-                states: &restaged,
-                rejected: &self.rejected,
-            });
-            let run = solve(&lay.problem, lay.p0.clone(), &self.options());
-            log.push(&run);
+            let (run, lay) = self.fit_from(&terms, &restaged, log);
             let converged = matches!(run.outcome, LmOutcome::Converged);
             if converged || chi2_of(&run) < chi2_of(&best.0) {
                 best = (run, lay, true);

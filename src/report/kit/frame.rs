@@ -26,6 +26,35 @@ pub enum Marker {
     Cross,
 }
 
+/// Colours of numbered series (the shots of the campaign figures, the swept terms of the plan):
+/// the Okabe–Ito palette (yellow darkened to read on white), then black.
+const SERIES_COLOURS: [RGBColor; 8] = [
+    style::FIT,
+    style::ENVELOPE,
+    style::SECONDARY,
+    style::FLAGGED,
+    style::REJECTED,
+    RGBColor(86, 180, 233),
+    RGBColor(180, 160, 0),
+    style::MEASURED,
+];
+/// Their markers, the next one each time the colours repeat.
+const SERIES_MARKERS: [Marker; 4] = [
+    Marker::Circle,
+    Marker::Triangle,
+    Marker::Square,
+    Marker::Cross,
+];
+
+/// Colour and marker of the `i`-th numbered series: eight colours, repeated with another marker
+/// shape beyond eight.
+pub fn series_style(i: usize) -> (RGBColor, Marker) {
+    (
+        SERIES_COLOURS[i % SERIES_COLOURS.len()],
+        SERIES_MARKERS[(i / SERIES_COLOURS.len()) % SERIES_MARKERS.len()],
+    )
+}
+
 /// A legend key.
 #[derive(Debug, Clone, Copy)]
 pub enum Key {

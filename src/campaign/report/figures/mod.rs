@@ -5,10 +5,9 @@ mod coefficients;
 mod tables;
 
 use super::data::CampaignData;
-use crate::report::kit::frame::Marker;
-use crate::report::kit::style;
+// Colour and marker of the `i`-th shot.
+use crate::report::kit::frame::series_style as shot_style;
 use crate::report::kit::{Area, Backend, Drawn, Figure, Placement};
-use plotters::prelude::*;
 
 /// Width at which a figure is drawn for its PDF page, px; the drawing is then scaled to the text
 /// width (880 units), so the page shows the PNG's layout with text at ≈ 0.77 of the PNG's size
@@ -122,31 +121,4 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
             CampaignFigure::Tables => tables::tables(d, area, self.title()),
         }
     }
-}
-
-/// Colours of the shots on the amplitude figure: the Okabe–Ito palette (yellow darkened to read on
-/// white), then black; repeated with another marker shape beyond eight shots.
-const SHOT_COLOURS: [RGBColor; 8] = [
-    style::FIT,
-    style::ENVELOPE,
-    style::SECONDARY,
-    style::FLAGGED,
-    style::REJECTED,
-    RGBColor(86, 180, 233),
-    RGBColor(180, 160, 0),
-    style::MEASURED,
-];
-const SHOT_MARKERS: [Marker; 4] = [
-    Marker::Circle,
-    Marker::Triangle,
-    Marker::Square,
-    Marker::Cross,
-];
-
-/// Colour and marker of the `i`-th shot.
-fn shot_style(i: usize) -> (RGBColor, Marker) {
-    (
-        SHOT_COLOURS[i % SHOT_COLOURS.len()],
-        SHOT_MARKERS[(i / SHOT_COLOURS.len()) % SHOT_MARKERS.len()],
-    )
 }
