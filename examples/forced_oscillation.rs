@@ -144,6 +144,7 @@ fn main() -> anyhow::Result<()> {
         &AnalysisSettings {
             machs: vec![MACH],
             amplitudes_deg: vec![2.0, 5.0, 10.0],
+            ..Default::default()
         },
     );
     // Every table row is compared at its own Mach number; the rows at Mach numbers the shots do

@@ -1290,7 +1290,7 @@ proptest! {
         if let Ok((src, _)) = &loaded {
             // What `rangefit stability` does with a result it read: the analysis and the
             // comparison return, whatever the numbers.
-            let _ = analyse(src, &AnalysisSettings { machs: vec![], amplitudes_deg: vec![] });
+            let _ = analyse(src, &AnalysisSettings::default());
             let _ = compare(src, compare_rows());
         }
         names_file(loaded, s.file)?;

@@ -37,6 +37,14 @@ fn print(p: &Prediction) {
             if t.identified { "" } else { "  NOT identified" }
         );
     }
+    if let Some(a) = &p.limit_cycles {
+        outln!(
+            "  limit cycles at Mach {:.2}: the question decided up to {:.1}°; expected answer: {}",
+            a.mach,
+            a.decided_up_to_deg,
+            a.statement
+        );
+    }
 }
 
 /// Evaluate the plan; exit 0 when every term of the combined fit is identified, 1 otherwise,

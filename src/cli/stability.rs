@@ -1,11 +1,15 @@
 //! `rangefit stability FIT.json|GROUP.json [--mach 1.5,2,2.5] [--amplitudes 2,5,10,15]
-//! [--compare TABLE.csv] [--out DIR]`: the dynamic stability of a fit (effective damping, ξ,
-//! growth, limit cycles) as `<id>.stability.json`, `<id>.stability.csv` and three figures.
+//! [--up-to DEG] [--samples N] [--seed S] [--compare TABLE.csv] [--out DIR]`: the dynamic
+//! stability of a fit (effective damping, ξ, growth, and the limit-cycle answer with its
+//! probability) as `<id>.stability.json`, `<id>.stability.csv` and three figures.
 
 use super::result_file::{load_result, Accept, ResultFile};
 use crate::analysis::stability::compare::{compare, load_table};
 use crate::analysis::stability::result::StabilitySource;
-use crate::analysis::stability::{analyse, AnalysisSettings};
+use crate::analysis::stability::{analyse, AnalysisSettings, QuestionSettings};
+
+/// Fewest `--samples`: 100 put 5 samples beyond each of the 5 and 95 % points.
+pub const MIN_SAMPLES: usize = 100;
 use crate::campaign::outputs::group_slug;
 use crate::fit::result::group::Uncertainty;
 use crate::report::file_stem;
@@ -25,6 +29,16 @@ pub struct StabilityArgs {
     /// Amplitudes to tabulate, deg, comma-separated (default 2,5,10,15).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub amplitudes: Vec<f64>,
+    /// The limit-cycle question's amplitude range (0, DEG] (default: the largest measured α_t
+    /// × 1.5; at most 90).
+    #[arg(long = "up-to", value_name = "DEG", allow_negative_numbers = true)]
+    pub up_to: Option<f64>,
+    /// Coefficient samples of the limit-cycle answer.
+    #[arg(long, default_value_t = crate::analysis::stability::answer::DEFAULT_SAMPLES)]
+    pub samples: usize,
+    /// Seed of the coefficient samples (same seed, same answer, whatever the thread count).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// An effective-damping table to compare (CSV `mach,amplitude_deg,cmqs,cmqs_sigma,source`).
     #[arg(long)]
     pub compare: Option<PathBuf>,
@@ -106,6 +120,17 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             bail!("--amplitudes: each amplitude must be in (0, 90) deg, found {a}");
         }
     }
+    if let Some(u) = args.up_to {
+        if !(u.is_finite() && u > 0.0 && u <= 90.0) {
+            bail!("--up-to: the amplitude range must be in (0, 90] deg, found {u}");
+        }
+    }
+    if args.samples < MIN_SAMPLES {
+        bail!(
+            "--samples: at least {MIN_SAMPLES} samples are needed for a 5 % point, found {}",
+            args.samples
+        );
+    }
     let (src, stem) = load_source(&args.fit, args.uncertainty)?;
     let table = match &args.compare {
         Some(p) => load_table(p)?,
@@ -116,6 +141,11 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
         &AnalysisSettings {
             machs: args.mach.clone(),
             amplitudes_deg: args.amplitudes.clone(),
+            question: QuestionSettings {
+                up_to_deg: args.up_to,
+                samples: args.samples,
+                seed: args.seed,
+            },
         },
     );
     result.comparison = compare(&src, &table);
@@ -148,7 +178,21 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
     for n in &result.notes {
         outln!("  note: {n}");
     }
+    if let Some(q) = &result.limit_cycle_question {
+        outln!(
+            "  limit cycles below {:.1}° ({}; {} coefficient samples, seed {}):",
+            q.up_to_deg,
+            if q.up_to_from == "user" {
+                "--up-to".to_string()
+            } else {
+                format!("{} × the largest measured α_t", q.factor)
+            },
+            q.samples,
+            q.seed
+        );
+    }
     for &m in &result.machs {
+        let answer = result.limit_cycles_answer.iter().find(|a| a.mach == m);
         let lcs: Vec<String> = result
             .limit_cycles
             .iter()
@@ -164,11 +208,15 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             })
             .collect();
         outln!(
-            "  M = {m:.3}: limit cycles {}",
+            "  M = {m:.3}: {}",
+            answer.map_or("(no answer)", |a| a.statement.as_str())
+        );
+        outln!(
+            "             point estimate: {}",
             if lcs.is_empty() {
-                "none in (0, 90°)".to_string()
+                "no zero of ξ in (0, 90°)".to_string()
             } else {
-                lcs.join(", ")
+                format!("zeros of ξ at {}", lcs.join(", "))
             }
         );
     }

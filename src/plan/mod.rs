@@ -28,6 +28,11 @@ use crate::simulate::spec::InitialStateFile;
 use crate::simulate::synth::{simulate_shot, SimulationSpec};
 use crate::simulate::{propagate, IntegratorSettings};
 pub use file::{PlanFile, PlannedShot};
+use crate::analysis::coefficients::{FittedCoefficients, TermValue};
+use crate::analysis::stability::answer::{answer_all, question, UP_TO_MAX_DEG};
+use crate::analysis::stability::result::{FitKind, StabilitySource};
+use crate::analysis::stability::{LimitCycleAnswer, QuestionSettings, StabilityBody, StabilityModel};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
@@ -81,6 +86,12 @@ pub struct Prediction {
     pub terms: Vec<PredictedTerm>,
     /// Findings in words.
     pub flags: Vec<String>,
+    /// The limit-cycle question as these shots would answer it if the coefficients came out at
+    /// their expected values with the predicted covariance ([`crate::analysis::stability::answer`]):
+    /// asked up to 90°, `decided_up_to_deg` is the amplitude up to which the data will decide it.
+    /// Only for a model with a free `Cmqs` term.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limit_cycles: Option<LimitCycleAnswer>,
 }
 
 /// One planned flight, simulated.
@@ -250,6 +261,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
         })
         .collect();
     let mut condition = f64::INFINITY;
+    let mut aero_cov: Option<(Vec<TermKey>, DMatrix<f64>)> = None;
     match problem.linearise(&lay.p0) {
         Err(e) => flags.push(format!("the planned flight could not be linearised: {e}")),
         Ok(lin) => {
@@ -257,6 +269,21 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             let (h, _) = lin.normal_equations(n);
             let cov = covariance(&h, &(0..n).collect::<Vec<_>>(), 1.0);
             condition = cov.condition;
+            let aero: Vec<(usize, TermKey)> = problem
+                .params
+                .iter()
+                .enumerate()
+                .filter_map(|(i, p)| match p.kind {
+                    ParamKind::Aero(k) => Some((i, k)),
+                    _ => None,
+                })
+                .collect();
+            aero_cov = Some((
+                aero.iter().map(|a| a.1).collect(),
+                DMatrix::from_fn(aero.len(), aero.len(), |r, c| {
+                    cov.crb[(aero[r].0, aero[c].0)]
+                }),
+            ));
             let singular = cov.near_singular();
             if singular {
                 flags.push(format!(
@@ -296,14 +323,102 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                 a.1.max(f.alpha_t_range_deg[1]),
             )
         });
+    let mach = flights.first().map(|f| f.mach).unwrap_or(f64::NAN);
+    let limit_cycles = aero_cov.and_then(|(keys, cov)| {
+        planned_answer(plan, flights, &keys, &cov, [lo, hi], mach, label)
+    });
     Prediction {
         label: label.to_string(),
-        mach: flights.first().map(|f| f.mach).unwrap_or(f64::NAN),
+        mach,
         alpha_t_range_deg: [lo, hi],
         condition,
         terms,
         flags,
+        limit_cycles,
     }
+}
+
+/// The limit-cycle answer the planned shots would give at `mach`: the expected terms `keys` with
+/// their predicted covariance `cov` (and the held terms at their values) through the stability
+/// analysis' sampled answer, the question asked up to 90° (its `decided_up_to_deg` is the answer
+/// the plan wants).
+fn planned_answer(
+    plan: &Plan,
+    flights: &[&PlannedFlight],
+    keys: &[TermKey],
+    cov: &DMatrix<f64>,
+    alpha_t_range_deg: [f64; 2],
+    mach: f64,
+    label: &str,
+) -> Option<LimitCycleAnswer> {
+    use crate::physics::Coefficient;
+    if !keys.iter().any(|k| k.coefficient == Coefficient::Cmqs) || !mach.is_finite() {
+        return None;
+    }
+    let truth = |k: &TermKey| crate::fit::build::tables::value_of(&plan.aero, k);
+    let n_free = keys.len();
+    let mut terms: Vec<TermValue> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, k)| TermValue {
+            key: *k,
+            value: truth(k),
+            sigma: Some(cov[(i, i)].max(0.0).sqrt()).filter(|s| *s > 0.0 && s.is_finite()),
+        })
+        .collect();
+    terms.extend(plan.config.fixed.iter().map(|(k, v)| TermValue {
+        key: *k,
+        value: *v,
+        sigma: None,
+    }));
+    let n = terms.len();
+    let covariance = DMatrix::from_fn(n, n, |r, c| {
+        if r < n_free && c < n_free && cov[(r, c)].is_finite() {
+            cov[(r, c)]
+        } else {
+            0.0
+        }
+    });
+    let ctx = FlightContext::new(&plan.body, &plan.atmosphere, plan.facility.gravity_m_s2);
+    let machs = flights.iter().map(|f| f.mach);
+    let src = StabilitySource {
+        name: label.to_string(),
+        kind: if flights.len() > 1 {
+            FitKind::Group
+        } else {
+            FitKind::Shot
+        },
+        model: StabilityModel {
+            coefficients: FittedCoefficients {
+                mach_ref: plan.aero.mach_ref,
+                terms,
+                covariance,
+                tables: plan.config.tables.iter().map(|t| t.grid.clone()).collect(),
+            },
+            body: StabilityBody {
+                mass_kg: plan.body.mass_kg,
+                diameter_m: plan.body.diameter_m,
+                iyy_kg_m2: plan.body.iyy_kg_m2,
+            },
+            density_kg_m3: ctx.density_kg_m3,
+        },
+        mach_range: [
+            machs.clone().fold(f64::INFINITY, f64::min),
+            machs.fold(f64::NEG_INFINITY, f64::max),
+        ],
+        alpha_t_range_deg,
+        notes: vec![],
+        uncertainty: None,
+    };
+    // The whole range: the plan asks how far up the planned shots will decide the question.
+    let q = question(
+        &src,
+        &QuestionSettings {
+            up_to_deg: Some(UP_TO_MAX_DEG),
+            ..QuestionSettings::default()
+        },
+    );
+    answer_all(&src, &q, &[mach]).pop()
 }
 
 /// A point of a sweep: the abscissa and the predicted σ of each swept term.

@@ -71,6 +71,7 @@
 //! `dA/ds = λ(A, M(s)) A` integrated (classical RK4 per sample interval, Mach interpolated
 //! linearly) along the fitted trajectory from the first fitted peak of α_t.
 
+pub mod answer;
 pub mod compare;
 pub mod result;
 
@@ -81,6 +82,7 @@ use crate::physics::Coefficient;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+pub use answer::{Answer, LimitCycleAnswer, QuestionSettings};
 pub use result::{analyse, AnalysisSettings, LimitCycleRow, StabilityResult, StabilityRow};
 
 /// Smallest amplitude of the limit-cycle search, rad (0.01°: below any range's resolution).
@@ -371,6 +373,18 @@ impl StabilityModel {
         let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
             .functional(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi, &kw))
+    }
+
+    /// The weights `w_j(A, M)` of ξ on the terms, in term order (0 for a term ξ does not
+    /// involve): `ξ = Σ_j w_j c_j`, the linear map the sampled answer ([`answer`]) draws through.
+    pub fn xi_weights(&self, amplitude_rad: f64, mach: f64) -> Vec<f64> {
+        let dm = mach - self.coefficients.mach_ref;
+        let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
+        self.coefficients
+            .weights(|k| self.xi_weight(k, amplitude_rad, dm, Quantity::Xi, &kw))
+            .into_iter()
+            .map(|w| w.unwrap_or(0.0))
+            .collect()
     }
 
     /// The value of [`StabilityModel::xi`] alone (same bits, no σ): for scans.

@@ -1,6 +1,7 @@
 //! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in
 //! `docs/stability.md`).
 
+use super::answer::{answer_all, question, LimitCycleAnswer, Question, QuestionSettings};
 use super::{LimitCycle, StabilityBody, StabilityModel};
 use crate::analysis::coefficients::FittedCoefficients;
 use crate::fit::result::group::{GroupFitResult, Uncertainty};
@@ -144,13 +145,15 @@ fn body_of(fit: &FitResult) -> StabilityBody {
     }
 }
 
-/// What to tabulate.
-#[derive(Debug, Clone, PartialEq)]
+/// What to tabulate and ask.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct AnalysisSettings {
     /// Mach numbers (empty: [`DEFAULT_MACH_POINTS`] evenly over the fit's Mach span).
     pub machs: Vec<f64>,
     /// Amplitudes, deg (empty: [`DEFAULT_AMPLITUDES_DEG`]).
     pub amplitudes_deg: Vec<f64>,
+    /// The limit-cycle question ([`super::answer`]).
+    pub question: QuestionSettings,
 }
 
 /// The default Mach grid: `n` points evenly from the low to the high end of `range`, rounded to
@@ -240,14 +243,22 @@ pub struct StabilityResult {
     pub inertia_factor: f64,
     /// `ρ S/(4m)`, 1/m.
     pub growth_factor_per_m: f64,
-    /// Mach numbers analysed (a Mach with no entry in `limit_cycles` has none in (0, 90°)).
+    /// Mach numbers analysed (a Mach with no entry in `limit_cycles`: the point estimate's ξ has
+    /// no zero in (0, 90°); what the data say is `limit_cycles_answer`).
     pub machs: Vec<f64>,
     /// Table amplitudes, deg.
     pub amplitudes_deg: Vec<f64>,
     /// The table, Mach-major.
     pub table: Vec<StabilityRow>,
-    /// The limit cycles, by Mach then amplitude.
+    /// The zeros of the point estimate's ξ in (0, 90°), by Mach then amplitude, with their
+    /// delta-method σ (kept for compatibility: `limit_cycles_answer` is what the data decide).
     pub limit_cycles: Vec<LimitCycleRow>,
+    /// The limit-cycle question as asked (amplitude range, samples, seed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limit_cycle_question: Option<Question>,
+    /// The answer per Mach, from the sampled coefficient distribution ([`super::answer`]).
+    #[serde(default)]
+    pub limit_cycles_answer: Vec<LimitCycleAnswer>,
     /// An external effective-damping table compared with the fit (`--compare`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comparison: Vec<ComparisonRow>,
@@ -303,6 +314,8 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
             limit_cycles.push(limit_cycle_row(src, &lc));
         }
     }
+    let q = question(src, &settings.question);
+    let limit_cycles_answer = answer_all(src, &q, &machs);
     StabilityResult {
         tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
         source: src.name.clone(),
@@ -318,6 +331,8 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
         amplitudes_deg,
         table,
         limit_cycles,
+        limit_cycle_question: Some(q),
+        limit_cycles_answer,
         comparison: vec![],
         notes: src.notes.clone(),
         uncertainty: src.uncertainty,

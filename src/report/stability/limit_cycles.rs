@@ -1,10 +1,21 @@
-//! The limit-cycle amplitude vs Mach number with its ±1σ band (the LimitCycles figure).
+//! The limit-cycle amplitude vs Mach number (the LimitCycles figure): the point estimate's zeros
+//! of ξ with their delta-method ±1σ band, and at each analysed Mach the sampled answer
+//! ([`crate::analysis::stability::answer`]): a cycle's 5–95 % bar and median, the amplitudes above
+//! which the question is undetermined (grey), the question's range (dotted), and the answers in
+//! words.
 
 use super::data::*;
 use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
 use crate::report::style::{self, fill, font, stroke};
 use plotters::prelude::*;
+use crate::analysis::stability::answer::{format_probability, Answer, LimitCycleAnswer};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// Half-width of the answer marks at each analysed Mach, fraction of the Mach axis.
+const ANSWER_BAR_HALF_WIDTH: f64 = 0.012;
+
+/// The chart type the marks are drawn on.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
 
 /// The limit-cycle branches on a fine Mach grid over the analysed span: `(mach, A*, σ, stable)`
 /// per root, in Mach order.
@@ -51,7 +62,13 @@ where
     let keys = vec![
         (style::FIT, "stable limit cycle".to_string(), false),
         (style::FLAGGED, "unstable limit cycle".to_string(), false),
-        (tint(style::FIT), "\u{b1}1\u{3c3}".to_string(), true),
+        (
+            tint(style::FIT),
+            "point estimate \u{b1}1\u{3c3} (delta method)".to_string(),
+            true,
+        ),
+        (style::INK, "sampled 5\u{2013}95 %".to_string(), false),
+        (style::SIGMA_BAND, "undetermined".to_string(), true),
     ];
     let body = strip(area, title, &keys)?;
     let machs: Vec<f64> = pts
@@ -60,10 +77,17 @@ where
         .chain(d.result.machs.iter().copied())
         .collect();
     let xr = padded(extent(machs), 0.03);
+    let answers = &d.result.limit_cycles_answer;
     let yr = 0.0..extent(
         pts.iter()
             .map(|p| p.1 + p.2)
-            .chain([d.source.alpha_t_range_deg[1]]),
+            .chain([d.source.alpha_t_range_deg[1]])
+            .chain(answers.iter().map(|a| a.up_to_deg))
+            .chain(
+                answers
+                    .iter()
+                    .flat_map(|a| a.cycles.iter().map(|c| c.p95)),
+            ),
     )
     .map_or(10.0, |e| (e.1 * 1.1).min(95.0));
     let mut chart = panel(
@@ -94,15 +118,19 @@ where
             .color(&style::MUTED)
             .pos(Pos::new(HPos::Left, VPos::Bottom)),
     )))?;
-    if pts.is_empty() {
+    answer_marks(&mut chart, answers, xr.clone())?;
+    let words = answer_words(answers);
+    if !words.is_empty() {
         chart.draw_series(std::iter::once(Text::new(
-            "no limit cycle in (0, 90\u{b0}) over this Mach range",
-            (0.5 * (xr.start + xr.end), 0.5 * (yr.start + yr.end)),
-            font(style::LABEL_PX)
-                .color(&style::MUTED)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
+            words,
+            (
+                xr.start + 0.01 * (xr.end - xr.start),
+                yr.end - 0.02 * (yr.end - yr.start),
+            ),
+            font(style::NOTE_PX)
+                .color(&style::INK)
+                .pos(Pos::new(HPos::Left, VPos::Top)),
         )))?;
-        return Ok(());
     }
     for br in branches(&pts) {
         let c = if br[0].3 { style::FIT } else { style::FLAGGED };
@@ -130,22 +158,96 @@ where
             }
         }
     }
-    for lc in &d.result.limit_cycles {
-        let c = if lc.stable {
-            style::FIT
-        } else {
-            style::FLAGGED
-        };
-        let s = lc.sigma_deg.unwrap_or(0.0);
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![
-                (lc.mach, lc.amplitude_deg - s),
-                (lc.mach, lc.amplitude_deg + s),
-            ],
-            stroke(c, 2),
+    Ok(())
+}
+
+/// The sampled answer at each analysed Mach: the undetermined amplitudes (grey, from the decided
+/// amplitude to the question's), each cycle's 5–95 % bar with its median, and the question's
+/// range (dotted).
+fn answer_marks<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    answers: &[LimitCycleAnswer],
+    xr: std::ops::Range<f64>,
+) -> Result<(), DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    let half = ANSWER_BAR_HALF_WIDTH * (xr.end - xr.start);
+    for a in answers {
+        if a.decided_up_to_deg < a.up_to_deg {
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [
+                    (a.mach - half, a.decided_up_to_deg),
+                    (a.mach + half, a.up_to_deg),
+                ],
+                fill(style::SIGMA_BAND),
+            )))?;
+        }
+    }
+    if let Some(top) = answers.first().map(|a| a.up_to_deg) {
+        chart.draw_series(DashedLineSeries::new(
+            [(xr.start, top), (xr.end, top)],
+            2,
+            5,
+            stroke(style::INK, 1),
+        ))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("question: limit cycles below {top:.1}\u{b0}"),
+            (xr.end - 0.01 * (xr.end - xr.start), top),
+            font(style::NOTE_PX)
+                .color(&style::INK)
+                .pos(Pos::new(HPos::Right, VPos::Bottom)),
         )))?;
     }
+    for a in answers {
+        for c in &a.cycles {
+            let col = if c.stable { style::FIT } else { style::FLAGGED };
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(a.mach, c.p05), (a.mach, c.p95)],
+                stroke(style::INK, 2),
+            )))?;
+            for y in [c.p05, c.p95] {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(a.mach - 0.5 * half, y), (a.mach + 0.5 * half, y)],
+                    stroke(style::INK, 2),
+                )))?;
+            }
+            chart.draw_series(std::iter::once(Circle::new((a.mach, c.p50), 5, fill(col))))?;
+        }
+    }
     Ok(())
+}
+
+/// The answers in one line: the kinds with the Mach numbers that have them, e.g.
+/// "below 19.0°: no limit cycle at M 1.55–2.77 (P(cycle) < 0.01)".
+pub(crate) fn answer_words(answers: &[LimitCycleAnswer]) -> String {
+    if answers.is_empty() {
+        return String::new();
+    }
+    let kinds = [Answer::Cycle, Answer::Undetermined, Answer::None];
+    let parts: Vec<String> = kinds
+        .iter()
+        .filter_map(|k| {
+            let here: Vec<&LimitCycleAnswer> = answers.iter().filter(|a| a.answer == *k).collect();
+            let (first, last) = (here.first()?, here.last()?);
+            let ms = if here.len() == 1 {
+                format!("M {:.2}", first.mach)
+            } else {
+                format!("M {:.2}\u{2013}{:.2}", first.mach, last.mach)
+            };
+            let pmax = here.iter().map(|a| a.p_cycle).fold(0.0, f64::max);
+            let pmin = here.iter().map(|a| a.p_cycle).fold(1.0, f64::min);
+            Some(match k {
+                Answer::Cycle => format!("a limit cycle at {ms} (P {})", format_probability(pmin).replace("= ", "\u{2265} ")),
+                Answer::None => format!("no limit cycle at {ms} (P(cycle) {})", format_probability(pmax).replace("= ", "\u{2264} ")),
+                Answer::Undetermined => format!(
+                    "undetermined at {ms} (above {:.1}\u{b0})",
+                    here.iter().map(|a| a.decided_up_to_deg).fold(f64::INFINITY, f64::min)
+                ),
+            })
+        })
+        .collect();
+    format!("below {:.1}\u{b0}: {}", answers[0].up_to_deg, parts.join("; "))
 }
 
 /// Split limit-cycle points (Mach order) into branches: the j-th root of consecutive Mach points

@@ -139,7 +139,7 @@ pub fn stability_section(
     doc.space(8.0);
     let lc_cols = [
         Column::new("Mach", x(50.0), Align::Right),
-        Column::new("limit cycle A* (deg)", x(250.0), Align::Right),
+        Column::new("point estimate's zero A* (deg)", x(250.0), Align::Right),
         Column::new("\u{3c3} (deg)", x(350.0), Align::Right),
         Column::new("stability", x(400.0), Align::Left),
     ];
@@ -151,7 +151,7 @@ pub fn stability_section(
             if here.is_empty() {
                 vec![vec![
                     format!("{m:.3}").into(),
-                    "none in (0, 90\u{b0})".into(),
+                    "no zero of \u{3be} in (0, 90\u{b0})".into(),
                     "".into(),
                     "".into(),
                 ]]
@@ -175,6 +175,36 @@ pub fn stability_section(
         })
         .collect();
     doc.table(&lc_cols, &lc_rows, SMALL);
+    if let Some(q) = &r.limit_cycle_question {
+        doc.space(8.0);
+        doc.paragraph(
+            &format!(
+                "Limit cycles below {:.1}\u{b0} ({}), from {} samples of the terms' {} \
+                 distribution (seed {}): a cycle or none when its probability is \u{2265} {:.2}, \
+                 else undetermined, with the amplitude up to which the number of cycles is \
+                 decided.",
+                q.up_to_deg,
+                if q.up_to_from == "user" {
+                    "as asked".to_string()
+                } else {
+                    format!("{} \u{d7} the largest measured \u{3b1}_t", q.factor)
+                },
+                q.samples,
+                if r.uncertainty == Some(crate::fit::result::group::Uncertainty::Total) {
+                    "total (with the shot-to-shot scatter)"
+                } else {
+                    "statistical"
+                },
+                q.seed,
+                q.decided_probability
+            ),
+            BODY,
+            true,
+        );
+        for a in &r.limit_cycles_answer {
+            doc.paragraph(&format!("M {:.3}: {}", a.mach, a.statement), BODY, true);
+        }
+    }
     for (i, fig) in figures.iter().enumerate() {
         doc.push_page(figure_page(fig, first_figure + i, d)?);
     }
@@ -194,6 +224,7 @@ pub fn shot_stability_section(
         &AnalysisSettings {
             machs: vec![],
             amplitudes_deg: vec![],
+            ..Default::default()
         },
     );
     stability_section(
@@ -226,6 +257,7 @@ pub fn campaign_stability_sections(
             &AnalysisSettings {
                 machs: vec![],
                 amplitudes_deg: vec![],
+                ..Default::default()
             },
         );
         doc.break_page();
