@@ -17,6 +17,12 @@ pub mod file;
 
 pub use file::load_plan;
 
+use crate::analysis::coefficients::{FittedCoefficients, TermValue};
+use crate::analysis::stability::answer::{answer_all, question, UP_TO_MAX_DEG};
+use crate::analysis::stability::result::{FitKind, StabilitySource};
+use crate::analysis::stability::{
+    LimitCycleAnswer, QuestionSettings, StabilityBody, StabilityModel,
+};
 use crate::fit::build::{ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, TermKey};
 use crate::fit::core::problem::ParamKind;
@@ -28,10 +34,6 @@ use crate::simulate::spec::InitialStateFile;
 use crate::simulate::synth::{simulate_shot, SimulationSpec};
 use crate::simulate::{propagate, IntegratorSettings};
 pub use file::{PlanFile, PlannedShot};
-use crate::analysis::coefficients::{FittedCoefficients, TermValue};
-use crate::analysis::stability::answer::{answer_all, question, UP_TO_MAX_DEG};
-use crate::analysis::stability::result::{FitKind, StabilitySource};
-use crate::analysis::stability::{LimitCycleAnswer, QuestionSettings, StabilityBody, StabilityModel};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -324,9 +326,8 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             )
         });
     let mach = flights.first().map(|f| f.mach).unwrap_or(f64::NAN);
-    let limit_cycles = aero_cov.and_then(|(keys, cov)| {
-        planned_answer(plan, flights, &keys, &cov, [lo, hi], mach, label)
-    });
+    let limit_cycles = aero_cov
+        .and_then(|(keys, cov)| planned_answer(plan, flights, &keys, &cov, [lo, hi], mach, label));
     Prediction {
         label: label.to_string(),
         mach,

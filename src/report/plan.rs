@@ -226,8 +226,11 @@ fn table(doc: &mut Document, p: &Prediction) {
                 "Limit cycles at Mach {:.2} (asked up to {:.0}\u{b0}, {} samples of the predicted \
                  covariance about the expected terms): decided up to {:.1}\u{b0}; expected \
                  answer: {}.",
-                a.mach, a.up_to_deg, crate::analysis::stability::answer::DEFAULT_SAMPLES,
-                a.decided_up_to_deg, a.statement
+                a.mach,
+                a.up_to_deg,
+                crate::analysis::stability::answer::DEFAULT_SAMPLES,
+                a.decided_up_to_deg,
+                a.statement
             ),
             SMALL,
             true,

@@ -166,9 +166,7 @@ pub fn question(src: &StabilitySource, settings: &QuestionSettings) -> Question 
     let (up_to_deg, from) = match settings.up_to_deg {
         Some(u) => (u.min(UP_TO_MAX_DEG), "user"),
         None => (
-            (src.alpha_t_range_deg[1] * DEFAULT_UP_TO_FACTOR)
-                .max(UP_TO_MIN_DEG)
-                .min(UP_TO_MAX_DEG),
+            (src.alpha_t_range_deg[1] * DEFAULT_UP_TO_FACTOR).clamp(UP_TO_MIN_DEG, UP_TO_MAX_DEG),
             "data",
         ),
     };
@@ -218,10 +216,7 @@ fn zeros(grid_deg: &[f64], xi: &[f64]) -> Vec<(f64, bool)> {
         let (a, b) = (xi[i - 1], xi[i]);
         if (a > 0.0) != (b > 0.0) {
             let t = if a == b { 0.0 } else { a / (a - b) };
-            out.push((
-                grid_deg[i - 1] + t * (grid_deg[i] - grid_deg[i - 1]),
-                b < a,
-            ));
+            out.push((grid_deg[i - 1] + t * (grid_deg[i] - grid_deg[i - 1]), b < a));
         }
     }
     out
@@ -319,8 +314,8 @@ fn summarise(
         .map(|(_, p)| p.clone());
     let mut cycles = vec![];
     if let Some((kinds, count)) = best {
-        let nominal_matches = nominal.len() == kinds.len()
-            && nominal.iter().zip(&kinds).all(|(c, k)| c.stable == *k);
+        let nominal_matches =
+            nominal.len() == kinds.len() && nominal.iter().zip(&kinds).all(|(c, k)| c.stable == *k);
         for (i, &stable) in kinds.iter().enumerate() {
             let mut v: Vec<f64> = sampled
                 .iter()
@@ -442,5 +437,165 @@ impl LimitCycleAnswer {
                 format_probability(self.p_cycle)
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::coefficients::{FittedCoefficients, TermValue};
+    use crate::analysis::stability::{StabilityBody, StabilityModel};
+    use crate::fit::config::TermKey;
+    use crate::physics::Coefficient;
+
+    /// REF-CAP-01's body and air; `C_A0 = 1.55`, `C_Nα = 0.25` held, `C_mqs = c0 + c2 α_t²` with
+    /// `c0` held at 0.15 and `c2 ~ N(mu, sd²)`: ξ(A) = 2.85 + f (0.15 + c2 A²/4), f = 7.045.
+    fn source(mu: f64, sd: f64, alpha_max_deg: f64) -> StabilitySource {
+        let t = |c, a, v, s: Option<f64>| TermValue {
+            key: TermKey::power(c, a, 0),
+            value: v,
+            sigma: s,
+        };
+        let terms = vec![
+            t(Coefficient::CA, 0, 1.55, None),
+            t(Coefficient::CN, 1, 0.25, None),
+            t(Coefficient::Cmqs, 0, 0.15, None),
+            t(Coefficient::Cmqs, 2, mu, Some(sd)),
+        ];
+        let mut covariance = DMatrix::zeros(4, 4);
+        covariance[(3, 3)] = sd * sd;
+        StabilitySource {
+            name: "synthetic".into(),
+            kind: super::super::result::FitKind::Shot,
+            model: StabilityModel {
+                coefficients: FittedCoefficients {
+                    mach_ref: 2.5,
+                    terms,
+                    covariance,
+                    tables: vec![],
+                },
+                body: StabilityBody {
+                    mass_kg: 0.62,
+                    diameter_m: 0.05,
+                    iyy_kg_m2: 1.1e-4,
+                },
+                density_kg_m3: 1.2,
+            },
+            mach_range: [2.4, 2.6],
+            alpha_t_range_deg: [1.0, alpha_max_deg],
+            notes: vec![],
+            uncertainty: None,
+        }
+    }
+
+    fn ask(src: &StabilitySource, up_to: Option<f64>) -> LimitCycleAnswer {
+        let q = question(
+            src,
+            &QuestionSettings {
+                up_to_deg: up_to,
+                ..QuestionSettings::default()
+            },
+        );
+        answer_all(src, &q, &[2.5]).pop().unwrap()
+    }
+
+    /// Standard normal CDF (Abramowitz & Stegun 7.1.26 through erf, |error| < 1.5e-7).
+    fn phi(x: f64) -> f64 {
+        let z = x.abs() / std::f64::consts::SQRT_2;
+        let t = 1.0 / (1.0 + 0.327_591_1 * z);
+        let y = 1.0
+            - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736)
+                * t
+                + 0.254_829_592)
+                * t
+                * (-z * z).exp();
+        if x >= 0.0 {
+            0.5 * (1.0 + y)
+        } else {
+            0.5 * (1.0 - y)
+        }
+    }
+
+    /// With one uncertain term, ξ(A) is monotone in A and has a zero below U exactly when
+    /// ξ(U) < 0: `p_cycle = Φ(−E ξ(U)/σ ξ(U))`, and the zero's 5/95 % points are those of
+    /// `A* = √(−4 (2.85 + 0.15 f)/(f c2))` at c2's 5/95 % points. The sampled answer matches
+    /// both within its sampling error.
+    #[test]
+    fn sampled_probability_and_interval_match_the_closed_form() {
+        let f = 0.62 * 0.05 * 0.05 / (2.0 * 1.1e-4);
+        let (mu, sd) = (-8.0, 3.0);
+        let src = source(mu, sd, 12.0);
+        let up = 30.0_f64;
+        let a = ask(&src, Some(up));
+        let u2 = up.to_radians().powi(2) / 4.0;
+        let mean = 2.85 + f * (0.15 + mu * u2);
+        let p = phi(-mean / (f * sd * u2));
+        // Four binomial σ of 4000 samples.
+        let tol = 4.0 * (p * (1.0 - p) / DEFAULT_SAMPLES as f64).sqrt() + 1e-3;
+        assert!((a.p_cycle - p).abs() < tol, "p_cycle {} vs {p}", a.p_cycle);
+        assert_eq!(a.answer, Answer::Undetermined, "{}", a.statement);
+        // Over 90°, nearly every sample with c2 < 0 has its zero: compare the quantiles.
+        let b = ask(&src, Some(90.0));
+        let root = |c2: f64| (-4.0 * (2.85 + 0.15 * f) / (f * c2)).sqrt().to_degrees();
+        let c = &b.cycles[0];
+        assert!(c.stable);
+        // The 5 % point of A* is at c2's 5 % point (most negative), conditioned on a zero below
+        // 90°: c2 < c2(90°), which nearly all samples satisfy here.
+        let (lo, hi) = (root(mu - Z_90 * sd), root(mu + Z_90 * sd));
+        for (got, want) in [(c.p05, lo), (c.p95, hi)] {
+            assert!(
+                (got - want).abs() < 0.03 * want,
+                "{got} vs {want} ({})",
+                b.statement
+            );
+        }
+    }
+
+    /// The same seed gives the same answer on one thread and on two; another seed differs.
+    #[test]
+    fn the_answer_is_the_same_whatever_the_thread_count() {
+        let src = source(-8.0, 6.0, 10.0);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| ask(&src, Some(40.0)))
+        };
+        assert_eq!(run(1), run(2));
+        let q = QuestionSettings {
+            up_to_deg: Some(40.0),
+            seed: 7,
+            ..QuestionSettings::default()
+        };
+        let other = answer_all(&src, &question(&src, &q), &[2.5]).pop().unwrap();
+        assert_ne!(other.p_cycle, run(1).p_cycle);
+    }
+
+    /// A well-determined term: `none` below a range short of the zero, `cycle` over one that holds
+    /// it, with the delta-method interval beside the sampled one; a badly determined one:
+    /// `undetermined`, with the decided amplitude below the question's.
+    #[test]
+    fn none_cycle_and_undetermined() {
+        let sharp = source(-8.0, 0.2, 12.0);
+        let none = ask(&sharp, None);
+        assert_eq!(none.answer, Answer::None, "{}", none.statement);
+        assert!((none.up_to_deg - 18.0).abs() < 1e-12);
+        assert_eq!(none.decided_up_to_deg, none.up_to_deg);
+        let cyc = ask(&sharp, Some(40.0));
+        assert_eq!(cyc.answer, Answer::Cycle, "{}", cyc.statement);
+        let c = &cyc.cycles[0];
+        let (d05, d95) = (c.delta_p05.unwrap(), c.delta_p95.unwrap());
+        assert!(((c.p95 - c.p05) / (d95 - d05) - 1.0).abs() < 0.05);
+        assert!(c.extrapolated && c.stable);
+        let vague = source(-8.0, 12.0, 7.0);
+        let u = ask(&vague, Some(35.0));
+        assert_eq!(u.answer, Answer::Undetermined, "{}", u.statement);
+        assert!(u.decided_up_to_deg < u.up_to_deg);
+        assert!(
+            u.statement.starts_with("undetermined above"),
+            "{}",
+            u.statement
+        );
     }
 }

@@ -5,17 +5,21 @@
 //! words.
 
 use super::data::*;
+use crate::analysis::stability::answer::{format_probability, Answer, LimitCycleAnswer};
 use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
 use crate::report::style::{self, fill, font, stroke};
 use plotters::prelude::*;
-use crate::analysis::stability::answer::{format_probability, Answer, LimitCycleAnswer};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Half-width of the answer marks at each analysed Mach, fraction of the Mach axis.
 const ANSWER_BAR_HALF_WIDTH: f64 = 0.012;
 
 /// The chart type the marks are drawn on.
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 /// The limit-cycle branches on a fine Mach grid over the analysed span: `(mach, A*, σ, stable)`
 /// per root, in Mach order.
@@ -83,11 +87,7 @@ where
             .map(|p| p.1 + p.2)
             .chain([d.source.alpha_t_range_deg[1]])
             .chain(answers.iter().map(|a| a.up_to_deg))
-            .chain(
-                answers
-                    .iter()
-                    .flat_map(|a| a.cycles.iter().map(|c| c.p95)),
-            ),
+            .chain(answers.iter().flat_map(|a| a.cycles.iter().map(|c| c.p95))),
     )
     .map_or(10.0, |e| (e.1 * 1.1).min(95.0));
     let mut chart = panel(
@@ -238,16 +238,28 @@ pub(crate) fn answer_words(answers: &[LimitCycleAnswer]) -> String {
             let pmax = here.iter().map(|a| a.p_cycle).fold(0.0, f64::max);
             let pmin = here.iter().map(|a| a.p_cycle).fold(1.0, f64::min);
             Some(match k {
-                Answer::Cycle => format!("a limit cycle at {ms} (P {})", format_probability(pmin).replace("= ", "\u{2265} ")),
-                Answer::None => format!("no limit cycle at {ms} (P(cycle) {})", format_probability(pmax).replace("= ", "\u{2264} ")),
+                Answer::Cycle => format!(
+                    "a limit cycle at {ms} (P {})",
+                    format_probability(pmin).replace("= ", "\u{2265} ")
+                ),
+                Answer::None => format!(
+                    "no limit cycle at {ms} (P(cycle) {})",
+                    format_probability(pmax).replace("= ", "\u{2264} ")
+                ),
                 Answer::Undetermined => format!(
                     "undetermined at {ms} (above {:.1}\u{b0})",
-                    here.iter().map(|a| a.decided_up_to_deg).fold(f64::INFINITY, f64::min)
+                    here.iter()
+                        .map(|a| a.decided_up_to_deg)
+                        .fold(f64::INFINITY, f64::min)
                 ),
             })
         })
         .collect();
-    format!("below {:.1}\u{b0}: {}", answers[0].up_to_deg, parts.join("; "))
+    format!(
+        "below {:.1}\u{b0}: {}",
+        answers[0].up_to_deg,
+        parts.join("; ")
+    )
 }
 
 /// Split limit-cycle points (Mach order) into branches: the j-th root of consecutive Mach points
