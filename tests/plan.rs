@@ -143,3 +143,34 @@ fn planned_sigma_matches_twin_scatter() {
     }
     assert!(failures.is_empty(), "{failures:?}");
 }
+
+/// The plan answers the limit-cycle question before firing: REF-CAP-01's shot decides it over
+/// the whole range (a stable cycle near the truth's 30°); the same shot launched at a third of
+/// the angles and rates (α_t within ~4°) leaves it undetermined above a lower amplitude.
+#[test]
+fn plan_says_up_to_where_the_limit_cycle_question_is_decided() {
+    let mut plan = load_plan(&root().join("tests/data/ref-cap-01.plan.toml")).unwrap();
+    let full = evaluate(&plan, &|_| {}).unwrap();
+    let a = full.combined.limit_cycles.as_ref().expect("an answer");
+    println!("REF-CAP-01 plan: {}", a.statement);
+    assert_eq!(a.answer, rangefit::analysis::stability::Answer::Cycle);
+    let c = a.cycles.iter().find(|c| c.stable).unwrap();
+    assert!(c.p05 < 30.2 && 30.2 < c.p95, "{}", a.statement);
+    let i = plan.shots[0].initial.as_mut().unwrap();
+    i.pitch_deg /= 3.0;
+    i.yaw_deg /= 3.0;
+    i.q_rad_s /= 3.0;
+    i.r_rad_s /= 3.0;
+    plan.sweep_alpha0_deg.clear();
+    let small = evaluate(&plan, &|_| {}).unwrap();
+    let b = small.combined.limit_cycles.as_ref().expect("an answer");
+    println!(
+        "a third of the launch: α_t {:.1}–{:.1}°: {}",
+        small.combined.alpha_t_range_deg[0], small.combined.alpha_t_range_deg[1], b.statement
+    );
+    assert_eq!(
+        b.answer,
+        rangefit::analysis::stability::Answer::Undetermined
+    );
+    assert!(b.decided_up_to_deg < c.p05, "{}", b.statement);
+}

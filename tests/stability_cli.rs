@@ -188,3 +188,72 @@ fn group_uncertainty_is_chosen_and_said() {
         "{stderr}"
     );
 }
+
+/// The limit-cycle question: `--up-to` is said and written; the answer per Mach has the issue's
+/// fields; the same seed gives the same JSON on one thread and on two; bad `--up-to` and
+/// `--samples` are named.
+#[test]
+fn the_limit_cycle_answer_is_written_and_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let fit = fit_json(dir.path());
+    let ask = |out: &str, threads: &str, up_to: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_rangefit"))
+            .args([
+                "stability",
+                fit.to_str().unwrap(),
+                "--up-to",
+                up_to,
+                "--out",
+                dir.path().join(out).to_str().unwrap(),
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        let json = std::fs::read_to_string(dir.path().join(out).join("REF-CAP-01.stability.json"))
+            .unwrap();
+        (text, json)
+    };
+    let (text, json) = ask("a", "1", "35");
+    let (_, json2) = ask("b", "2", "35");
+    assert_eq!(json, json2, "the answer depends on the thread count");
+    assert!(text.contains("limit cycles below 35.0° (--up-to"), "{text}");
+    assert!(text.contains("stable limit cycle at"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let answers = v["limit_cycles_answer"].as_array().unwrap();
+    assert_eq!(answers.len(), v["machs"].as_array().unwrap().len());
+    for a in answers {
+        for k in [
+            "mach",
+            "answer",
+            "p_cycle",
+            "up_to_deg",
+            "decided_up_to_deg",
+            "cycles",
+        ] {
+            assert!(a.get(k).is_some(), "no {k} in {a}");
+        }
+        assert_eq!(a["up_to_deg"], 35.0);
+        let c = &a["cycles"][0];
+        for k in ["amplitude_deg", "stable", "p05", "p50", "p95"] {
+            assert!(c.get(k).is_some(), "no {k} in {c}");
+        }
+        let (p05, p95) = (c["p05"].as_f64().unwrap(), c["p95"].as_f64().unwrap());
+        assert!(p05 < p95 && p95 <= 35.0);
+    }
+    assert_eq!(v["limit_cycle_question"]["up_to_from"], "user");
+    // Over the whole range the point estimate's cycle near 26° is all but certain.
+    let (text, _) = ask("c", "2", "90");
+    assert!(text.contains("P(cycle below 90.0°) > 0.99"), "{text}");
+    for (args, field) in [
+        (vec!["--up-to", "0"], "--up-to"),
+        (vec!["--up-to", "120"], "--up-to"),
+        (vec!["--samples", "10"], "--samples"),
+    ] {
+        let mut a = vec!["stability", fit.to_str().unwrap()];
+        a.extend(args);
+        let (ok, _, stderr) = run(&a);
+        assert!(!ok && stderr.contains(field), "{stderr}");
+    }
+}

@@ -32,7 +32,7 @@
 //! Existence (`p_cycle`, `none`, `decided_up_to_deg`) is always from the samples: the delta method
 //! cannot say whether a zero exists.
 
-use super::result::StabilitySource;
+use super::source::StabilitySource;
 use super::{LimitCycle, SCAN_MIN_RAD};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use rand::SeedableRng;
@@ -466,7 +466,7 @@ mod tests {
         covariance[(3, 3)] = sd * sd;
         StabilitySource {
             name: "synthetic".into(),
-            kind: super::super::result::FitKind::Shot,
+            kind: super::super::source::FitKind::Shot,
             model: StabilityModel {
                 coefficients: FittedCoefficients {
                     mach_ref: 2.5,

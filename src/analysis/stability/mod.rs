@@ -74,6 +74,7 @@
 pub mod answer;
 pub mod compare;
 pub mod result;
+pub mod source;
 
 use super::coefficients::{monomial, Estimate, FittedCoefficients, TableWeights};
 use super::FlightSample;
