@@ -4,8 +4,9 @@
 use super::data::*;
 use crate::analysis::stability::StabilityModel;
 use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
-use crate::report::style::{self, fill, stroke};
+use crate::report::style::{self, fill, font, stroke};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::RGBColor;
 
 /// Effective damping (`xi = false`) or ξ (`xi = true`) vs amplitude, one curve per Mach.
@@ -107,6 +108,24 @@ where
         if inside.len() >= 2 {
             chart.draw_series(LineSeries::new(inside, stroke(c, style::CURVE_W + 1)))?;
         }
+    }
+    if let (true, Some(q)) = (xi, &d.result.limit_cycle_question) {
+        // The question's range: the answer (limit-cycle figure) speaks of zeros left of it.
+        if q.up_to_deg < a_max {
+            chart.draw_series(DashedLineSeries::new(
+                [(q.up_to_deg, yr.start), (q.up_to_deg, yr.end)],
+                2,
+                5,
+                stroke(style::INK, 1),
+            ))?;
+        }
+        chart.draw_series(std::iter::once(Text::new(
+            format!("question: up to {:.1}\u{b0}", q.up_to_deg),
+            (q.up_to_deg.min(a_max), yr.end),
+            font(style::NOTE_PX)
+                .color(&style::INK)
+                .pos(Pos::new(HPos::Right, VPos::Top)),
+        )))?;
     }
     if xi {
         for lc in &d.result.limit_cycles {

@@ -11,6 +11,8 @@ use crate::report::style::{self, fill, font, stroke};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+/// Fill of the undetermined amplitudes (a mid grey: visible over the delta-method band).
+const UNDETERMINED: RGBColor = RGBColor(165, 165, 165);
 /// Half-width of the answer marks at each analysed Mach, fraction of the Mach axis.
 const ANSWER_BAR_HALF_WIDTH: f64 = 0.012;
 
@@ -72,7 +74,7 @@ where
             true,
         ),
         (style::INK, "sampled 5\u{2013}95 %".to_string(), false),
-        (style::SIGMA_BAND, "undetermined".to_string(), true),
+        (UNDETERMINED, "undetermined".to_string(), true),
     ];
     let body = strip(area, title, &keys)?;
     let machs: Vec<f64> = pts
@@ -118,20 +120,6 @@ where
             .color(&style::MUTED)
             .pos(Pos::new(HPos::Left, VPos::Bottom)),
     )))?;
-    answer_marks(&mut chart, answers, xr.clone())?;
-    let words = answer_words(answers);
-    if !words.is_empty() {
-        chart.draw_series(std::iter::once(Text::new(
-            words,
-            (
-                xr.start + 0.01 * (xr.end - xr.start),
-                yr.end - 0.02 * (yr.end - yr.start),
-            ),
-            font(style::NOTE_PX)
-                .color(&style::INK)
-                .pos(Pos::new(HPos::Left, VPos::Top)),
-        )))?;
-    }
     for br in branches(&pts) {
         let c = if br[0].3 { style::FIT } else { style::FLAGGED };
         let mut band: Vec<(f64, f64)> = br.iter().map(|p| (p.0, p.1 + p.2)).collect();
@@ -158,6 +146,20 @@ where
             }
         }
     }
+    answer_marks(&mut chart, answers, xr.clone())?;
+    let words = answer_words(answers);
+    if !words.is_empty() {
+        chart.draw_series(std::iter::once(Text::new(
+            words,
+            (
+                xr.start + 0.01 * (xr.end - xr.start),
+                yr.end - 0.02 * (yr.end - yr.start),
+            ),
+            font(style::NOTE_PX)
+                .color(&style::INK)
+                .pos(Pos::new(HPos::Left, VPos::Top)),
+        )))?;
+    }
     Ok(())
 }
 
@@ -180,7 +182,7 @@ where
                     (a.mach - half, a.decided_up_to_deg),
                     (a.mach + half, a.up_to_deg),
                 ],
-                fill(style::SIGMA_BAND),
+                fill(UNDETERMINED),
             )))?;
         }
     }
@@ -199,7 +201,9 @@ where
                 .pos(Pos::new(HPos::Right, VPos::Bottom)),
         )))?;
     }
-    for a in answers {
+    // A cycle's bar only where the answer is a cycle: for an undetermined answer the samples'
+    // cycles are a minority's (their probability is in the JSON and the words).
+    for a in answers.iter().filter(|a| a.answer == Answer::Cycle) {
         for c in &a.cycles {
             let col = if c.stable { style::FIT } else { style::FLAGGED };
             chart.draw_series(std::iter::once(PathElement::new(
@@ -247,10 +251,12 @@ pub(crate) fn answer_words(answers: &[LimitCycleAnswer]) -> String {
                     format_probability(pmax).replace("= ", "\u{2264} ")
                 ),
                 Answer::Undetermined => format!(
-                    "undetermined at {ms} (above {:.1}\u{b0})",
+                    "undetermined at {ms} (above {:.1}\u{b0}; P(cycle) {:.2}\u{2013}{:.2})",
                     here.iter()
                         .map(|a| a.decided_up_to_deg)
-                        .fold(f64::INFINITY, f64::min)
+                        .fold(f64::INFINITY, f64::min),
+                    pmin,
+                    pmax
                 ),
             })
         })

@@ -85,12 +85,15 @@ impl StabilityFigure {
                 "\u{3be} = C_D \u{2212} C_L\u{3b1} + (mD\u{b2}/2I_y) C_mqs,eff, with 1\u{3c3} band: \
                  \u{3be} > 0 the amplitude grows (\u{3bb} = \u{3c1}S\u{3be}/4m = {:.3e} \u{3be} \
                  per m). Zero crossings are limit cycles: filled circle stable (\u{2202}\u{3be}/\
-                 \u{2202}A < 0), open circle unstable. {}",
+                 \u{2202}A < 0), open circle unstable; dotted: the limit-cycle question's range. {}",
                 d.result.growth_factor_per_m, ext
             ),
             StabilityFigure::LimitCycles => format!(
-                "Amplitudes A* with \u{3be}(A*, M) = 0 and their implicit-function \u{b1}1\u{3c3} \
-                 band; blue stable, vermillion unstable. {}",
+                "Amplitudes A* with \u{3be}(A*, M) = 0 of the point estimate and their \
+                 implicit-function \u{b1}1\u{3c3} band; blue stable, vermillion unstable. At each \
+                 Mach analysed, the sampled answer: black bars the 5\u{2013}95 % of a cycle where \
+                 the answer is a cycle, grey the amplitudes above which the number of cycles is \
+                 undetermined; dotted the question's range; the answers in words at the top. {}",
                 ext
             ),
         }
