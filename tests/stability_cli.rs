@@ -218,7 +218,10 @@ fn the_limit_cycle_answer_is_written_and_said() {
     let (text, json) = ask("a", "1", "35");
     let (_, json2) = ask("b", "2", "35");
     assert_eq!(json, json2, "the answer depends on the thread count");
-    assert!(text.contains("limit cycles below 35.0° (--up-to"), "{text}");
+    assert!(
+        text.contains("limit cycles below 35.0° (as asked (--up-to)"),
+        "{text}"
+    );
     assert!(text.contains("stable limit cycle at"), "{text}");
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     let answers = v["limit_cycles_answer"].as_array().unwrap();

@@ -182,11 +182,7 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
         outln!(
             "  limit cycles below {:.1}° ({}; {} coefficient samples, seed {}):",
             q.up_to_deg,
-            if q.up_to_from == "user" {
-                "--up-to".to_string()
-            } else {
-                format!("{} × the largest measured α_t", q.factor)
-            },
+            q.range_source(),
             q.samples,
             q.seed
         );

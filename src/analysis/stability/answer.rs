@@ -161,6 +161,17 @@ pub struct LimitCycleAnswer {
     pub statement: String,
 }
 
+impl Question {
+    /// How the range was chosen, in words: "as asked (--up-to)" or "1.5 × the largest measured α_t".
+    pub fn range_source(&self) -> String {
+        if self.up_to_from == "user" {
+            "as asked (--up-to)".to_string()
+        } else {
+            format!("{} × the largest measured α_t", self.factor)
+        }
+    }
+}
+
 /// The amplitude range of the question, deg, and how it was chosen.
 pub fn question(src: &StabilitySource, settings: &QuestionSettings) -> Question {
     let (up_to_deg, from) = match settings.up_to_deg {

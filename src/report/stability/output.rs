@@ -184,11 +184,7 @@ pub fn stability_section(
                  else undetermined, with the amplitude up to which the number of cycles is \
                  decided.",
                 q.up_to_deg,
-                if q.up_to_from == "user" {
-                    "as asked".to_string()
-                } else {
-                    format!("{} \u{d7} the largest measured \u{3b1}_t", q.factor)
-                },
+                q.range_source(),
                 q.samples,
                 if r.uncertainty == Some(crate::fit::result::group::Uncertainty::Total) {
                     "total (with the shot-to-shot scatter)"
