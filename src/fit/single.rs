@@ -90,6 +90,16 @@ pub const CANDIDATE_STEP_FLOOR: usize = 2_000;
 /// trial points need many rejected, slow simulations (spinner twins: a wrong S_g < 0 arm) is cut.
 pub const CANDIDATE_COST_FACTOR: usize = 5;
 
+/// A later start candidate more than this many times the best one's χ² (three orders of magnitude:
+/// it would have to fall by 10–300× per step, as a winner does in its first step only, for several
+/// steps in a row) gives up once its run has cost [`FAR_COST_FACTOR`] × the best candidate's run:
+/// as much as the best one needed to reach its basin. Measured on spinner twins: a wrong arm
+/// pairing at 7·10⁴× the best χ² spent its whole 5× budget on rejected trials in its first
+/// iteration (SPIN-13: 0.28 of its 0.47 s).
+pub const FAR_RATIO: f64 = 1000.0;
+/// See [`FAR_RATIO`].
+pub const FAR_COST_FACTOR: usize = 1;
+
 /// The linear terms a staged start fits first; a tricyclic (spinning) start adds the Magnus slope
 /// and the roll damping, which set the arms' damping rates and the roll advance.
 fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
@@ -422,6 +432,7 @@ impl ShotFit<'_> {
             ratio: RACE_RATIO,
             budget: config.settings.stage1_iterations,
             max_cost: b.cost.map(|c| CANDIDATE_COST_FACTOR * c.max(1)),
+            far: b.cost.map(|c| (FAR_RATIO, FAR_COST_FACTOR * c.max(1))),
         });
         if racing {
             lay.problem.cost = Some(Default::default());

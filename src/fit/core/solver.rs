@@ -112,6 +112,9 @@ pub struct Abandon {
     /// Integration steps ([`FitProblem::cost`]) after which a run still `ratio` times behind
     /// gives up, whatever its progress.
     pub max_cost: Option<usize>,
+    /// A tighter budget for a run that is very far behind: `(far_ratio, steps)`, the run gives up
+    /// once it has spent `steps` while still more than `far_ratio` × `best_chi2`.
+    pub far: Option<(f64, usize)>,
 }
 
 impl Abandon {
@@ -126,7 +129,10 @@ impl Abandon {
 
     /// Whether a run that has spent `cost` integration steps, at `chi2`, gives up on its cost.
     pub fn over_budget(&self, chi2: f64, cost: usize) -> bool {
-        chi2 > self.ratio * self.best_chi2 && self.max_cost.is_some_and(|m| cost > m)
+        let far = self
+            .far
+            .is_some_and(|(r, m)| chi2 > r * self.best_chi2 && cost > m);
+        far || (chi2 > self.ratio * self.best_chi2 && self.max_cost.is_some_and(|m| cost > m))
     }
 
     fn hopeless(&self, history: &[IterationRecord], chi2: f64, k: usize) -> bool {
@@ -741,6 +747,7 @@ mod tests {
             ratio: 10.0,
             budget: 8,
             max_cost: Some(1000),
+            far: Some((1000.0, 200)),
         };
         // 15 458 → 12 669 → 11 558: 58× the best, falling 9 % per step.
         let crawl = history(&[15_458.0, 12_669.0, 11_558.0]);
@@ -759,5 +766,9 @@ mod tests {
         assert!(a.over_budget(5_000.0, 1_001));
         assert!(!a.over_budget(5_000.0, 1_000));
         assert!(!a.over_budget(1_900.0, 10_000));
+        // Very far behind (> 1000× the best), the tighter budget applies.
+        assert!(a.over_budget(300_000.0, 201));
+        assert!(!a.over_budget(300_000.0, 200));
+        assert!(!a.over_budget(150_000.0, 201));
     }
 }
