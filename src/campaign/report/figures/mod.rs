@@ -92,7 +92,10 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
                 "Top: the total angle of attack α_t of every converged shot against Mach number — \
                  points: the measured attitude with the fitted velocity; curves: the fitted flight. \
                  Bottom: the amplitude envelope, the per-cycle peaks of the fitted α_t. Each shot \
-                 flies from right (high Mach) to left. {} shots.",
+                 flies from right (high Mach) to left. {} shots. Grey: each group fit's \
+                 point-estimate limit cycles with their delta-method ±1σ, dashed beyond its \
+                 measured α_t; whether the data decide that a cycle exists, and below which \
+                 amplitude, is the limit-cycle answer of the group's stability section.",
                 d.shots.len()
             ),
             CampaignFigure::Tables => format!(
