@@ -562,6 +562,24 @@ mod tests {
         }
     }
 
+    /// Without any σ the samples are the point estimate, and the result says so.
+    #[test]
+    fn no_sigma_is_said() {
+        let mut src = source(-8.0, 0.0, 12.0);
+        src.model.coefficients.terms[3].sigma = None;
+        let r = super::super::result::analyse(&src, &Default::default());
+        assert!(
+            r.notes.iter().any(|n| n.contains("point estimate")),
+            "{:?}",
+            r.notes
+        );
+        assert!(
+            super::super::result::analyse(&source(-8.0, 1.0, 12.0), &Default::default())
+                .notes
+                .is_empty()
+        );
+    }
+
     /// The same seed gives the same answer on one thread and on two; another seed differs.
     #[test]
     fn the_answer_is_the_same_whatever_the_thread_count() {

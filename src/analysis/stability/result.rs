@@ -184,6 +184,12 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     }
     let q = question(src, &settings.question);
     let limit_cycles_answer = answer_all(src, &q, &machs);
+    let mut notes = src.notes.clone();
+    if m.coefficients.terms.iter().all(|t| t.sigma.is_none()) {
+        notes.push(
+            "no term has a \u{3c3} (all held or on a bound): the limit-cycle answer is the point estimate's, not a probability".to_string(),
+        );
+    }
     StabilityResult {
         tool: format!("rangefit {}", env!("CARGO_PKG_VERSION")),
         source: src.name.clone(),
@@ -202,7 +208,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
         limit_cycle_question: Some(q),
         limit_cycles_answer,
         comparison: vec![],
-        notes: src.notes.clone(),
+        notes,
         uncertainty: src.uncertainty,
     }
 }
