@@ -197,7 +197,9 @@ fn sampling_factor(cov: &DMatrix<f64>) -> DMatrix<f64> {
     if n == 0 {
         return DMatrix::zeros(0, 0);
     }
-    let sym = (cov + cov.transpose()) * 0.5;
+    // A non-finite entry (a σ of 1e200 squared, a file edited by hand) would leave the eigen
+    // iteration without convergence: such a term is not sampled (and the result says so).
+    let sym = ((cov + cov.transpose()) * 0.5).map(|v| if v.is_finite() { v } else { 0.0 });
     let eig = SymmetricEigen::new(sym);
     let top = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
     let keep: Vec<usize> = (0..n)
@@ -560,6 +562,21 @@ mod tests {
                 b.statement
             );
         }
+    }
+
+    /// A covariance with an infinite entry neither hangs nor panics.
+    #[test]
+    fn a_non_finite_covariance_is_survived() {
+        let mut src = source(-8.0, 1.0, 12.0);
+        src.model.coefficients.covariance[(3, 3)] = f64::INFINITY;
+        let a = ask(&src, Some(40.0));
+        assert!(a.p_cycle.is_finite());
+        let r = super::super::result::analyse(&src, &Default::default());
+        assert!(
+            r.notes.iter().any(|n| n.contains("non-finite")),
+            "{:?}",
+            r.notes
+        );
     }
 
     /// Without any σ the samples are the point estimate, and the result says so.

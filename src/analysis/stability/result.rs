@@ -185,6 +185,11 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     let q = question(src, &settings.question);
     let limit_cycles_answer = answer_all(src, &q, &machs);
     let mut notes = src.notes.clone();
+    if m.coefficients.covariance.iter().any(|v| !v.is_finite()) {
+        notes.push(
+            "the terms' covariance has a non-finite entry: that term was not sampled, and the limit-cycle answer understates the uncertainty".to_string(),
+        );
+    }
     if m.coefficients.terms.iter().all(|t| t.sigma.is_none()) {
         notes.push(
             "no term has a \u{3c3} (all held or on a bound): the limit-cycle answer is the point estimate's, not a probability".to_string(),
