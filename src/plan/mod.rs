@@ -419,7 +419,8 @@ fn planned_answer(
             ..QuestionSettings::default()
         },
     );
-    answer_all(&src, &q, &[mach]).pop()
+    let cycles = src.model.limit_cycles(mach);
+    answer_all(&src, &q, &[(mach, cycles)]).pop()
 }
 
 /// A point of a sweep: the abscissa and the predicted σ of each swept term.

@@ -246,7 +246,15 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// The limit-cycle answer at each of `machs` (module page).
-pub fn answer_all(src: &StabilitySource, q: &Question, machs: &[f64]) -> Vec<LimitCycleAnswer> {
+///
+/// `machs` pairs each Mach number with the point estimate's limit cycles there
+/// ([`super::StabilityModel::limit_cycles`], which the caller has already scanned for its own
+/// table); those within the question's range are the delta-method intervals beside the samples.
+pub fn answer_all(
+    src: &StabilitySource,
+    q: &Question,
+    machs: &[(f64, Vec<LimitCycle>)],
+) -> Vec<LimitCycleAnswer> {
     let m = &src.model;
     let c_hat = DVector::from_vec(m.coefficients.values());
     let l = sampling_factor(&m.coefficients.covariance);
@@ -260,15 +268,13 @@ pub fn answer_all(src: &StabilitySource, q: &Question, machs: &[f64]) -> Vec<Lim
         .collect();
     machs
         .iter()
-        .map(|&mach| {
-            let w = DMatrix::from_fn(grid_deg.len(), c_hat.len(), |_, _| 0.0);
-            let w = grid_deg.iter().enumerate().fold(w, |mut w, (i, a)| {
-                let row = m.xi_weights(a.to_radians(), mach);
-                for (j, v) in row.into_iter().enumerate() {
-                    w[(i, j)] = v;
-                }
-                w
-            });
+        .map(|(mach, cycles)| {
+            let mach = *mach;
+            let rows: Vec<Vec<f64>> = grid_deg
+                .iter()
+                .map(|a| m.xi_weights(a.to_radians(), mach))
+                .collect();
+            let w = DMatrix::from_fn(grid_deg.len(), c_hat.len(), |i, j| rows[i][j]);
             let xi_hat = &w * &c_hat;
             let b = &w * &l;
             let sampled: Vec<Vec<(f64, bool)>> = z
@@ -280,9 +286,9 @@ pub fn answer_all(src: &StabilitySource, q: &Question, machs: &[f64]) -> Vec<Lim
                     zeros(&grid_deg, &xi)
                 })
                 .collect();
-            let nominal: Vec<LimitCycle> = m
-                .limit_cycles(mach)
-                .into_iter()
+            let nominal: Vec<LimitCycle> = cycles
+                .iter()
+                .copied()
                 .filter(|c| c.amplitude_rad.to_degrees() <= q.up_to_deg)
                 .collect();
             summarise(src, q, mach, &grid_deg, &sampled, &nominal)
@@ -509,7 +515,9 @@ mod tests {
                 ..QuestionSettings::default()
             },
         );
-        answer_all(src, &q, &[2.5]).pop().unwrap()
+        answer_all(src, &q, &[(2.5, src.model.limit_cycles(2.5))])
+            .pop()
+            .unwrap()
     }
 
     /// Standard normal CDF (Abramowitz & Stegun 7.1.26 through erf, |error| < 1.5e-7).
@@ -614,7 +622,13 @@ mod tests {
             seed: 7,
             ..QuestionSettings::default()
         };
-        let other = answer_all(&src, &question(&src, &q), &[2.5]).pop().unwrap();
+        let other = answer_all(
+            &src,
+            &question(&src, &q),
+            &[(2.5, src.model.limit_cycles(2.5))],
+        )
+        .pop()
+        .unwrap();
         assert_ne!(other.p_cycle, run(1).p_cycle);
     }
 

@@ -154,6 +154,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     };
     let mut table = vec![];
     let mut limit_cycles = vec![];
+    let mut nominal = Vec::with_capacity(machs.len());
     for &mach in &machs {
         for &a_deg in &amplitudes_deg {
             let a = a_deg.to_radians();
@@ -178,12 +179,12 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
                 extrapolated: src.extrapolated(a_deg, mach),
             });
         }
-        for lc in m.limit_cycles(mach) {
-            limit_cycles.push(limit_cycle_row(src, &lc));
-        }
+        let cycles = m.limit_cycles(mach);
+        limit_cycles.extend(cycles.iter().map(|lc| limit_cycle_row(src, lc)));
+        nominal.push((mach, cycles));
     }
     let q = question(src, &settings.question);
-    let limit_cycles_answer = answer_all(src, &q, &machs);
+    let limit_cycles_answer = answer_all(src, &q, &nominal);
     let mut notes = src.notes.clone();
     if m.coefficients.covariance.iter().any(|v| !v.is_finite()) {
         notes.push(
