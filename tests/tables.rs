@@ -154,6 +154,38 @@ fn a_table_twin_recovers_its_knots() {
     }
 }
 
+/// Stage 1 of a table fit is the polynomial fit's stage 1: the table's knots are held at 0 and its
+/// linear stand-in (`Cmqs.a0`) is free, so the staged start sees the same problem as a fit whose
+/// C_mqs is a0 + a2 + a4 (a2 and a4 held at 0 there). A knot's key has α-power 0, like `Cmqs.a0`;
+/// when stage 1 took the knots for linear terms it fitted them beside the stand-in (a degenerate
+/// sum, 22 parameters on the table's accurate Jacobian) and then dropped what they had found: on
+/// this shot 7 iterations to χ² 1849.8 instead of 3 to 2122.6.
+#[test]
+fn stage_one_holds_the_table_and_fits_its_stand_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = twin_shot(dir.path());
+    let poly = config(&format!("{STATIC_TERMS}Cmqs = [\"a0\", \"a2\", \"a4\"]\n")).unwrap();
+    let table = config(&format!(
+        "{STATIC_TERMS}[tables.Cmqs]\nalpha_deg = [0, 4, 8, 12, 16, 20, 25, 30]\ninterpolation = \"cubic\"\n"
+    ))
+    .unwrap();
+    let (fp, ft) = (
+        fit_shot(&shot, &poly).unwrap(),
+        fit_shot(&shot, &table).unwrap(),
+    );
+    assert_eq!(ft.status, FitStatus::Converged, "{}", ft.message);
+    let stage1 = |f: &FitResult| {
+        let c = &f.start.candidates[f.start.winner];
+        (c.chi2_stage1.unwrap(), c.iterations.unwrap())
+    };
+    let ((cp, ip), (ct, it)) = (stage1(&fp), stage1(&ft));
+    // The same problem on the same (coarse-Jacobian) path: equal to rounding.
+    assert!(
+        (cp - ct).abs() <= 1e-9 * cp && ip == it,
+        "stage 1: polynomial χ² {cp} in {ip} iterations, table χ² {ct} in {it}"
+    );
+}
+
 /// A knot beyond the largest α_t of the data is held at its start and flagged, not fitted.
 #[test]
 fn a_knot_the_data_do_not_reach_is_held_and_flagged() {

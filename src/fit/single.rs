@@ -101,9 +101,12 @@ pub const FAR_RATIO: f64 = 1000.0;
 pub const FAR_COST_FACTOR: usize = 1;
 
 /// The linear terms a staged start fits first; a tricyclic (spinning) start adds the Magnus slope
-/// and the roll damping, which set the arms' damping rates and the roll advance.
+/// and the roll damping, which set the arms' damping rates and the roll advance. A table's knot is
+/// never one (its key has α-power 0 like a constant term's): stage 1 fits the table's linear
+/// stand-in ([`tables::stand_ins`]) with the table held at 0, a smooth polynomial problem.
 fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
-    k.mach_power == 0
+    k.knot.is_none()
+        && k.mach_power == 0
         && (matches!(
             (k.coefficient, k.alpha_power),
             (Coefficient::CA, 0)

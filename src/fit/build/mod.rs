@@ -211,7 +211,8 @@ impl ProblemSpec<'_> {
 /// the errors of a coarse derivative steer the steps along their weak directions: on the capsule
 /// twin `tests/data/tables/T-CAP.toml` the fits with a 1e-5 Jacobian ran to the iteration limit
 /// with 5 and with 8 knots (1e-6 and 1e-7: 55–107 iterations, some converging short of the
-/// minimum); with the accurate one they converge in 15 and 21. Taking only the knots' columns
+/// minimum); with the accurate one they converge in 15 and 21 (13 and 19 since stage 1 holds the
+/// knots, docs/performance.md, "Tables, third pass"). Taking only the knots' columns
 /// from the accurate mesh and the others' from the coarse one fails the same way (106 iterations
 /// with 5 knots; 60 with 8, stopping 0.8 above the minimum): the whole Jacobian must be accurate.
 fn with_jacobian_tolerance(problem: FitProblem) -> FitProblem {
