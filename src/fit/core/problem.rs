@@ -20,8 +20,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 /// Most derivative directions carried per dual-number replay (wider duals spill registers and
-/// gain little: the value part is only recomputed once per pass).
-pub const MAX_LANES: usize = 10;
+/// gain little: the value part is only recomputed once per pass). 12 rather than 10 so that the
+/// 21–24 columns of a fit with a 5- to 8-knot table run as two passes on two threads, one per
+/// core, instead of four 6-lane passes, two per core: 10.5 → 8.9 µs per replayed step of the
+/// 8-knot fit of `tests/data/tables/T-CAP.toml` (docs/performance.md, "Tables, third pass"). A
+/// problem of up to 20 columns is split as before.
+pub const MAX_LANES: usize = 12;
+
+/// The lane width in which a Jacobian's cost is counted ([`FitProblem::cost`], the start race's
+/// budgets): one unit per replayed step and pass of up to 10 directions, the width the race's
+/// budget factors were measured with, so that widening [`MAX_LANES`] changes no race's decision.
+const COST_LANES: usize = 10;
 
 /// What a parameter is.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,7 +140,7 @@ pub struct FitProblem {
     /// minimum found is that of the accurate model; the covariance uses the accurate Jacobian.
     pub jacobian_tolerance: Option<f64>,
     /// When set, every simulation adds its integration steps here (a dual-number replay its
-    /// steps once per pass; a simulation stopped at `max_steps` that many): the deterministic
+    /// steps once per pass of up to [`COST_LANES`] directions; a simulation stopped at `max_steps` that many): the deterministic
     /// cost of a run, by which raced start candidates are budgeted (`fit::single`).
     pub cost: Option<Arc<AtomicUsize>>,
 }
@@ -512,7 +521,7 @@ impl FitProblem {
         };
         let cols = self.block_columns(b);
         if self.cost.is_some() {
-            let passes = cols.len().max(1).div_ceil(MAX_LANES);
+            let passes = cols.len().max(1).div_ceil(COST_LANES);
             self.count(record.len() * passes);
         }
         let j = self.block_jacobian(b, p, &cols, &record);
@@ -550,6 +559,7 @@ impl FitProblem {
             3..=4 => self.block_jacobian_lanes::<4>(b, p, cols, record),
             5..=6 => self.block_jacobian_lanes::<6>(b, p, cols, record),
             7..=8 => self.block_jacobian_lanes::<8>(b, p, cols, record),
+            9..=10 => self.block_jacobian_lanes::<10>(b, p, cols, record),
             _ => self.block_jacobian_lanes::<MAX_LANES>(b, p, cols, record),
         }
     }
