@@ -3,8 +3,18 @@
 //! the table twin `tests/data/tables/T-CAP.toml` (simulated once, outside the timing); the static
 //! terms are polynomials in every case, C_mqs is a0 + a2 α_t² + a4 α_t⁴, the 5-knot cubic table of
 //! `tests/data/tables/t-cap.fit.toml`, or an 8-knot cubic table.
+//!
+//! A second group, `tables_jacobian`, times one linearisation (a simulation and the exact
+//! Jacobian) at each fit's solution, the problem rebuilt there ([`at_solution`]): the polynomial
+//! model with the coarse Jacobian its fit iterates with and with the accurate one, and the 8-knot
+//! table with the accurate one, the only one it converges with (docs/performance.md, "Tables,
+//! third pass"). It prints each mesh's steps and columns, so that the cost of a table's own
+//! arithmetic (its interpolation in the replay) can be told from that of its finer mesh and its
+//! extra columns.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use rangefit::fit::build::at_solution::at_solution;
+use rangefit::fit::build::JACOBIAN_TOLERANCE;
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig};
 use rangefit::input::load_shot;
@@ -54,6 +64,42 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_function(*name, |b| {
             b.iter(|| fit_shot(black_box(&shot), black_box(cfg)).unwrap())
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("tables_jacobian");
+    g.sample_size(20);
+    let solved = |cfg: &FitConfig| {
+        let fit = fit_shot(&shot, cfg).unwrap();
+        at_solution(&shot, cfg, &fit).unwrap()
+    };
+    let poly = solved(&cases[0].1);
+    let table = solved(&cases[2].1);
+    let mut coarse = poly.problem.clone();
+    coarse.jacobian_tolerance = Some(JACOBIAN_TOLERANCE);
+    let jacobians = [
+        ("polynomial, coarse Jacobian", &coarse, &poly.p),
+        ("polynomial, accurate Jacobian", &poly.problem, &poly.p),
+        ("8-knot table, accurate Jacobian", &table.problem, &table.p),
+    ];
+    for (name, problem, p) in jacobians {
+        let lin = problem.linearise(p).unwrap();
+        let mesh = problem.evaluate(p).unwrap().records[0].len();
+        let replayed = match problem.jacobian_tolerance {
+            Some(tol) => {
+                let mut q = (*problem).clone();
+                q.integrator.tolerance = tol;
+                q.evaluate(p).unwrap().records[0].len()
+            }
+            None => mesh,
+        };
+        println!(
+            "{name}: {} columns, accurate mesh {mesh} steps, Jacobian replayed on {replayed}",
+            lin.blocks[0].0.len()
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| problem.linearise(black_box(p)).unwrap())
         });
     }
     g.finish();
