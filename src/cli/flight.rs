@@ -178,12 +178,6 @@ pub fn run(args: FlightArgs) -> anyhow::Result<ExitCode> {
         errln!("warning: {w}");
     }
     let files = write_outputs(&result, &args.out)?;
-    outln!(
-        "wrote {}, {}, {} and {} figures",
-        files[0].display(),
-        files[1].display(),
-        files[2].display(),
-        files.len() - 3
-    );
+    super::print_written(&files);
     Ok(ExitCode::SUCCESS)
 }

@@ -110,6 +110,20 @@ pub fn print_line(stream: Stream, args: std::fmt::Arguments<'_>) {
     }
 }
 
+/// The line after a command that writes three files and its figures (`plan`, `flight`): the
+/// three, then how many figures follow them in `files`.
+pub fn print_written(files: &[std::path::PathBuf]) {
+    if let [a, b, c, figures @ ..] = files {
+        outln!(
+            "wrote {}, {}, {} and {} figures",
+            a.display(),
+            b.display(),
+            c.display(),
+            figures.len()
+        );
+    }
+}
+
 /// A whole-number argument (`--monte-carlo N`, `--jobs N`, `--seed S`) read in words: clap alone
 /// takes `-5` for an unknown flag and suggests `-- -5`, and says `invalid digit` for `2.5`.
 /// The argument needs `allow_negative_numbers = true` so a negative value reaches this parser.

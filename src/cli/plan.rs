@@ -81,13 +81,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
         print(p);
     }
     let files = write_outputs(&result, &args.out)?;
-    outln!(
-        "wrote {}, {}, {} and {} figures",
-        files[0].display(),
-        files[1].display(),
-        files[2].display(),
-        files.len() - 3
-    );
+    super::print_written(&files);
     Ok(if result.combined.terms.iter().all(|t| t.identified) {
         ExitCode::SUCCESS
     } else {

@@ -8,7 +8,10 @@
 //! holds; a missing piece (no peaks, no envelope, no samples, no trajectory, non-finite values) is
 //! left out and named in the figure and its caption, never a panic.
 
-use super::kit::axes::{extent, padded, panel, tick_formatter, Area, Backend, DrawError, Drawn};
+use super::kit::axes::{
+    extent, padded, panel, panel_frame, panel_mesh, tick_formatter, Area, Backend, ChartOver,
+    DrawError, Drawn,
+};
 use super::kit::document::{BODY, MARGIN_X, SMALL};
 use super::kit::frame::{frame, note, text_style, Key};
 use super::kit::style::{self, fill, stroke};
@@ -218,7 +221,7 @@ fn log_ticks(lo: f64, hi: f64, max: usize, light: bool) -> Vec<f64> {
 }
 
 /// A chart over a reversed x axis.
-type RChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<Reversed, RangedCoordf64>>;
+type RChart<'a, DB> = ChartOver<'a, DB, Reversed, RangedCoordf64>;
 
 /// A panel in the kit's style ([`panel`]) over a reversed x axis, with `shade` (an x interval)
 /// filled behind the grid.
@@ -232,15 +235,7 @@ fn reversed_panel<'a, DB: Backend>(
 ) -> Result<RChart<'a, DB>, DrawError> {
     let fy = tick_formatter(&y);
     let fx = |v: &f64| x.label(*v);
-    let mut b = ChartBuilder::on(area);
-    b.margin(12)
-        .margin_right(28)
-        .x_label_area_size(58)
-        .y_label_area_size(96);
-    if !caption.is_empty() {
-        b.caption(caption, style::bold(style::PANEL_TITLE_PX));
-    }
-    let mut chart = b.build_cartesian_2d(x, y.clone())?;
+    let mut chart = panel_frame(area, caption, x, y.clone())?;
     if let Some([a, c]) = shade {
         let (a, c) = (a.max(x.lo), c.min(x.hi));
         if a < c {
@@ -250,21 +245,7 @@ fn reversed_panel<'a, DB: Backend>(
             )))?;
         }
     }
-    chart
-        .configure_mesh()
-        .x_desc(labels.0)
-        .y_desc(labels.1)
-        .axis_desc_style(style::font(style::LABEL_PX))
-        .label_style(style::font(style::TICK_PX))
-        .light_line_style(style::GRID_LIGHT)
-        .bold_line_style(style::GRID_BOLD)
-        .max_light_lines(4)
-        .axis_style(style::INK)
-        .x_labels(9)
-        .y_labels(7)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .draw()?;
+    panel_mesh(&mut chart, labels, &fx, &fy)?;
     Ok(chart)
 }
 

@@ -2,6 +2,7 @@
 //! of every figure, over any plotters backend.
 
 use super::style::{self, bold, font};
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -18,8 +19,10 @@ impl<B: DrawingBackend<ErrorType: 'static>> Backend for B {}
 /// What drawing returns.
 pub type Drawn = Result<(), DrawError>;
 
+/// A chart over coordinates `X` × `Y`.
+pub type ChartOver<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
 /// A chart with f64 axes.
-pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub type Chart<'a, DB> = ChartOver<'a, DB, RangedCoordf64, RangedCoordf64>;
 
 /// A drawing failure (backend or font), in words.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,6 +91,20 @@ pub fn panel<'a, DB: DrawingBackend>(
 ) -> Result<Chart<'a, DB>, DrawError> {
     let fx = tick_formatter(&x);
     let fy = tick_formatter(&y);
+    let mut chart = panel_frame(area, caption, x, y)?;
+    panel_mesh(&mut chart, (x_label, y_label), &fx, &fy)?;
+    Ok(chart)
+}
+
+/// The chart of a [`panel`] before its grid, over any coordinates (e.g. a reversed axis): the
+/// panel's margins, label areas and caption. Whatever must lie behind the grid is drawn next, then
+/// [`panel_mesh`].
+pub fn panel_frame<'a, DB: DrawingBackend, X: AsRangedCoord, Y: AsRangedCoord>(
+    area: &'a Area<DB>,
+    caption: &str,
+    x: X,
+    y: Y,
+) -> Result<ChartOver<'a, DB, X::CoordDescType, Y::CoordDescType>, DrawError> {
     let mut b = ChartBuilder::on(area);
     b.margin(12)
         .margin_right(28)
@@ -96,7 +113,22 @@ pub fn panel<'a, DB: DrawingBackend>(
     if !caption.is_empty() {
         b.caption(caption, bold(style::PANEL_TITLE_PX));
     }
-    let mut chart = b.build_cartesian_2d(x, y)?;
+    Ok(b.build_cartesian_2d(x, y)?)
+}
+
+/// The grid, axes and labels of a [`panel`] on a chart from [`panel_frame`], the ticks labelled by
+/// `fx` and `fy`.
+pub fn panel_mesh<DB, X, Y>(
+    chart: &mut ChartOver<'_, DB, X, Y>,
+    (x_label, y_label): (&str, &str),
+    fx: &dyn Fn(&X::ValueType) -> String,
+    fy: &dyn Fn(&Y::ValueType) -> String,
+) -> Drawn
+where
+    DB: DrawingBackend,
+    X: Ranged + ValueFormatter<X::ValueType>,
+    Y: Ranged + ValueFormatter<Y::ValueType>,
+{
     chart
         .configure_mesh()
         .x_desc(x_label)
@@ -109,10 +141,10 @@ pub fn panel<'a, DB: DrawingBackend>(
         .axis_style(style::INK)
         .x_labels(9)
         .y_labels(7)
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
+        .x_label_formatter(fx)
+        .y_label_formatter(fy)
         .draw()?;
-    Ok(chart)
+    Ok(())
 }
 
 /// The legend of a chart's labelled series, upper right, in the house style (opaque paper, light
