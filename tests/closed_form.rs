@@ -42,6 +42,7 @@ fn model(terms: &[(Coefficient, u32, f64)]) -> AeroModel {
                 coefficient,
                 alpha_power,
                 mach_power: 0,
+                alpha_form: Default::default(),
                 value,
             })
             .collect(),

@@ -29,6 +29,7 @@ fn term(coefficient: Coefficient, alpha_power: u32, value: f64) -> Term {
         coefficient,
         alpha_power,
         mach_power: 0,
+        alpha_form: Default::default(),
         value,
     }
 }

@@ -456,15 +456,46 @@ fn unknown_station_is_a_warning() {
 
 #[test]
 fn angle_out_of_range() {
+    // A pitch beyond ±180° is no Z-Y-X angle; beyond ±90° it is the other branch (loads).
     let f = Fixture::new();
     f.edit(
         "EX-001.csv",
         "S02,0.002,2.0,0.001,0.0,2.0,-1.0",
-        "S02,0.002,2.0,0.001,0.0,2.0,-181",
+        "S02,0.002,2.0,0.001,0.0,200,-1.0",
     );
     assert_has(
         &f.error(),
-        &["EX-001.csv: line 3: column 'yaw_deg': expected an angle in [-180, 180] deg, found -181"],
+        &["EX-001.csv: line 3: column 'pitch_deg': expected a Z-Y-X pitch in [-180, 180] deg"],
+    );
+    // Yaw and roll may be unwrapped (a turning shell); more than ten turns is a unit slip.
+    let f = Fixture::new();
+    f.edit(
+        "EX-001.csv",
+        "S02,0.002,2.0,0.001,0.0,2.0,-1.0",
+        "S02,0.002,2.0,0.001,0.0,2.0,-4000",
+    );
+    assert_has(
+        &f.error(),
+        &["EX-001.csv: line 3: column 'yaw_deg': expected an angle in [-3600, 3600] deg, found -4000"],
+    );
+}
+
+#[test]
+fn attitude_beyond_ninety_degrees_loads_as_the_principal_branch() {
+    let f = Fixture::new();
+    f.edit(
+        "EX-001.csv",
+        "S02,0.002,2.0,0.001,0.0,2.0,-1.0",
+        "S02,0.002,2.0,0.001,0.0,120,-1.0",
+    );
+    let shot = f.load().expect("a pitch of 120° is an attitude");
+    let o = &shot.observations[1];
+    assert!(o.alternate_branch, "the row was given on the other branch");
+    let pitch = o.get(rangefit::input::Channel::Pitch).expect("pitch kept");
+    assert!(
+        (pitch.to_degrees() - 60.0).abs() < 1e-9,
+        "principal pitch is 180° − 120° = 60°, found {}",
+        pitch.to_degrees()
     );
 }
 

@@ -104,6 +104,7 @@ prop_compose! {
                 coefficient,
                 alpha_power,
                 mach_power,
+                alpha_form: Default::default(),
                 value: v * s,
             })
             .collect();
@@ -138,6 +139,7 @@ fn with_values<T: Scalar>(aero: &AeroModel, values: &[T]) -> AeroModel<T> {
                 coefficient: t.coefficient,
                 alpha_power: t.alpha_power,
                 mach_power: t.mach_power,
+                alpha_form: t.alpha_form,
                 value,
             })
             .collect(),

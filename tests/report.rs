@@ -104,6 +104,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
                 coefficient: t.coefficient,
                 alpha_power: t.alpha_power,
                 mach_power: t.mach_power,
+                alpha_form: t.alpha_form,
                 alpha_deg: None,
                 mach: None,
                 value: t.value,

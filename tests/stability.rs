@@ -25,6 +25,7 @@ fn est(c: Coefficient, a: u32, m: u32, v: f64, s: Option<f64>) -> CoefficientEst
         coefficient: c,
         alpha_power: a,
         mach_power: m,
+        alpha_form: Default::default(),
         alpha_deg: None,
         mach: None,
         value: v,
@@ -353,6 +354,7 @@ fn term(c: Coefficient, a: u32, v: f64) -> Term {
         coefficient: c,
         alpha_power: a,
         mach_power: 0,
+        alpha_form: Default::default(),
         value: v,
     }
 }

@@ -46,6 +46,7 @@ fn truth_model(path: &Path, fitted: &StabilityModel) -> StabilityModel {
                 coefficient: coef,
                 alpha_power: *a as u32,
                 mach_power: *b as u32,
+                alpha_form: Default::default(),
                 alpha_deg: None,
                 mach: None,
                 value: *v,

@@ -227,7 +227,7 @@ impl FittedCoefficients {
                 return None;
             }
             match k.knot {
-                None => Some(monomial(alpha_t_rad, k.alpha_power) * monomial(dm, k.mach_power)),
+                None => Some(k.alpha_factor(alpha_t_rad) * monomial(dm, k.mach_power)),
                 Some(_) => Self::knot_weight(&tw, k),
             }
         })

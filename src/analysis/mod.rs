@@ -231,6 +231,7 @@ mod tests {
             values: [None, None, None, Some(theta), Some(0.0), None],
             sigma: [1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3],
             line: 2,
+            alternate_branch: false,
         };
         let f = measured_flow_angles(&obs, &y, &ctx).unwrap();
         // Tolerance: pure rotation, exact up to rounding.

@@ -359,6 +359,7 @@ mod tests {
             name: format!("{c}{a}{m}"),
             key: format!("{c}.a{a}m{m}"),
             coefficient: c,
+            alpha_form: Default::default(),
             alpha_power: a,
             mach_power: m,
             alpha_deg: None,

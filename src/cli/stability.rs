@@ -98,6 +98,21 @@ fn check_source(src: &StabilitySource, path: &Path, member: &str) -> anyhow::Res
             );
         }
     }
+    // The analysis is the linear and planar-averaged theory about α_t = 0 (analysis::stability);
+    // a model over the whole circle may trim elsewhere, where those weights do not apply.
+    if let Some(t) = src
+        .model
+        .coefficients
+        .terms
+        .iter()
+        .find(|t| t.key.is_harmonic())
+    {
+        bail!(
+            "{}: term '{}': the stability analysis is about α_t = 0 and takes power terms and tables; a model with harmonic terms (a body that may trim away from 0°) is not analysed yet — its trims are in the fit result's 'trim' block",
+            path.display(),
+            t.key.key()
+        );
+    }
     let rho = src.model.density_kg_m3;
     if !(rho.is_finite() && rho > 0.0) {
         bail!(

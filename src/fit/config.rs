@@ -2,7 +2,8 @@
 //!
 //! ```toml
 //! mach_ref = 2.5                 # optional; default: the shot's mean Mach, stated in the result
-//! [terms]                        # free terms by exponent: aK = α_t^K, mJ = (M − M_ref)^J, aKmJ = both
+//! [terms]                        # free terms by exponent: aK = α_t^K, mJ = (M − M_ref)^J, aKmJ = both;
+//!                                # over the whole circle sK = sin Kα_t (CN, Cm, Cnp), cK = cos Kα_t (CA, Cmqs, Clp, Cl0)
 //! CA   = ["a0", "a2", "m1"]
 //! Cm   = ["a1", "a3"]
 //! [fixed]                        # terms held at a value, not fitted
@@ -23,9 +24,10 @@
 //! max_iterations = 200
 //! ```
 
-use crate::physics::aero::parse_exponent_key;
+use crate::physics::aero::{form_key, parse_form_key};
 pub use crate::physics::table::TableFile;
 use crate::physics::table::{milli, milli_text, TableGrid};
+use crate::physics::AlphaForm;
 use crate::physics::Coefficient;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -342,12 +344,16 @@ impl Knot {
     }
 }
 
-/// A term reference: coefficient and exponents, or a coefficient's table knot.
+/// A term reference: coefficient and exponents (a power or harmonic term), or a coefficient's
+/// table knot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct TermKey {
     /// The coefficient.
     pub coefficient: Coefficient,
-    /// α_t exponent (0 for a knot).
+    /// How the term varies with α_t: a power (the default) or a harmonic `cos Kα_t`, `sin Kα_t`.
+    #[serde(default, skip_serializing_if = "AlphaForm::is_power")]
+    pub alpha_form: AlphaForm,
+    /// α_t exponent, or the harmonic order K (0 for a knot).
     pub alpha_power: u32,
     /// (M − M_ref) exponent (0 for a knot).
     pub mach_power: u32,
@@ -362,10 +368,66 @@ impl TermKey {
     pub fn power(coefficient: Coefficient, alpha_power: u32, mach_power: u32) -> TermKey {
         TermKey {
             coefficient,
+            alpha_form: AlphaForm::Power,
             alpha_power,
             mach_power,
             knot: None,
         }
+    }
+
+    /// The term `coefficient · f(α_t) · (M − M_ref)^mach_power` of any form: `α_t^K`, `cos Kα_t`
+    /// or `sin Kα_t`.
+    pub fn of_form(
+        coefficient: Coefficient,
+        alpha_form: AlphaForm,
+        alpha_power: u32,
+        mach_power: u32,
+    ) -> TermKey {
+        TermKey {
+            coefficient,
+            alpha_form,
+            alpha_power,
+            mach_power,
+            knot: None,
+        }
+    }
+
+    /// Whether the key is a harmonic term (`cK`, `sK`).
+    pub fn is_harmonic(&self) -> bool {
+        self.knot.is_none() && !self.alpha_form.is_power()
+    }
+
+    /// `f(α_t)` of the term (not a knot) at `alpha_t_rad`.
+    pub fn alpha_factor(&self, alpha_t_rad: f64) -> f64 {
+        self.alpha_form.value(self.alpha_power, alpha_t_rad)
+    }
+
+    /// Why a harmonic key does not suit its coefficient, if it does not: a directional
+    /// coefficient (`CN`, `Cm`, `Cnp`) takes sines, a scalar one cosines.
+    pub fn form_error(&self) -> Option<String> {
+        if !self.is_harmonic() {
+            return None;
+        }
+        let want = AlphaForm::harmonic_of(self.coefficient);
+        if self.alpha_form == want {
+            return (want == AlphaForm::Sin && self.alpha_power == 0).then(|| {
+                format!(
+                    "sin 0·α_t is 0: a sine term needs K ≥ 1 ({}.s1, {}.s2, …)",
+                    self.coefficient, self.coefficient
+                )
+            });
+        }
+        let c = self.coefficient;
+        Some(match want {
+            AlphaForm::Sin => format!(
+                "{c} acts along the cross-flow and vanishes at 0° and 180°: its harmonics are sine terms sK (e.g. '{c}.s{}'), not cosines",
+                self.alpha_power.max(1)
+            ),
+            _ => format!(
+                "{c} is a scalar coefficient, even in α_t: its harmonics are cosine terms cK (e.g. '{c}.c{}', c0 the constant), not sines",
+                self.alpha_power
+            ),
+        })
     }
 
     /// The knot of value index `k` of `grid`.
@@ -373,6 +435,7 @@ impl TermKey {
         let (a, m) = grid.knot(k);
         TermKey {
             coefficient: grid.coefficient,
+            alpha_form: AlphaForm::Power,
             alpha_power: 0,
             mach_power: 0,
             knot: Some(Knot {
@@ -382,12 +445,14 @@ impl TermKey {
         }
     }
 
-    /// Whether the key is a power term (not a table knot).
+    /// Whether the key is a power term (not a harmonic one, not a table knot).
     pub fn is_power(&self) -> bool {
-        self.knot.is_none()
+        self.knot.is_none() && self.alpha_form.is_power()
     }
 
-    /// Parse `Cm.a3` or a knot key `Cmqs@a10`, `Cmqs@a10m2.5`.
+    /// Parse `Cm.a3`, a harmonic key `Cm.s2`, `CA.c1m1`, or a knot key `Cmqs@a10`,
+    /// `Cmqs@a10m2.5` (a harmonic of the wrong kind parses: [`TermKey::form_error`] says why it
+    /// is refused).
     pub fn parse(s: &str) -> Option<TermKey> {
         if let Some((c, k)) = s.split_once('@') {
             let coefficient = Coefficient::from_key(c)?;
@@ -404,6 +469,7 @@ impl TermKey {
             };
             return Some(TermKey {
                 coefficient,
+                alpha_form: AlphaForm::Power,
                 alpha_power: 0,
                 mach_power: 0,
                 knot: Some(Knot {
@@ -414,29 +480,29 @@ impl TermKey {
         }
         let (c, e) = s.split_once('.')?;
         let coefficient = Coefficient::from_key(c)?;
-        let (alpha_power, mach_power) = parse_exponent_key(e)?;
-        Some(TermKey::power(coefficient, alpha_power, mach_power))
+        let (form, alpha_power, mach_power) = parse_form_key(e)?;
+        Some(TermKey::of_form(coefficient, form, alpha_power, mach_power))
     }
 
-    /// `Cm.a3`, or `Cmqs@a10` / `Cmqs@a10m2.5` for a knot.
+    /// `Cm.a3`, `Cm.s2`, or `Cmqs@a10` / `Cmqs@a10m2.5` for a knot.
     pub fn key(&self) -> String {
         match self.knot {
             None => format!(
                 "{}.{}",
                 self.coefficient,
-                crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
+                form_key(self.alpha_form, self.alpha_power, self.mach_power)
             ),
             Some(k) => format!("{}@{}", self.coefficient, knot_text(&k)),
         }
     }
 
-    /// Short name: `Cma3`, or the key for a knot (`Cmqs@a10`).
+    /// Short name: `Cma3`, `Cms2`, or the key for a knot (`Cmqs@a10`).
     pub fn name(&self) -> String {
         match self.knot {
             None => format!(
                 "{}{}",
                 self.coefficient,
-                crate::physics::aero::exponent_key(self.alpha_power, self.mach_power)
+                form_key(self.alpha_form, self.alpha_power, self.mach_power)
             ),
             Some(_) => self.key(),
         }
@@ -512,11 +578,15 @@ impl FitConfig {
             message: m,
         };
         let parse = |field: &str, k: &str| {
-            TermKey::parse(k).ok_or_else(|| {
+            let key = TermKey::parse(k).ok_or_else(|| {
                 err(format!(
-                    "{field}: '{k}' is not a term key (expected e.g. 'Cm.a1', 'CA.m1', 'Cmqs.a2m1', or a table knot 'Cmqs@a10', 'Cmqs@a10m2.5'; coefficients CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
+                    "{field}: '{k}' is not a term key (expected e.g. 'Cm.a1', 'CA.m1', 'Cmqs.a2m1', a harmonic 'Cm.s2', 'CA.c1', 'Cm.s1m1', or a table knot 'Cmqs@a10', 'Cmqs@a10m2.5'; coefficients CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
                 ))
-            })
+            })?;
+            match key.form_error() {
+                Some(why) => Err(err(format!("{field}: '{k}': {why}"))),
+                None => Ok(key),
+            }
         };
         let mut cfg = FitConfig {
             free: vec![],
@@ -531,26 +601,10 @@ impl FitConfig {
             cfg.mach_ref = Some(m);
         }
         let default_terms = f.terms.is_none();
-        match f.terms {
-            None => cfg.free = FitConfig::default().free,
-            Some(t) => {
-                for (coef, list) in t {
-                    let c = Coefficient::from_key(&coef).ok_or_else(|| {
-                        err(format!("terms: unknown coefficient '{coef}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"))
-                    })?;
-                    for e in list {
-                        let (a, m) = parse_exponent_key(&e).ok_or_else(|| {
-                            err(format!("terms.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ, e.g. a0, a2, m1, a2m1)"))
-                        })?;
-                        let k = TermKey::power(c, a, m);
-                        if cfg.free.contains(&k) {
-                            return Err(err(format!("terms.{coef}: '{e}' listed twice")));
-                        }
-                        cfg.free.push(k);
-                    }
-                }
-            }
-        }
+        cfg.free = match &f.terms {
+            None => FitConfig::default().free,
+            Some(t) => parse_free_terms(t).map_err(err)?,
+        };
         cfg.add_tables(&f.tables, default_terms).map_err(err)?;
         for (k, v) in &f.fixed {
             let key = parse(&format!("fixed.\"{k}\""), k)?;
@@ -621,6 +675,9 @@ impl FitConfig {
         }
         f.settings.validate().map_err(err)?;
         cfg.settings = f.settings;
+        if let Some(why) = cfg.duplicate_constant() {
+            return Err(err(why));
+        }
         if cfg.free.is_empty() {
             return Err(err("terms: no free term; a fit needs at least one".into()));
         }
@@ -643,22 +700,24 @@ impl FitConfig {
             if default_terms {
                 self.free.retain(|k| k.coefficient != c);
             }
-            if let Some(k) = self
-                .free
-                .iter()
-                .find(|k| k.coefficient == c && k.is_power() && !(alpha_only && k.mach_power > 0))
-            {
+            if let Some(k) = self.free.iter().find(|k| {
+                k.coefficient == c && k.knot.is_none() && !(alpha_only && k.mach_power > 0)
+            }) {
                 return Err(format!(
                     "terms.{coef}: '{}' is free beside [tables.{coef}], which already spans it{}; hold it in [fixed] or drop it",
-                    crate::physics::aero::exponent_key(k.alpha_power, k.mach_power),
+                    form_key(k.alpha_form, k.alpha_power, k.mach_power),
                     if alpha_only { " (only Mach terms, mJ or aKmJ with J ≥ 1, can go with a table in α_t alone)" } else { "" }
                 ));
             }
-            // A directional coefficient vanishes at α_t = 0 (physics::table): its 0° knots are
-            // held at 0.
+            // A directional coefficient vanishes at α_t = 0 and 180°, where the cross-flow
+            // direction is undefined (physics::table): its 0° and 180° knots are held at 0.
             let directional = c.is_directional();
             for key in spec.keys() {
-                if directional && key.knot.is_some_and(|k| k.alpha_milli == 0) {
+                if directional
+                    && key
+                        .knot
+                        .is_some_and(|k| k.alpha_milli == 0 || k.alpha_milli == 180_000)
+                {
                     self.fixed.push((key, 0.0));
                 } else {
                     self.free.push(key);
@@ -683,8 +742,9 @@ impl FitConfig {
         }
         let alpha_only = spec.grid.mach.is_empty();
         let mut out = self.clone();
-        out.free
-            .retain(|k| !(k.coefficient == c && k.is_power() && !(alpha_only && k.mach_power > 0)));
+        out.free.retain(|k| {
+            !(k.coefficient == c && k.knot.is_none() && !(alpha_only && k.mach_power > 0))
+        });
         out.add_tables(&BTreeMap::from([(coef.to_string(), file.clone())]), false)?;
         Ok(out)
     }
@@ -693,7 +753,7 @@ impl FitConfig {
     fn hold_knot(&mut self, key: TermKey, name: &str, v: f64) -> Result<(), String> {
         if self.fixed.iter().any(|f| f.0 == key) {
             return Err(format!(
-                "fixed.\"{name}\": a {} table is 0 at α_t = 0 (it acts along the cross-flow direction, undefined there) and its 0° knot is held at 0",
+                "fixed.\"{name}\": a {} table is 0 at α_t = 0 and 180° (it acts along the cross-flow direction, undefined there) and its 0° and 180° knots are held at 0",
                 key.coefficient
             ));
         }
@@ -710,6 +770,29 @@ impl FitConfig {
         self.free.remove(i);
         self.fixed.push((key, v));
         Ok(())
+    }
+
+    /// A harmonic constant `c0` beside the power constant `a0` of the same coefficient and Mach
+    /// power (free or held): `cos 0·α_t = α_t⁰ = 1`, the same term twice, which no fit can split.
+    fn duplicate_constant(&self) -> Option<String> {
+        let keys: Vec<TermKey> = self
+            .free
+            .iter()
+            .copied()
+            .chain(self.fixed.iter().map(|f| f.0))
+            .collect();
+        keys.iter()
+            .filter(|k| k.is_harmonic() && k.alpha_power == 0)
+            .find_map(|c0| {
+                let a0 = TermKey::power(c0.coefficient, 0, c0.mach_power);
+                keys.contains(&a0).then(|| {
+                    format!(
+                        "terms: '{}' and '{}' are the same term (cos 0·α_t = α_t⁰ = 1); keep one",
+                        c0.key(),
+                        a0.key()
+                    )
+                })
+            })
     }
 
     /// The table of a coefficient, if it has one.
@@ -780,4 +863,32 @@ fn config_error(path: &Path, e: crate::input::InputError) -> ConfigError {
         path: path.to_path_buf(),
         message: full.strip_prefix(&prefix).unwrap_or(&full).to_string(),
     }
+}
+
+/// The free terms of `[terms]`: coefficient → exponent or harmonic keys, in file order; an
+/// unknown coefficient, a malformed key, a harmonic of the wrong kind or a key listed twice is
+/// refused with the field it is in.
+fn parse_free_terms(t: &BTreeMap<String, Vec<String>>) -> Result<Vec<TermKey>, String> {
+    let mut free = vec![];
+    for (coef, list) in t {
+        let c = Coefficient::from_key(coef).ok_or_else(|| {
+            format!(
+                "terms: unknown coefficient '{coef}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)"
+            )
+        })?;
+        for e in list {
+            let (form, a, m) = parse_form_key(e).ok_or_else(|| {
+                format!("terms.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ, e.g. a0, a2, m1, a2m1; or a harmonic over the whole circle, sK for CN, Cm, Cnp and cK for CA, Cmqs, Clp, Cl0, K ≤ {}, e.g. s1, s2m1, c0, c2)", crate::physics::aero::MAX_HARMONIC)
+            })?;
+            let k = TermKey::of_form(c, form, a, m);
+            if let Some(why) = k.form_error() {
+                return Err(format!("terms.{coef}: '{e}': {why}"));
+            }
+            if free.contains(&k) {
+                return Err(format!("terms.{coef}: '{e}' listed twice"));
+            }
+            free.push(k);
+        }
+    }
+    Ok(free)
 }

@@ -104,6 +104,10 @@ pub const FAR_COST_FACTOR: usize = 1;
 /// and the roll damping, which set the arms' damping rates and the roll advance. A table's knot is
 /// never one (its key has α-power 0 like a constant term's): stage 1 fits the table's linear
 /// stand-in ([`tables::stand_ins`]) with the table held at 0, a smooth polynomial problem.
+/// A harmonic is matched by its multiple on purpose: near α_t = 0 `sin α ≈ α` and `cos 0α = 1`,
+/// so `Cm.s1`, `CN.s1`, `Cnp.s1` are the linear slopes and `CA.c0`, `Cmqs.c0`, `Clp.c0` the
+/// constants the linear start estimates (the wrong kinds, `Cm.c1` or `CA.s1`, never reach here:
+/// [`TermKey::form_error`]).
 fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
     k.knot.is_none()
         && k.mach_power == 0
@@ -542,7 +546,7 @@ impl ShotFit<'_> {
         let state1 = prob1.state_params(0, p1);
         let aero1 = prob1.aero(p1);
         let aero_start = |k: &TermKey| match k.knot {
-            None => aero1.term_value(k.coefficient, k.alpha_power, k.mach_power),
+            None => aero1.form_term_value(k.coefficient, k.alpha_form, k.alpha_power, k.mach_power),
             Some(_) => tables::knot_start(self.config, k, &aero1, self.gyroscopic),
         };
         let lay = self.spec().build(&Stage {

@@ -99,7 +99,7 @@ impl FlightAero {
             .terms
             .iter()
             .map(|t| TermValue {
-                key: TermKey::power(t.coefficient, t.alpha_power, t.mach_power),
+                key: TermKey::of_form(t.coefficient, t.alpha_form, t.alpha_power, t.mach_power),
                 value: t.value,
                 sigma: None,
             })
@@ -168,6 +168,7 @@ pub fn model_of(
         .filter(|(t, _)| t.key.knot.is_none())
         .map(|(t, &value)| Term {
             coefficient: t.key.coefficient,
+            alpha_form: t.key.alpha_form,
             alpha_power: t.key.alpha_power,
             mach_power: t.key.mach_power,
             value,

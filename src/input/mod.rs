@@ -134,6 +134,9 @@ pub struct Observation {
     pub sigma: [f64; 6],
     /// 1-based line number of the row in the table file.
     pub line: usize,
+    /// Whether the row's attitude was written in the other Z-Y-X branch (|pitch| > 90°, yaw and
+    /// roll turned by 180°); `values` hold it in the principal branch (|pitch| ≤ 90°).
+    pub alternate_branch: bool,
 }
 
 impl Observation {

@@ -143,6 +143,8 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         fmt_e(reynolds(v_end))
     )?;
 
+    writeln!(s, "{}", attitude_line(shot))?;
+
     if shot.warnings.is_empty() {
         writeln!(s, "warnings: none")?;
     } else {
@@ -152,6 +154,56 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         }
     }
     Ok(())
+}
+
+/// The Z-Y-X branch the table writes its attitude in, and the measured total angle of attack:
+/// the angle between the nose `(cos θ cos ψ, cos θ sin ψ, −sin θ)` and the mean velocity of the
+/// track (the line-fit slopes of x, y, z against t; conventions.md §1–2), over the rows with
+/// pitch and yaw.
+fn attitude_line(shot: &Shot) -> String {
+    let obs = &shot.observations;
+    let with_pitch = obs.iter().filter(|o| o.get(Channel::Pitch).is_some());
+    let alternate = with_pitch.clone().filter(|o| o.alternate_branch).count();
+    let branch = match (with_pitch.count(), alternate) {
+        (0, _) => "no pitch measured".to_string(),
+        (_, 0) => "principal Z-Y-X branch (|pitch| ≤ 90°)".to_string(),
+        (n, a) if a == n => "the other Z-Y-X branch (|pitch| > 90°, yaw and roll turned by 180°; read as the same rotations)".to_string(),
+        (n, a) => format!("both Z-Y-X branches ({a} of {n} rows with |pitch| > 90°; read as the same rotations)"),
+    };
+    let slope = |c: Channel| {
+        let pts: Vec<(f64, f64)> = obs
+            .iter()
+            .filter_map(|o| o.get(c).map(|v| (o.t_s, v)))
+            .collect();
+        line_slope(&pts)
+    };
+    let alpha = match (slope(Channel::X), slope(Channel::Y), slope(Channel::Z)) {
+        (Some(vx), Some(vy), Some(vz)) => {
+            let v = (vx * vx + vy * vy + vz * vz).sqrt();
+            let range = obs
+                .iter()
+                .filter_map(|o| {
+                    let (theta, psi) = (o.get(Channel::Pitch)?, o.get(Channel::Yaw)?);
+                    let n = [
+                        theta.cos() * psi.cos(),
+                        theta.cos() * psi.sin(),
+                        -theta.sin(),
+                    ];
+                    let c = (n[0] * vx + n[1] * vy + n[2] * vz) / v;
+                    Some(c.clamp(-1.0, 1.0).acos().to_degrees())
+                })
+                .fold(None, |r: Option<(f64, f64)>, a| match r {
+                    None => Some((a, a)),
+                    Some((lo, hi)) => Some((lo.min(a), hi.max(a))),
+                });
+            match range {
+                Some((lo, hi)) if v > 0.0 => format!("{lo:.1}–{hi:.1}°"),
+                _ => "n/a".to_string(),
+            }
+        }
+        _ => "n/a".to_string(),
+    };
+    format!("attitude: {branch}; measured α_t {alpha} (body axis to the track's mean velocity)")
 }
 
 /// `v` with `decimals` decimals and its unit, or `n/a`.

@@ -33,8 +33,14 @@ pub const KNOWN_COLUMNS: [&str; 10] = [
     SIGMA_ANG_COLUMN,
 ];
 
-/// Largest magnitude of a measured Euler angle, deg.
+/// Largest magnitude of a measured pitch, deg: a Z-Y-X pitch beyond ±90° is the other branch of
+/// the same rotation (conventions.md §1), beyond ±180° it is no pitch at all.
 pub const MAX_ANGLE_DEG: f64 = 180.0;
+
+/// Largest magnitude of a measured yaw or roll, deg: any angle is an attitude (yaw written as
+/// 180.2 or −179.8, roll counted on past a turn); ten turns bound a plausible unwrapped roll and
+/// catch a unit slip (a value in mrad or arc-seconds).
+pub const MAX_TURNING_ANGLE_DEG: f64 = 3600.0;
 
 /// A loaded measurement table.
 #[derive(Debug, Clone, PartialEq)]
@@ -321,12 +327,16 @@ fn parse_row(
             continue;
         };
         values[k] = Some(if c.is_angle() {
-            if v.abs() > MAX_ANGLE_DEG {
+            let (limit, what) = match c {
+                Channel::Pitch => (MAX_ANGLE_DEG, "a Z-Y-X pitch in [-180, 180] deg (beyond ±90° the other branch of the same attitude)"),
+                _ => (MAX_TURNING_ANGLE_DEG, "an angle in [-3600, 3600] deg"),
+            };
+            if v.abs() > limit {
                 return Err(InputError::cell(
                     path,
                     line,
                     c.column(),
-                    format!("expected an angle in [-180, 180] deg, found {v}"),
+                    format!("expected {what}, found {v}"),
                 ));
             }
             v.to_radians()
@@ -335,11 +345,22 @@ fn parse_row(
         });
     }
 
+    // The attitude in the principal Z-Y-X branch, as the model's is predicted (residuals,
+    // start and figures then read the same rotation whichever branch the file is written in).
+    let ([roll, pitch, yaw], alternate_branch) = crate::physics::frames::principal_attitude([
+        values[Channel::Roll.index()],
+        values[Channel::Pitch.index()],
+        values[Channel::Yaw.index()],
+    ]);
+    values[Channel::Roll.index()] = roll;
+    values[Channel::Pitch.index()] = pitch;
+    values[Channel::Yaw.index()] = yaw;
     Ok(Observation {
         station: station.to_string(),
         t_s,
         values,
         sigma,
         line,
+        alternate_branch,
     })
 }

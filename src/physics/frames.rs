@@ -99,6 +99,34 @@ pub fn mat_t_vec<T: Scalar>(m: &[[T; 3]; 3], v: &[T; 3]) -> [T; 3] {
     ]
 }
 
+/// A measured Z-Y-X attitude brought to the principal branch `|θ| ≤ π/2`, in which
+/// [`euler_from_quat`] gives the model's: `(φ, θ, ψ)` and `(φ + π, π − θ, ψ + π)` are the same
+/// rotation (conventions.md §1), and with roll unmeasured `(θ, ψ)` and `(π − θ, ψ + π)` the same
+/// nose direction. Angles are `[roll, pitch, yaw]` in rad, `None` where not measured; the
+/// second value says whether the triple was written in the other branch (`|θ| > π/2`). Without a
+/// pitch there is no branch to choose. A yaw or roll outside `[−π, π]` is wrapped into `(−π, π]`;
+/// values inside are kept bit for bit, so data already in the principal branch is unchanged.
+pub fn principal_attitude(angles: [Option<f64>; 3]) -> ([Option<f64>; 3], bool) {
+    use std::f64::consts::PI;
+    let keep_or_wrap = |a: f64| if a.abs() <= PI { a } else { wrap_pi(a) };
+    let [roll, pitch, yaw] = angles;
+    match pitch {
+        Some(theta) if keep_or_wrap(theta).abs() > PI / 2.0 => {
+            let theta = keep_or_wrap(theta);
+            let turned = |a: Option<f64>| a.map(|a| wrap_pi(a + PI));
+            ([turned(roll), Some(wrap_pi(PI - theta)), turned(yaw)], true)
+        }
+        _ => (
+            [
+                roll.map(keep_or_wrap),
+                pitch.map(keep_or_wrap),
+                yaw.map(keep_or_wrap),
+            ],
+            false,
+        ),
+    }
+}
+
 /// Wrap an angle into `(−π, π]`.
 pub fn wrap_pi(a: f64) -> f64 {
     let two_pi = 2.0 * std::f64::consts::PI;
@@ -142,6 +170,33 @@ mod tests {
             let r = mul(mul(rz, ry), rx);
             for i in 0..3 { for j in 0..3 { prop_assert!((r[i][j] - m[i][j]).abs() < 1e-14); } }
         }
+    }
+
+    proptest! {
+        /// The other Z-Y-X branch of an attitude gives the same rotation, and
+        /// [`principal_attitude`] brings it back to the principal triple.
+        #[test]
+        fn branches_are_one_rotation(roll in -3.1f64..3.1, pitch in -1.5f64..1.5, yaw in -3.1f64..3.1) {
+            use std::f64::consts::PI;
+            let alt = [roll + PI, PI - pitch, yaw + PI];
+            let (q1, q2) = (quat_from_euler(roll, pitch, yaw), quat_from_euler(alt[0], alt[1], alt[2]));
+            let (m1, m2) = (dcm(&q1), dcm(&q2));
+            for i in 0..3 { for j in 0..3 { prop_assert!((m1[i][j] - m2[i][j]).abs() < 1e-14); } }
+            let ([r, p, y], flipped) = principal_attitude([Some(alt[0]), Some(wrap_pi(alt[1])), Some(alt[2])]);
+            prop_assert!(flipped);
+            // A sum with π and its removal: a few ulps of π.
+            prop_assert!(wrap_pi(r.unwrap() - roll).abs() < 1e-12);
+            prop_assert!((p.unwrap() - pitch).abs() < 1e-12);
+            prop_assert!(wrap_pi(y.unwrap() - yaw).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn principal_data_is_kept_bit_for_bit() {
+        let a = [Some(-3.0), Some(1.2), Some(std::f64::consts::PI)];
+        assert_eq!(principal_attitude(a), (a, false));
+        let ([_, _, y], _) = principal_attitude([None, Some(0.1), Some(3.2)]);
+        assert!((y.unwrap() - (3.2 - 2.0 * std::f64::consts::PI)).abs() < 1e-15);
     }
 
     #[test]

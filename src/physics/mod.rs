@@ -10,7 +10,7 @@ pub mod linear_theory;
 pub mod scalar;
 pub mod table;
 
-pub use aero::{AeroModel, Coefficient, Term};
+pub use aero::{AeroModel, AlphaForm, Coefficient, Term};
 pub use atmosphere::{AirProperties, Atmosphere, Gas};
 pub use body::BodyProperties;
 pub use eom::{FlightContext, Formulation, StateVector, STATE_LEN};

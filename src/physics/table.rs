@@ -232,6 +232,8 @@ impl TableGrid {
             Interpolation::Cubic => spline_operator(
                 &alpha_deg,
                 !coefficient.is_directional() && alpha_deg[0] == 0.0,
+                // A directional coefficient is odd about 180° as about 0°: natural there too.
+                !(coefficient.is_directional() && alpha_deg.last() == Some(&ALPHA_KNOT_MAX_DEG)),
             ),
         };
         Ok(TableGrid {
@@ -440,16 +442,22 @@ fn cubic_parts(t: f64, h: f64) -> (f64, f64) {
 }
 
 /// The spline's operator R (module page): M = R c, row-major K × K. The far end is clamped with
-/// zero slope (s′(x_{K−1}) = 0), so that the constant extension beyond it is C¹; the first end is
-/// clamped the same way when `even`, else natural (M₀ = 0). The clamped rows are de Boor's
+/// zero slope (s′(x_{K−1}) = 0) when `clamped_end`, so that the constant extension beyond it is
+/// C¹, else natural (M_{K−1} = 0: a directional table ending at 180°, odd about it); the first end
+/// is clamped the same way when `even`, else natural (M₀ = 0). The clamped rows are de Boor's
 /// (1978, ch. IV) "complete" end conditions with zero slope: 2 h₀ M₀ + h₀ M₁ = 6 (c₁ − c₀)/h₀ and
 /// h M_{K−2} + 2 h M_{K−1} = −6 (c_{K−1} − c_{K−2})/h.
-fn spline_operator(x: &[f64], even: bool) -> Vec<f64> {
+fn spline_operator(x: &[f64], even: bool, clamped_end: bool) -> Vec<f64> {
     let n = x.len();
     let mut r = vec![0.0; n * n];
     let lo = usize::from(!even);
-    // Unknowns M_lo … M_{n−1}.
-    let m = n - lo;
+    let hi = usize::from(!clamped_end && n - lo > 1);
+    // Unknowns M_lo … M_{n−1−hi}.
+    let m = n - lo - hi;
+    if m == 0 {
+        // Two knots, both ends natural: the straight line.
+        return r;
+    }
     let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
     let mut a = nalgebra::DMatrix::<f64>::zeros(m, m);
     let mut d = nalgebra::DMatrix::<f64>::zeros(m, n);

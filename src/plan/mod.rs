@@ -190,6 +190,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
                 values,
                 sigma,
                 line: i + 2,
+                alternate_branch: false,
             }
         })
         .collect();

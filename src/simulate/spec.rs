@@ -9,7 +9,7 @@ use super::error::SynthError;
 use crate::input::error::read_text;
 use crate::input::InputError;
 use crate::physics::frames::quat_from_euler;
-use crate::physics::{AeroModel, Coefficient, StateVector, Term};
+use crate::physics::{AeroModel, AlphaForm, Coefficient, StateVector, Term};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -356,16 +356,43 @@ impl InitialStateFile {
     }
 }
 
-/// Aerodynamic terms in file form: `{"Cm": [[value, alpha_power, mach_power], …], …}`.
+/// Aerodynamic terms in file form: `{"Cm": [[value, alpha_power, mach_power], …], …}`; the
+/// harmonic terms over the whole circle under `"Cm.s"` (`value · sin Kα_t · (M − M_ref)^J` as
+/// `[value, K, J]`, for `CN`, `Cm`, `Cnp`) and `"CA.c"` (`cos Kα_t`, for `CA`, `Cmqs`, `Clp`, `Cl0`).
 pub type AeroTermsFile = BTreeMap<String, Vec<[f64; 3]>>;
+
+/// The coefficient and α_t form of an [`AeroTermsFile`] key: `Cm` (powers), `Cm.s`, `CA.c`.
+fn term_family(key: &str) -> Result<(Coefficient, AlphaForm), String> {
+    let unknown = || {
+        format!("unknown coefficient '{key}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp; harmonics as \"Cm.s\" for CN, Cm, Cnp and \"CA.c\" for CA, Cmqs, Clp, Cl0)")
+    };
+    let (c, form) = match key.split_once('.') {
+        None => (key, AlphaForm::Power),
+        Some((c, "s")) => (c, AlphaForm::Sin),
+        Some((c, "c")) => (c, AlphaForm::Cos),
+        Some(_) => return Err(unknown()),
+    };
+    let coefficient = Coefficient::from_key(c).ok_or_else(unknown)?;
+    if !form.is_power() && form != AlphaForm::harmonic_of(coefficient) {
+        let want = AlphaForm::harmonic_of(coefficient);
+        return Err(format!(
+            "'{key}': {coefficient} takes {} harmonics (\"{coefficient}.{}\")",
+            if want == AlphaForm::Sin {
+                "sine"
+            } else {
+                "cosine"
+            },
+            want.letter()
+        ));
+    }
+    Ok((coefficient, form))
+}
 
 /// Convert file-form terms into a model; the error names the bad key or exponent.
 pub fn aero_from_file(terms: &AeroTermsFile, mach_ref: f64) -> Result<AeroModel, String> {
     let mut out = Vec::new();
     for (key, list) in terms {
-        let coefficient = Coefficient::from_key(key).ok_or_else(|| {
-            format!("unknown coefficient '{key}' (expected CA, CN, Cm, Cmqs, Clp, Cl0, Cnp)")
-        })?;
+        let (coefficient, alpha_form) = term_family(key)?;
         for [value, a, b] in list {
             let ok = |e: f64| (0.0..=9.0).contains(&e) && e.fract() == 0.0;
             if !ok(*a) || !ok(*b) || !value.is_finite() {
@@ -375,6 +402,7 @@ pub fn aero_from_file(terms: &AeroTermsFile, mach_ref: f64) -> Result<AeroModel,
             }
             out.push(Term {
                 coefficient,
+                alpha_form,
                 alpha_power: *a as u32,
                 mach_power: *b as u32,
                 value: *value,
@@ -393,11 +421,13 @@ pub fn aero_from_file(terms: &AeroTermsFile, mach_ref: f64) -> Result<AeroModel,
 pub fn aero_to_file(model: &AeroModel) -> AeroTermsFile {
     let mut m = AeroTermsFile::new();
     for t in &model.terms {
-        m.entry(t.coefficient.key().to_string()).or_default().push([
-            t.value,
-            t.alpha_power as f64,
-            t.mach_power as f64,
-        ]);
+        let family = match t.alpha_form {
+            AlphaForm::Power => t.coefficient.key().to_string(),
+            f => format!("{}.{}", t.coefficient, f.letter()),
+        };
+        m.entry(family)
+            .or_default()
+            .push([t.value, t.alpha_power as f64, t.mach_power as f64]);
     }
     m
 }

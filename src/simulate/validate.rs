@@ -97,12 +97,6 @@ impl SimulationSpec {
             finite(field, v)?;
         }
         positive("initial.vx_m_s", i.vx_m_s)?;
-        if i.pitch_deg.abs() >= 90.0 {
-            return Err(self.err(
-                "initial.pitch_deg",
-                format!("expected |pitch| < 90 deg, found {}", i.pitch_deg),
-            ));
-        }
         if !(self.t_max_s.is_finite() && self.t_max_s > i.t_s) {
             return Err(self.err(
                 "t_max_s",

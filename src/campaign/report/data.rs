@@ -65,7 +65,7 @@ impl<'a> CampaignData<'a> {
             .flat_map(|s| {
                 s.coefficients
                     .iter()
-                    .filter(|c| !c.is_knot())
+                    .filter(|c| !c.is_knot() && c.alpha_form.is_power())
                     .map(|c| (c.coefficient, c.alpha_power))
             })
             .collect();

@@ -402,6 +402,7 @@ fn fill_coefficients(
             name: k.name(),
             key: k.key(),
             coefficient: k.coefficient,
+            alpha_form: k.alpha_form,
             alpha_power: k.alpha_power,
             mach_power: k.mach_power,
             alpha_deg: k.knot.map(|n| n.alpha_deg()),

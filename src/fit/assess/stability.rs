@@ -38,12 +38,16 @@ fn slopes(problem: &FitProblem, p: &[f64], mach: f64) -> LinearCoefficients {
     let dm = mach - aero.mach_ref;
     for t in &aero.terms {
         let v = t.value * dm.powi(t.mach_power as i32);
-        match (t.coefficient, t.alpha_power) {
-            (Coefficient::CA, 0) => c.ca += v,
-            (Coefficient::CN, 1) => c.cna += v,
-            (Coefficient::Cm, 1) => c.cma += v,
-            (Coefficient::Cmqs, 0) => c.cmqs += v,
-            (Coefficient::Cnp, 1) => c.cnpa += v,
+        // The value at α_t = 0 of a scalar coefficient, the slope there of a directional one:
+        // a power term's a0 / a1, and every harmonic's cos 0 = 1, d(sin Kα)/dα = K.
+        let at0 = v * t.alpha_form.value(t.alpha_power, 0.0);
+        let slope0 = v * t.alpha_form.slope(t.alpha_power, 0.0);
+        match t.coefficient {
+            Coefficient::CA => c.ca += at0,
+            Coefficient::CN => c.cna += slope0,
+            Coefficient::Cm => c.cma += slope0,
+            Coefficient::Cmqs => c.cmqs += at0,
+            Coefficient::Cnp => c.cnpa += slope0,
             _ => {}
         }
     }

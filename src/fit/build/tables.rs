@@ -61,7 +61,7 @@ pub fn knot_start(config: &FitConfig, key: &TermKey, stage1: &AeroModel, gyrosco
 /// The value of a term in a model: a power term's, or a knot's value in its table (0 when absent).
 pub fn value_of(model: &AeroModel, k: &TermKey) -> f64 {
     match k.knot {
-        None => model.term_value(k.coefficient, k.alpha_power, k.mach_power),
+        None => model.form_term_value(k.coefficient, k.alpha_form, k.alpha_power, k.mach_power),
         Some(n) => model
             .table(k.coefficient)
             .and_then(|t| {

@@ -310,6 +310,7 @@ impl FitProblem {
             let Some(k) = a.key.knot else {
                 terms.push(Term {
                     coefficient: a.key.coefficient,
+                    alpha_form: a.key.alpha_form,
                     alpha_power: a.key.alpha_power,
                     mach_power: a.key.mach_power,
                     value: value(a),

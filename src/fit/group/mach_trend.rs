@@ -101,7 +101,7 @@ fn mean_mach(fit: &FitResult) -> f64 {
 fn alpha_terms(fit: &FitResult, c: Coefficient, a: u32) -> Vec<&CoefficientEstimate> {
     fit.coefficients
         .iter()
-        .filter(|t| t.coefficient == c && t.alpha_power == a)
+        .filter(|t| t.coefficient == c && t.alpha_form.is_power() && t.alpha_power == a)
         .collect()
 }
 
@@ -150,7 +150,7 @@ pub fn trend_tests(singles: &[FitResult], group: &FitResult) -> Vec<TrendTest> {
     let mut powers: Vec<(Coefficient, u32)> = group
         .coefficients
         .iter()
-        .filter(|t| !t.fixed)
+        .filter(|t| !t.fixed && t.alpha_form.is_power())
         .map(|t| (t.coefficient, t.alpha_power))
         .collect();
     powers.sort();

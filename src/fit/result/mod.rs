@@ -6,7 +6,7 @@ pub mod summary;
 
 use crate::fit::config::TermKey;
 use crate::physics::table::{Table, TableGrid};
-use crate::physics::{AeroModel, Atmosphere, BodyProperties, Coefficient, Term};
+use crate::physics::{AeroModel, AlphaForm, Atmosphere, BodyProperties, Coefficient, Term};
 use serde::{Deserialize, Serialize};
 
 /// How a fit ended. A fit that runs but fails is a status, not an error.
@@ -65,7 +65,11 @@ pub struct CoefficientEstimate {
     pub key: String,
     /// Coefficient (`CA` … `Cnp`).
     pub coefficient: Coefficient,
-    /// Exponent of α_t.
+    /// How the term varies with α_t: absent for a power `α_t^K`, `"cos"` / `"sin"` for a
+    /// harmonic `cos Kα_t` / `sin Kα_t` (K = `alpha_power`).
+    #[serde(default, skip_serializing_if = "AlphaForm::is_power")]
+    pub alpha_form: AlphaForm,
+    /// Exponent of α_t, or the harmonic order K.
     pub alpha_power: u32,
     /// Exponent of (M − M_ref).
     pub mach_power: u32,
@@ -97,9 +101,15 @@ impl CoefficientEstimate {
     /// The term's key (a power term, or a table knot when `alpha_deg` is given).
     pub fn term_key(&self) -> TermKey {
         match self.alpha_deg {
-            None => TermKey::power(self.coefficient, self.alpha_power, self.mach_power),
+            None => TermKey::of_form(
+                self.coefficient,
+                self.alpha_form,
+                self.alpha_power,
+                self.mach_power,
+            ),
             Some(a) => TermKey {
                 coefficient: self.coefficient,
+                alpha_form: AlphaForm::Power,
                 alpha_power: 0,
                 mach_power: 0,
                 knot: Some(crate::fit::config::Knot {
@@ -491,6 +501,7 @@ impl FitResult {
                 .filter(|c| !c.is_knot())
                 .map(|c| Term {
                     coefficient: c.coefficient,
+                    alpha_form: c.alpha_form,
                     alpha_power: c.alpha_power,
                     mach_power: c.mach_power,
                     value: c.value,

@@ -102,6 +102,7 @@ impl SelectSettings {
 /// either the same Mach power with a lower α_t power or the same α_t power with a lower Mach power.
 fn requires(k: &TermKey, lower: &TermKey) -> bool {
     k.coefficient == lower.coefficient
+        && k.alpha_form == lower.alpha_form
         && ((k.mach_power == lower.mach_power && lower.alpha_power < k.alpha_power)
             || (k.alpha_power == lower.alpha_power && lower.mach_power < k.mach_power))
 }
@@ -504,7 +505,7 @@ fn polynomial_at_knot(terms: &[(TermKey, f64)], k: &TermKey, mach_ref: f64) -> f
     let dm = n.mach_milli.map_or(0.0, |m| m as f64 / 1000.0 - mach_ref);
     terms
         .iter()
-        .map(|(t, v)| v * a.powi(t.alpha_power as i32) * dm.powi(t.mach_power as i32))
+        .map(|(t, v)| v * t.alpha_factor(a) * dm.powi(t.mach_power as i32))
         .sum()
 }
 

@@ -17,7 +17,7 @@ fn part_caption(d: &CampaignData, c: Coefficient, a: u32) -> String {
         .sources
         .iter()
         .flat_map(|s| s.coefficients.iter())
-        .filter(|t| t.coefficient == c && t.alpha_power == a)
+        .filter(|t| t.coefficient == c && t.alpha_form.is_power() && t.alpha_power == a)
         .map(|t| t.mach_power)
         .collect();
     powers.sort();
