@@ -255,6 +255,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
         whiteness: None,
         selection: None,
         monte_carlo: None,
+        trim: vec![],
     }
 }
 

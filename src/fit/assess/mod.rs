@@ -3,6 +3,7 @@
 //! per-station residuals. Split from [`crate::fit::single`], which runs the stages of a fit.
 
 pub mod stability;
+pub mod trim;
 
 use crate::fit::config::{FitConfig, StateParam, STATE_NAMES};
 use crate::fit::core::problem::{outputs, FitProblem, Linearisation, ParamKind};
@@ -67,6 +68,7 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         whiteness: None,
         selection: None,
         monte_carlo: None,
+        trim: vec![],
     }
 }
 
@@ -357,6 +359,7 @@ pub(crate) fn assemble_member(
     let threshold = outlier_threshold(config.settings.outlier_sigma, r.reduced_chi2);
     fill_stations(&mut r, shot, problem, p, block, rejected, threshold);
     r.stability = crate::fit::assess::stability::stability_block(problem, p, &cov, block, &r);
+    r.trim = trim::trims(problem, p, &cov, block, &r);
     fill_status(&mut r, run.outcome, cov.singular, iterations, config);
     chi2_flags(&mut r);
     r.elapsed_s = t0.elapsed().as_secs_f64();

@@ -167,14 +167,14 @@ pub fn stability_block(
 /// Central differences of the quantities over the parameters they depend on (the aero terms and
 /// block `b`'s initial spin), each at ±[`DELTA_STEP_SIGMAS`] of its σ: `(covariance index,
 /// gradient)` per parameter.
-fn gradients(
+pub(crate) fn gradients<const N: usize>(
     problem: &FitProblem,
     p: &[f64],
     cov: &Covariance,
     b: usize,
-    quantities: &dyn Fn(&[f64]) -> [f64; 9],
-) -> Vec<(usize, [f64; 9])> {
-    let mut grads: Vec<(usize, [f64; 9])> = vec![];
+    quantities: &dyn Fn(&[f64]) -> [f64; N],
+) -> Vec<(usize, [f64; N])> {
+    let mut grads: Vec<(usize, [f64; N])> = vec![];
     for (k, &i) in cov.index.iter().enumerate() {
         let relevant = match problem.params[i].kind {
             ParamKind::Aero(_) => true,
@@ -195,8 +195,8 @@ fn gradients(
         qp[i] += h;
         qm[i] -= h;
         let (gp, gm) = (quantities(&qp), quantities(&qm));
-        let mut d = [0.0; 9];
-        for j in 0..9 {
+        let mut d = [0.0; N];
+        for j in 0..N {
             d[j] = (gp[j] - gm[j]) / (2.0 * h);
         }
         grads.push((k, d));
@@ -206,7 +206,11 @@ fn gradients(
 
 /// The delta-method σ of quantity `j`, `√(gᵀ C g)` (`None` without a gradient or when not a
 /// finite variance).
-fn delta_sigma(grads: &[(usize, [f64; 9])], cov: &Covariance, j: usize) -> Option<f64> {
+pub(crate) fn delta_sigma<const N: usize>(
+    grads: &[(usize, [f64; N])],
+    cov: &Covariance,
+    j: usize,
+) -> Option<f64> {
     if grads.is_empty() {
         return None;
     }

@@ -488,6 +488,38 @@ pub struct FitResult {
     /// Monte Carlo (parametric bootstrap) σ's ([`crate::fit::studies::monte_carlo`]); optional.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub monte_carlo: Option<studies::MonteCarlo>,
+    /// The trims of the fitted C_m(α_t) in (0°, 180°) at the mean Mach number
+    /// ([`crate::fit::assess::trim`]); absent for a body whose only trim is α_t = 0.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trim: Vec<Trim>,
+}
+
+/// A trim of the fitted model: a zero of `C_m(α_t)` at the shot's mean Mach number, with its
+/// slope, the damping there and the reduced frequency of the small oscillation about it; σ's by
+/// the delta method from the fit's scaled covariance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trim {
+    /// Mach number of the evaluation (the stations' mean).
+    pub mach: f64,
+    /// Trim angle α_eq, deg.
+    pub alpha_eq_deg: f64,
+    /// Its 1σ, deg.
+    pub sigma_deg: Option<f64>,
+    /// `C_mα = dC_m/dα_t` at the trim, per rad (< 0: statically stable about it).
+    pub cm_alpha: f64,
+    /// Its 1σ, per rad.
+    pub cm_alpha_sigma: Option<f64>,
+    /// Pitch-damping sum `C_mqs` at the trim.
+    pub cmqs: f64,
+    /// Its 1σ.
+    pub cmqs_sigma: Option<f64>,
+    /// Reduced frequency `k = ωD/(2V)` of the small oscillation about the trim,
+    /// `ω² = −q∞ S D C_mα / I_yy`; `None` about an unstable trim (no oscillation).
+    pub reduced_frequency: Option<f64>,
+    /// Whether the trim is statically stable (`C_mα < 0`).
+    pub stable: bool,
+    /// Whether the trim lies outside the α_t range the fitted motion covers at the stations.
+    pub extrapolated: bool,
 }
 
 impl FitResult {

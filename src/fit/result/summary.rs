@@ -1,6 +1,6 @@
 //! Text summaries and the per-station residual table of a fit.
 
-use crate::fit::result::{FitResult, Stability, ValueSigma};
+use crate::fit::result::{FitResult, Stability, Trim, ValueSigma};
 use crate::input::Channel;
 use std::fmt::Write;
 
@@ -107,6 +107,7 @@ pub fn summary_text(f: &FitResult) -> String {
     if let Some(st) = &f.stability {
         stability_text(&mut s, st);
     }
+    trim_text(&mut s, &f.trim);
     extra_sections(&mut s, f);
     if !f.flags.is_empty() {
         let _ = writeln!(s, "  flags:");
@@ -125,6 +126,35 @@ fn vs(v: &Option<ValueSigma>) -> String {
         }) => format!("{} ± {}", fmt_sig(*value), fmt_sig(*sg)),
         Some(ValueSigma { value, sigma: None }) => fmt_sig(*value),
         None => "—".into(),
+    }
+}
+
+/// The trims of the fitted `C_m` in (0°, 180°) as text lines (nothing for a nose-first body).
+pub fn trim_text(s: &mut String, trims: &[Trim]) {
+    let Some(first) = trims.first() else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "\n  trims of C_m(α_t) in (0°, 180°) at Mach {:.3} (linear theory about each):",
+        first.mach
+    );
+    for t in trims {
+        let val = |v: f64, sg: Option<f64>| ValueSigma { value: v, sigma: sg };
+        let _ = writeln!(
+            s,
+            "  α_eq {}°  C_mα {} /rad  C_mqs {}  k = ωD/2V {}  {}{}",
+            vs(&Some(val(t.alpha_eq_deg, t.sigma_deg))),
+            vs(&Some(val(t.cm_alpha, t.cm_alpha_sigma))),
+            vs(&Some(val(t.cmqs, t.cmqs_sigma))),
+            t.reduced_frequency.map_or("—".into(), fmt_sig),
+            if t.stable { "stable" } else { "unstable" },
+            if t.extrapolated {
+                ", outside the fitted α_t range (extrapolated)"
+            } else {
+                ""
+            }
+        );
     }
 }
 

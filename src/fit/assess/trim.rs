@@ -1,0 +1,189 @@
+//! The trims of a fit: every zero of the fitted `C_m(α_t)` in (0°, 180°) at the shot's mean Mach
+//! number, with the slope `C_mα` and the damping `C_mqs` there and the reduced frequency of the
+//! small oscillation about it.
+//!
+//! A trim `α_eq` solves `C_m(α_eq) = 0`; about a stable one (`C_mα(α_eq) < 0`) the small planar
+//! oscillation has `ω² ≈ −q∞ S D C_mα(α_eq) / I_yy` (linear theory about the trim, the derivatives
+//! taken there; seed notes §2, after Aslanov & Timbai 1997), and its reduced frequency is
+//! `k = ωD/(2V)` (the `qD/2V` convention, the axis on which forced-oscillation damping is given).
+//! The σ's are the delta method's ([`super::stability`]: central differences over the terms of the
+//! root refined by Newton's method from the nominal one, `σ² = ∇gᵀ C ∇g`).
+
+use super::stability::{delta_sigma, gradients};
+use crate::fit::core::problem::FitProblem;
+use crate::fit::core::uncertainty::Covariance;
+use crate::fit::result::{FitResult, Trim};
+use crate::physics::{AeroModel, Coefficient};
+
+/// Step of the scan for sign changes of `C_m`, deg: a quarter degree resolves trims of a moment
+/// with harmonics up to K = 9 (a period of 40°) and the knots of any table (≥ 1° apart); two
+/// roots closer than this (a tangent, neutral trim) may be missed.
+pub const TRIM_SCAN_STEP_DEG: f64 = 0.25;
+
+/// Roots within this of 0° or 180° are the ends, where a directional coefficient vanishes by
+/// symmetry (a sine series or a table held at 0 there), not movable trims, deg.
+pub const TRIM_END_MARGIN_DEG: f64 = 0.5;
+
+/// Central-difference step of the slope `dC_m/dα_t`, rad: the truncation error of the second
+/// order difference, ~h²/6·C_m''' ≈ 1e-11 of the slope, is below the σ's by many orders; rounding
+/// (~1e-16/h) likewise.
+const SLOPE_STEP_RAD: f64 = 1e-5;
+
+/// Newton iterations that refine a root (from a bracket found by the scan, or from the nominal
+/// root for the delta method's perturbed terms): quadratic convergence reaches rounding in 4–5.
+const NEWTON_ITERATIONS: usize = 8;
+
+/// `C_m` at (α_t, M).
+fn cm(aero: &AeroModel, alpha_rad: f64, mach: f64) -> f64 {
+    aero.coefficient(Coefficient::Cm, alpha_rad, mach)
+}
+
+/// `dC_m/dα_t` at (α_t, M) by central difference ([`SLOPE_STEP_RAD`]).
+fn cm_slope(aero: &AeroModel, alpha_rad: f64, mach: f64) -> f64 {
+    let h = SLOPE_STEP_RAD;
+    (cm(aero, alpha_rad + h, mach) - cm(aero, alpha_rad - h, mach)) / (2.0 * h)
+}
+
+/// The root of `C_m` refined by Newton's method from `alpha_rad` (unchanged where the slope
+/// vanishes).
+fn refine(aero: &AeroModel, mut alpha_rad: f64, mach: f64) -> f64 {
+    for _ in 0..NEWTON_ITERATIONS {
+        let s = cm_slope(aero, alpha_rad, mach);
+        if s == 0.0 || !s.is_finite() {
+            break;
+        }
+        let step = cm(aero, alpha_rad, mach) / s;
+        if !step.is_finite() {
+            break;
+        }
+        alpha_rad -= step;
+    }
+    alpha_rad
+}
+
+/// The zeros of `C_m(α_t)` at Mach `mach` in (0°, 180°), ascending, rad: sign changes over a
+/// [`TRIM_SCAN_STEP_DEG`] scan, each bracket bisected then refined ([`refine`]).
+pub fn cm_zeros(aero: &AeroModel, mach: f64) -> Vec<f64> {
+    let n = (180.0 / TRIM_SCAN_STEP_DEG).round() as usize;
+    let at = |i: usize| (i as f64 * TRIM_SCAN_STEP_DEG).to_radians();
+    let mut out = vec![];
+    let mut prev = cm(aero, at(1), mach);
+    for i in 1..n - 1 {
+        let (a, b) = (at(i), at(i + 1));
+        let next = cm(aero, b, mach);
+        if prev.is_finite() && next.is_finite() && (prev == 0.0 || prev * next < 0.0) {
+            let (mut lo, mut hi, mut flo) = (a, b, prev);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                let fm = cm(aero, mid, mach);
+                if (fm < 0.0) == (flo < 0.0) && fm != 0.0 {
+                    lo = mid;
+                    flo = fm;
+                } else {
+                    hi = mid;
+                }
+            }
+            let root = refine(aero, 0.5 * (lo + hi), mach);
+            let deg = root.to_degrees();
+            let inside = deg > TRIM_END_MARGIN_DEG && deg < 180.0 - TRIM_END_MARGIN_DEG;
+            if inside && out.last().is_none_or(|r: &f64| (root - r).abs() > 1e-9) {
+                out.push(root);
+            }
+        }
+        prev = next;
+    }
+    out
+}
+
+/// The trims of block `b` of a solved problem at `p` (`r` with its stations filled): every zero
+/// of `C_m` in (0°, 180°) at the stations' mean Mach number.
+pub fn trims(
+    problem: &FitProblem,
+    p: &[f64],
+    cov: &Covariance,
+    b: usize,
+    r: &FitResult,
+) -> Vec<Trim> {
+    if r.stations.is_empty() {
+        return vec![];
+    }
+    let ctx = problem.blocks[b].ctx;
+    let n = r.stations.len() as f64;
+    let mach = r.stations.iter().map(|s| s.mach).sum::<f64>() / n;
+    let speed = mach * ctx.speed_of_sound_m_s;
+    let q_inf = 0.5 * ctx.density_kg_m3 * speed * speed;
+    let iyy = ctx.inertia[1][1];
+    let aero0 = problem.aero(p);
+    let [lo_deg, hi_deg] = r.alpha_t_range_deg;
+    cm_zeros(&aero0, mach)
+        .into_iter()
+        .map(|root0| {
+            // [α_eq, C_mα, C_mqs, k] at terms q; the root followed from the nominal one.
+            let quantities = |q: &[f64]| -> [f64; 4] {
+                let aero = problem.aero(q);
+                let a = refine(&aero, root0, mach);
+                let slope = cm_slope(&aero, a, mach);
+                let cmqs = aero.coefficient(Coefficient::Cmqs, a, mach);
+                let w2 = -q_inf * ctx.area_m2 * ctx.diameter_m * slope / iyy;
+                let k = w2.sqrt() * ctx.diameter_m / (2.0 * speed);
+                [a, slope, cmqs, k]
+            };
+            let g0 = quantities(p);
+            let grads = gradients(problem, p, cov, b, &quantities);
+            let sigma = |j: usize| delta_sigma(&grads, cov, j);
+            let alpha_eq_deg = g0[0].to_degrees();
+            Trim {
+                mach,
+                alpha_eq_deg,
+                sigma_deg: sigma(0).map(f64::to_degrees),
+                cm_alpha: g0[1],
+                cm_alpha_sigma: sigma(1),
+                cmqs: g0[2],
+                cmqs_sigma: sigma(2),
+                reduced_frequency: g0[3].is_finite().then_some(g0[3]),
+                stable: g0[1] < 0.0,
+                extrapolated: !(alpha_eq_deg >= lo_deg && alpha_eq_deg <= hi_deg),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{AlphaForm, Term};
+
+    fn moment(a: f64, b: f64) -> AeroModel {
+        let t = |k: u32, v: f64| Term {
+            coefficient: Coefficient::Cm,
+            alpha_form: AlphaForm::Sin,
+            alpha_power: k,
+            mach_power: 0,
+            value: v,
+        };
+        AeroModel {
+            mach_ref: 0.0,
+            terms: vec![t(1, a), t(2, b)],
+            tables: vec![],
+            mach_limits: None,
+        }
+    }
+
+    /// `a sin α + b sin 2α` trims at `cos α = −a/(2b)` with slope `−2b sin²α_eq`
+    /// (Aslanov & Timbai 1997).
+    #[test]
+    fn two_harmonic_trim_is_where_the_closed_form_puts_it() {
+        for (a, b) in [(0.22, 0.22), (-0.1, 0.3), (0.05, -0.2)] {
+            let m = moment(a, b);
+            let z = cm_zeros(&m, 0.0);
+            let want = (-a / (2.0 * b)).acos();
+            assert_eq!(z.len(), 1, "{a} {b}: {z:?}");
+            assert!((z[0] - want).abs() < 1e-12, "{} vs {}", z[0], want);
+            let s = cm_slope(&m, z[0], 0.0);
+            let s_want = -2.0 * b * want.sin().powi(2);
+            assert!((s - s_want).abs() < 1e-8 * s_want.abs(), "{s} vs {s_want}");
+        }
+        // |a| > 2|b|: no trim between the ends.
+        assert!(cm_zeros(&moment(0.5, 0.1), 0.0).is_empty());
+    }
+}
