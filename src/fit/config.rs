@@ -548,6 +548,34 @@ pub struct ConfigError {
     pub message: String,
 }
 
+impl FitConfig {
+    /// The default model of a body that flies about a trim far from nose-first (the automatic
+    /// start's [`crate::fit::start::TRIM_START_MIN_DEG`]): `CA.c0, CN.s1, Cm.s1, Cm.s2, Cmqs.c0`,
+    /// the two-harmonic moment that places one movable trim between 0° and 180° (Aslanov &
+    /// Timbai 1997) with constant axial force and damping and the normal force's first harmonic.
+    pub fn full_circle_terms() -> Vec<TermKey> {
+        let k = |c, f, a| TermKey::of_form(c, f, a, 0);
+        vec![
+            k(Coefficient::CA, AlphaForm::Cos, 0),
+            k(Coefficient::CN, AlphaForm::Sin, 1),
+            k(Coefficient::Cm, AlphaForm::Sin, 1),
+            k(Coefficient::Cm, AlphaForm::Sin, 2),
+            k(Coefficient::Cmqs, AlphaForm::Cos, 0),
+        ]
+    }
+
+    /// Whether the free terms are the default linear set and nothing else is configured of the
+    /// model (no held terms, tables, bounds or constraints): the model a shot gets without
+    /// `[terms]`.
+    pub fn is_default_model(&self) -> bool {
+        self.free == FitConfig::default().free
+            && self.fixed.is_empty()
+            && self.tables.is_empty()
+            && self.bounds.is_empty()
+            && self.constraints.is_empty()
+    }
+}
+
 impl Default for FitConfig {
     /// The default model: the classical linear set `CA.a0, CN.a1, Cm.a1, Cmqs.a0`.
     fn default() -> Self {

@@ -4,7 +4,7 @@ use crate::fit::config::{FitConfig, StateParam, TermKey};
 use crate::fit::core::problem::FitProblem;
 use crate::fit::core::solver::{solve, Abandon, LmOutcome, LmRun, SolveOptions};
 use crate::fit::result::*;
-use crate::fit::start::{check_channels, start_points, StartError, StartPoint};
+use crate::fit::start::{check_channels, start_points, StartError, StartPoint, TRIM_START_MIN_DEG};
 use crate::input::{Channel, Shot};
 use crate::physics::{Coefficient, FlightContext};
 use std::collections::BTreeSet;
@@ -125,6 +125,9 @@ fn is_stage1(k: &TermKey, gyroscopic: bool) -> bool {
 }
 
 fn start_value(k: &TermKey, sp: &StartPoint) -> f64 {
+    if let Some(v) = sp.term_start(k) {
+        return v;
+    }
     if k.mach_power != 0 {
         return 0.0;
     }
@@ -214,10 +217,26 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     let t_start = Instant::now();
     let deadline = Some(t_start + std::time::Duration::from_secs_f64(config.settings.time_limit_s));
     let ctx = shot.flight_context();
-    let starts = start_points(shot, &ctx, config).map_err(|source| FitError::Start {
+    let start_error = |source| FitError::Start {
         shot: shot.path.display().to_string(),
         source,
-    })?;
+    };
+    let mut starts = start_points(shot, &ctx, config).map_err(start_error)?;
+    // A body about a trim far from nose-first cannot be described by the linear default set
+    // (its C_m has no zero away from 0°): without `[terms]` it gets the full-circle set.
+    let full_circle;
+    let replaced = starts[0].trim.is_some() && config.is_default_model();
+    let config = match replaced {
+        true => {
+            full_circle = FitConfig {
+                free: FitConfig::full_circle_terms(),
+                ..config.clone()
+            };
+            starts = start_points(shot, &ctx, &full_circle).map_err(start_error)?;
+            &full_circle
+        }
+        false => config,
+    };
     check_counts(shot, config)?;
     let mach_ref = config
         .mach_ref
@@ -229,16 +248,13 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         mach_ref,
         deadline,
         gyroscopic: starts[0].gyroscopic,
+        about_trim: starts[0].trim.is_some(),
     };
     let race = fit.race(&starts);
     // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
-    let method = if starts.iter().any(|sp| sp.gyroscopic) {
-        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
-    } else {
-        "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins"
-    };
+    let (method, trim_flag) = start_method(&starts, replaced);
     let start_info = |winner: usize| StartInfo {
-        method: method.into(),
+        method: method.clone(),
         candidates: race.candidates.clone(),
         winner,
     };
@@ -263,8 +279,9 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     };
     let unreached = tables::unreached_knots(config, &flows);
     let aero1 = prob1.aero(&p1);
-    let held_config = tables::hold(config, &unreached, |k| {
-        tables::knot_start(config, k, &aero1, fit.gyroscopic)
+    let held_config = tables::hold(config, &unreached, |k| match fit.about_trim {
+        true => tables::value_of(&aero1, k),
+        false => tables::knot_start(config, k, &aero1, fit.gyroscopic),
     });
     let fit = ShotFit {
         config: &held_config,
@@ -293,7 +310,34 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     result
         .flags
         .extend(tables::not_identified_flag(&unreached, &flows));
+    result.flags.extend(trim_flag);
     Ok(result)
+}
+
+/// The start's method line of the result and, for a start about a trim, its flag (saying whether
+/// the full-circle default terms replaced the linear ones).
+fn start_method(starts: &[StartPoint], replaced: bool) -> (String, Option<Flag>) {
+    let method = if let Some(t) = &starts[0].trim {
+        format!("measured α_t {:.1}–{:.1}° (mean beyond {TRIM_START_MIN_DEG}°): polynomial trajectory + scan of the oscillation of α_t about the measured trim over frequency and damping; every term from linear theory about the trim, 6-DoF fit from each candidate, lowest χ² wins", t.alpha_range_rad[0].to_degrees(), t.alpha_range_rad[1].to_degrees())
+    } else if starts.iter().any(|sp| sp.gyroscopic) {
+        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".to_string()
+    } else {
+        "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".to_string()
+    };
+    let trim_flag = starts[0].trim.as_ref().map(|t| Flag {
+        kind: FlagKind::Trimmed,
+        message: format!(
+            "the body flies about a trim far from nose-first (measured α_t {:.1}–{:.1}°): the start was made about it{}; the stability block is linear theory about α_t = 0, the trims block about each trim",
+            t.alpha_range_rad[0].to_degrees(),
+            t.alpha_range_rad[1].to_degrees(),
+            if replaced {
+                format!(", and without [terms] the full-circle set {} is fitted", FitConfig::full_circle_terms().iter().map(|k| k.key()).collect::<Vec<_>>().join(", "))
+            } else {
+                String::new()
+            }
+        ),
+    });
+    (method, trim_flag)
 }
 
 /// What the stages of one shot's fit share: the shot and its flight context (as the one-block
@@ -306,6 +350,8 @@ struct ShotFit<'a> {
     deadline: Option<Instant>,
     /// Whether the start is tricyclic (a spinning body's: stage 1 also fits `Cnp.a1`, `Clp.a0`).
     gyroscopic: bool,
+    /// Whether the start is about a trim (start::trim: stage 1 fits every term from its start).
+    about_trim: bool,
 }
 
 /// The best start candidate of the race so far.
@@ -356,14 +402,18 @@ impl ShotFit<'_> {
     /// tried; later candidates race the best so far ([`Abandon`]).
     fn race(&self, starts: &[StartPoint]) -> Race {
         let gyroscopic = starts[0].gyroscopic;
+        // A start about a trim sets every term (start::trim): no linear stage to stage from.
+        let about_trim = starts[0].trim.is_some();
         let (mut stage1_terms, later_terms): (Vec<TermKey>, Vec<TermKey>) = self
             .config
             .free
             .iter()
             .copied()
-            .partition(|k| is_stage1(k, gyroscopic));
+            .partition(|k| about_trim || is_stage1(k, gyroscopic));
         // A table's linear stand-in (build::tables); the table itself is held at 0 meanwhile.
-        stage1_terms.extend(tables::stand_ins(self.config, gyroscopic));
+        if !about_trim {
+            stage1_terms.extend(tables::stand_ins(self.config, gyroscopic));
+        }
         let mut race = Race {
             candidates: vec![],
             best: None,
@@ -547,6 +597,7 @@ impl ShotFit<'_> {
         let aero1 = prob1.aero(p1);
         let aero_start = |k: &TermKey| match k.knot {
             None => aero1.form_term_value(k.coefficient, k.alpha_form, k.alpha_power, k.mach_power),
+            Some(_) if self.about_trim => tables::value_of(&aero1, k),
             Some(_) => tables::knot_start(self.config, k, &aero1, self.gyroscopic),
         };
         let lay = self.spec().build(&Stage {

@@ -6,6 +6,9 @@
 //! oscillation has `ω² ≈ −q∞ S D C_mα(α_eq) / I_yy` (linear theory about the trim, the derivatives
 //! taken there; seed notes §2, after Aslanov & Timbai 1997), and its reduced frequency is
 //! `k = ωD/(2V)` (the `qD/2V` convention, the axis on which forced-oscillation damping is given).
+//! A moment of α_t powers alone is a series about 0°: its zeros outside the α_t range the fitted
+//! motion covers are not reported (harmonic and table moments hold over the whole circle, and
+//! their zeros outside it are reported as `extrapolated`).
 //! The σ's are the delta method's ([`super::stability`]: central differences over the terms of the
 //! root refined by Newton's method from the nominal one, `σ² = ∇gᵀ C ∇g`).
 
@@ -115,8 +118,17 @@ pub fn trims(
     let iyy = ctx.inertia[1][1];
     let aero0 = problem.aero(p);
     let [lo_deg, hi_deg] = r.alpha_t_range_deg;
+    let inside = |a_rad: f64| (lo_deg..=hi_deg).contains(&a_rad.to_degrees());
+    // A moment of α_t powers alone is a series about 0°, not a model outside the fitted range:
+    // its zeros there are not trims. Harmonics and tables hold over the whole circle.
+    let whole_circle = aero0.table(Coefficient::Cm).is_some()
+        || aero0
+            .terms
+            .iter()
+            .any(|t| t.coefficient == Coefficient::Cm && !t.alpha_form.is_power());
     cm_zeros(&aero0, mach)
         .into_iter()
+        .filter(|a| whole_circle || inside(*a))
         .map(|root0| {
             // [α_eq, C_mα, C_mqs, k] at terms q; the root followed from the nominal one.
             let quantities = |q: &[f64]| -> [f64; 4] {
@@ -142,7 +154,7 @@ pub fn trims(
                 cmqs_sigma: sigma(2),
                 reduced_frequency: g0[3].is_finite().then_some(g0[3]),
                 stable: g0[1] < 0.0,
-                extrapolated: !(alpha_eq_deg >= lo_deg && alpha_eq_deg <= hi_deg),
+                extrapolated: !inside(g0[0]),
             }
         })
         .collect()

@@ -271,6 +271,9 @@ pub enum FlagKind {
     MachTrend,
     /// Table knots the data do not reach, held at their starts ([`crate::fit::build::tables`]).
     NotIdentified,
+    /// The body flies about a trim far from nose-first: the start was made about it
+    /// ([`crate::fit::start::trim`]), and the default terms are the full-circle set.
+    Trimmed,
     /// A kind this version does not know (read from a newer file).
     #[serde(other)]
     Other,
@@ -291,6 +294,7 @@ impl FlagKind {
             FlagKind::ColoredResiduals => "colored_residuals",
             FlagKind::MachTrend => "mach_trend",
             FlagKind::NotIdentified => "not_identified",
+            FlagKind::Trimmed => "trimmed",
             FlagKind::Other => "other",
         }
     }

@@ -140,7 +140,10 @@ pub fn trim_text(s: &mut String, trims: &[Trim]) {
         first.mach
     );
     for t in trims {
-        let val = |v: f64, sg: Option<f64>| ValueSigma { value: v, sigma: sg };
+        let val = |v: f64, sg: Option<f64>| ValueSigma {
+            value: v,
+            sigma: sg,
+        };
         let _ = writeln!(
             s,
             "  α_eq {}°  C_mα {} /rad  C_mqs {}  k = ωD/2V {}  {}{}",

@@ -28,7 +28,7 @@
 //!    `λ_F − λ_S = P(2T − H)/(φ'_F − φ'_S)`, `T = ρS/(2m)(C_Nα − C_A) + ρSD² C_npα/(4 I_xx)`
 //!    ([`coefficients_from_arms`]), and `C_lp` from the measured spin decay.
 
-use crate::fit::config::{FitConfig, StateParam};
+use crate::fit::config::{FitConfig, StateParam, TermKey};
 use crate::input::{Channel, Shot};
 use crate::physics::frames::wrap_pi;
 use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
@@ -62,8 +62,21 @@ pub struct StartPoint {
     /// Whether the start is tricyclic (fast and slow arms split by the spin, see
     /// [`GYROSCOPIC_PHASE_MIN_RAD`]) rather than the single-arm planar oscillation.
     pub gyroscopic: bool,
-    /// Residual of the epicyclic fit, rad² (sum of squares).
+    /// Residual of the epicyclic fit, rad² (sum of squares); of the oscillation about the trim
+    /// for a start about a trim.
     pub epicyclic_ss: f64,
+    /// The measured motion about a trim, for a body far from nose-first ([`trim`]).
+    pub trim: Option<TrimStart>,
+    /// Start values of the configuration's free terms that this start sets itself (a start about
+    /// a trim sets every one; the small-angle start only the linear ones, through its fields).
+    pub terms: Vec<(TermKey, f64)>,
+}
+
+impl StartPoint {
+    /// The start value this start sets for a term, if it sets one.
+    pub fn term_start(&self, k: &TermKey) -> Option<f64> {
+        self.terms.iter().find(|(t, _)| t == k).map(|(_, v)| *v)
+    }
 }
 
 /// The start is tricyclic when the gyroscopic term advances the mean phase of the two arms by at
@@ -94,8 +107,10 @@ pub enum StartError {
 pub use crate::numeric::{polyfit, polyval};
 
 mod roll;
+pub mod trim;
 use roll::choose_roll;
 pub use roll::{unwrap_roll, RollFit, MAX_SPIN_RATIO};
+pub use trim::{TrimStart, TRIM_START_MIN_DEG};
 
 fn polyder(c: &[f64]) -> Vec<f64> {
     c.iter()
@@ -339,6 +354,22 @@ pub fn start_points(
     let angles = Angles::new(obs, &traj);
     let grid = Grid::new(&angles);
     let roll = Roll::new(obs, &traj, &angles, &grid, ctx, config);
+    let about_trim = trim::TrimAngles::new(obs, &traj);
+    if about_trim
+        .mean_alpha()
+        .is_some_and(|a| a.to_degrees() > TRIM_START_MIN_DEG)
+    {
+        let n_cand = config.settings.start_candidates.max(1);
+        let out: Vec<StartPoint> = trim::oscillation_minima(&about_trim, &grid, n_cand)
+            .into_iter()
+            .filter_map(|m| {
+                trim::trim_candidate(&about_trim, &traj, ctx, (roll.roll0, roll.rate), m, config)
+            })
+            .collect();
+        if !out.is_empty() {
+            return Ok(out);
+        }
+    }
     let minima = scan_minima(&angles, &grid, &roll);
     let n_cand = config.settings.start_candidates.max(1);
     let flight = LinearFlight::of(ctx, traj.speed0, roll.rate);
@@ -391,6 +422,8 @@ struct Trajectory {
     speed0: f64,
     /// Axial-force start `C_A0 = −2 m Ẍ/(ρ S V²)` at mid-span (0.1 when not physical).
     ca0: f64,
+    /// Time the X measurements span, s.
+    t_span: f64,
 }
 
 impl Trajectory {
@@ -440,6 +473,7 @@ impl Trajectory {
             v0,
             speed0,
             ca0,
+            t_span: span,
         })
     }
 
@@ -809,6 +843,8 @@ fn candidate(
         clp,
         gyroscopic,
         epicyclic_ss: ss,
+        trim: None,
+        terms: vec![],
     }
 }
 
@@ -843,6 +879,8 @@ fn no_oscillation_start(traj: &Trajectory, angles: &Angles, roll: &Roll) -> Star
         clp: None,
         gyroscopic: roll.gyroscopic,
         epicyclic_ss: f64::INFINITY,
+        trim: None,
+        terms: vec![],
     }
 }
 

@@ -1,0 +1,295 @@
+//! Bodies that fly about a trim far from nose-first (issue 35): a twin experiment of fragments
+//! trimmed between 100° and 140°, fitted from the default start, and the same shot written in
+//! both Z-Y-X branches.
+//!
+//! Truth per seed (drawn from the seed, never given to the fitter): the two-harmonic moment
+//! `C_m = a sin α + b sin 2α` with its trim `α_eq ∈ [100°, 140°]` and slope there
+//! `C_mα ∈ [−0.45, −0.25]` (`b = −C_mα/(2 sin²α_eq)`, `a = −2b cos α_eq`), `C_A = c0`,
+//! `C_N = s1 sin α`, `C_mqs = c0`; the oscillation starts 5–15° from the trim, and every third
+//! seed cones (a lateral rate). The fit is the default one: the start about the measured trim
+//! and the full-circle default terms. Per seed the trim's `α_eq`, `C_mα` and `C_mqs` are compared
+//! with the truth in units of their reported σ.
+//!
+//! `cargo test --release --test fragment -- --nocapture` prints the table of seeds
+//! ([`DEFAULT_SEEDS`], or `RANGEFIT_TWIN_SEEDS`).
+
+mod common;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rangefit::fit::{fit_shot, FitConfig, FitResult, FitStatus};
+use rangefit::input::load_shot;
+use rangefit::simulate::synth::{resolve_facility, simulate_shot, SimulationSpec};
+use rangefit::simulate::write::{write_shot, Written};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Seeds of the coverage run. The acceptance asks ≥ 60, but over 60 seeds the fraction within
+/// 1σ has a sampling σ of √(0.68·0.32/60) = 6 %, the width of its band: a correct σ would fail
+/// a band per quantity one time in three. 300 seeds make it 2.7 % (the ±6 % band 2.2 of those
+/// σ's) and 1.2 % for the 2σ fraction (±4 %: 3.3σ); they take ~15 s on two cores.
+const DEFAULT_SEEDS: u64 = 300;
+/// Pooled fraction with |z| ≤ 1: 68 ± 6 %.
+const COVER1_BAND: (f64, f64) = (0.62, 0.74);
+/// Pooled fraction with |z| ≤ 2: 95 ± 4 %.
+const COVER2_BAND: (f64, f64) = (0.91, 0.99);
+/// χ²_ν of a fit at the global minimum: the truth's own model with Gaussian noise gives
+/// χ²_ν = 1 ± √(2/ν) (ν ≈ 185: ±0.10); 1.5 is five of those σ, while a fit in a wrong basin
+/// misses by orders of magnitude.
+const GLOBAL_MIN_CHI2_NU: f64 = 1.5;
+
+/// The truth of one seed.
+struct Truth {
+    alpha_eq_deg: f64,
+    cm_alpha: f64,
+    cmqs: f64,
+}
+
+fn spec_of(seed: u64) -> (SimulationSpec, Truth) {
+    let mut rng = ChaCha8Rng::seed_from_u64(0xF7A6_0000 + seed);
+    let alpha_eq_deg: f64 = rng.gen_range(100.0..140.0);
+    let cm_alpha: f64 = rng.gen_range(-0.45..-0.25);
+    let ae = alpha_eq_deg.to_radians();
+    let b = -cm_alpha / (2.0 * ae.sin().powi(2));
+    let a = -2.0 * b * ae.cos();
+    let ca: f64 = rng.gen_range(-0.5..-0.1);
+    let cn: f64 = rng.gen_range(0.3..0.9);
+    let cmqs: f64 = rng.gen_range(-8.0..-2.0);
+    let amplitude: f64 = rng.gen_range(5.0..15.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+    let r_rad_s = if seed.is_multiple_of(3) {
+        rng.gen_range(-4.0..4.0)
+    } else {
+        0.0
+    };
+    let text = format!(
+        r#"
+id = "FRAG-TWIN-{seed:03}"
+facility = "spark-200m"
+seed = {seed}
+mach_ref = 0.6
+t_max_s = 3.0
+
+[model]
+mass_kg = 2.0
+diameter_m = 0.06
+ixx_kg_m2 = 9.0e-4
+iyy_kg_m2 = 2.1e-3
+xcg_m = 0.05
+
+[atmosphere]
+pressure_pa = 101325.0
+temperature_k = 293.15
+
+[aero]
+"CA.c" = [[{ca}, 0, 0]]
+"CN.s" = [[{cn}, 1, 0]]
+"Cm.s" = [[{a}, 1, 0], [{b}, 2, 0]]
+"Cmqs.c" = [[{cmqs}, 0, 0]]
+
+[initial]
+t_s = 0.0
+x_m = 0.0
+y_m = 0.0
+z_m = 0.0
+vx_m_s = 206.0
+vy_m_s = 0.0
+vz_m_s = 0.0
+pitch_deg = {pitch}
+yaw_deg = 0.0
+roll_deg = 0.0
+p_rad_s = 0.0
+q_rad_s = 0.0
+r_rad_s = {r_rad_s}
+"#,
+        pitch = alpha_eq_deg + amplitude
+    );
+    let spec: SimulationSpec = toml::from_str(&text).expect("the twin spec parses");
+    spec.validate().expect("the twin spec is valid");
+    (
+        spec,
+        Truth {
+            alpha_eq_deg,
+            cm_alpha,
+            cmqs,
+        },
+    )
+}
+
+/// Simulate seed `seed` into `dir` and return the shot file.
+fn write_seed(seed: u64, dir: &Path) -> (Written, Truth) {
+    let (spec, truth) = spec_of(seed);
+    let facility = resolve_facility(&spec).unwrap();
+    let synthetic = simulate_shot(&spec, &facility).unwrap();
+    let written = write_shot(&synthetic, &spec, &facility, dir).unwrap();
+    (written, truth)
+}
+
+/// z of α_eq, C_mα, C_mqs at the fit's stable trim (`None`: no converged fit or no stable trim).
+fn z_scores(fit: &FitResult, truth: &Truth) -> Option<[f64; 3]> {
+    if fit.status != FitStatus::Converged {
+        return None;
+    }
+    let t = fit.trim.iter().filter(|t| t.stable).min_by(|a, b| {
+        (a.alpha_eq_deg - truth.alpha_eq_deg)
+            .abs()
+            .total_cmp(&(b.alpha_eq_deg - truth.alpha_eq_deg).abs())
+    })?;
+    Some([
+        (t.alpha_eq_deg - truth.alpha_eq_deg) / t.sigma_deg?,
+        (t.cm_alpha - truth.cm_alpha) / t.cm_alpha_sigma?,
+        (t.cmqs - truth.cmqs) / t.cmqs_sigma?,
+    ])
+}
+
+struct Outcome {
+    seed: u64,
+    chi2_nu: f64,
+    status: String,
+    z: Option<[f64; 3]>,
+}
+
+fn run(seed: u64) -> Outcome {
+    let dir = tempfile::tempdir().unwrap();
+    let (written, truth) = write_seed(seed, dir.path());
+    let shot = load_shot(&written.shot).unwrap();
+    match fit_shot(&shot, &FitConfig::default()) {
+        Ok(fit) => Outcome {
+            seed,
+            chi2_nu: fit.reduced_chi2,
+            status: format!("{:?}", fit.status),
+            z: z_scores(&fit, &truth),
+        },
+        Err(e) => Outcome {
+            seed,
+            chi2_nu: f64::NAN,
+            status: e.to_string(),
+            z: None,
+        },
+    }
+}
+
+fn print(outcomes: &[Outcome]) {
+    println!("seed  status      chi2_nu   z(α_eq)  z(C_mα)  z(C_mqs)");
+    for o in outcomes {
+        let z = o.z.map_or("   —".to_string(), |z| {
+            format!("{:+8.2} {:+8.2} {:+8.2}", z[0], z[1], z[2])
+        });
+        println!("{:>4}  {:<10} {:>8.3}  {z}", o.seed, o.status, o.chi2_nu);
+    }
+}
+
+/// The acceptance's coverage: α_eq, C_mα and C_mqs at the trim, each, within 1σ in 68 ± 6 % and
+/// 2σ in 95 ± 4 % of the seeds, every shot at the global minimum.
+#[test]
+fn fragment_twin_coverage() {
+    let n: u64 = std::env::var("RANGEFIT_TWIN_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(DEFAULT_SEEDS);
+    let outcomes: Vec<Outcome> = (1..=n).into_par_iter().map(run).collect();
+    print(&outcomes);
+    let mut fails = vec![];
+    let missed: Vec<u64> = outcomes
+        .iter()
+        .filter(|o| o.chi2_nu.is_nan() || o.chi2_nu >= GLOBAL_MIN_CHI2_NU || o.z.is_none())
+        .map(|o| o.seed)
+        .collect();
+    if !missed.is_empty() {
+        fails.push(format!("not at the global minimum: seeds {missed:?}"));
+    }
+    let names = ["α_eq", "C_mα", "C_mqs"];
+    let coverage = |z: &[f64]| {
+        let f = |k: f64| z.iter().filter(|z| **z <= k).count() as f64 / z.len() as f64;
+        (f(1.0), f(2.0))
+    };
+    let mut check = |name: &str, z: &[f64]| {
+        let (c1, c2) = coverage(z);
+        println!(
+            "{name}: |z| ≤ 1 {:.1} %, |z| ≤ 2 {:.1} %",
+            100.0 * c1,
+            100.0 * c2
+        );
+        if !(COVER1_BAND.0..=COVER1_BAND.1).contains(&c1) {
+            fails.push(format!(
+                "{name}: 1σ coverage {:.1} % outside 68 ± 6 %",
+                100.0 * c1
+            ));
+        }
+        if !(COVER2_BAND.0..=COVER2_BAND.1).contains(&c2) {
+            fails.push(format!(
+                "{name}: 2σ coverage {:.1} % outside 95 ± 4 %",
+                100.0 * c2
+            ));
+        }
+    };
+    let mut pooled = vec![];
+    for (j, name) in names.iter().enumerate() {
+        let z: Vec<f64> = outcomes
+            .iter()
+            .map(|o| o.z.map_or(f64::INFINITY, |z| z[j].abs()))
+            .collect();
+        check(name, &z);
+        pooled.extend(z);
+    }
+    check("pooled", &pooled);
+    assert!(fails.is_empty(), "{}", fails.join("\n"));
+}
+
+/// Rewrite a shot table: rows `i % 2 == 1` in the other Z-Y-X branch (pitch 180° − θ, yaw
+/// ψ + 180°), and every third row's yaw turned by a whole turn (wrapping through ±180°).
+fn other_branch(csv: &str) -> String {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    let cols: Vec<&str> = header.split(',').collect();
+    let ip = cols.iter().position(|c| *c == "pitch_deg").unwrap();
+    let iy = cols.iter().position(|c| *c == "yaw_deg").unwrap();
+    let mut out = format!("{header}\n");
+    for (i, line) in lines.enumerate() {
+        let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+        let (p, y): (f64, f64) = (cells[ip].parse().unwrap(), cells[iy].parse().unwrap());
+        let (mut p2, mut y2) = (p, y);
+        if i % 2 == 1 {
+            p2 = if p >= 0.0 { 180.0 - p } else { -180.0 - p };
+            y2 = y + 180.0;
+        }
+        if i % 3 == 0 {
+            y2 -= 360.0;
+        }
+        cells[ip] = format!("{p2}");
+        cells[iy] = format!("{y2}");
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// The same shot written in both branches (and with yaw wrapping) fits to the same χ² (1e-9
+/// relative: the rows are read into the principal branch, equal to rounding) and coefficients.
+#[test]
+fn both_branches_give_the_same_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (written, _) = write_seed(3, dir.path());
+    let path = written.shot;
+    let a = fit_shot(&load_shot(&path).unwrap(), &FitConfig::default()).unwrap();
+    let csv_path = written.table;
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let rewritten = other_branch(&csv);
+    assert_ne!(csv, rewritten);
+    std::fs::write(&csv_path, rewritten).unwrap();
+    let shot = load_shot(&path).unwrap();
+    assert!(shot.observations.iter().any(|o| o.alternate_branch));
+    let b = fit_shot(&shot, &FitConfig::default()).unwrap();
+    let rel = (a.chi2 - b.chi2).abs() / a.chi2;
+    assert!(rel < 1e-9, "χ² {} vs {} (relative {rel:e})", a.chi2, b.chi2);
+    for (ca, cb) in a.coefficients.iter().zip(&b.coefficients) {
+        assert_eq!(ca.key, cb.key);
+        let tol = 1e-6 * ca.sigma.unwrap_or(ca.value.abs().max(1e-12));
+        assert!(
+            (ca.value - cb.value).abs() <= tol,
+            "{}: {} vs {}",
+            ca.key,
+            ca.value,
+            cb.value
+        );
+    }
+}
