@@ -162,7 +162,12 @@ impl<'a> ReportData<'a> {
             .iter()
             .map(|s| s.alpha_t_rad.to_degrees())
             .fold(hi, f64::max);
-        let a_max = (1.3 * dense_max).max(dense_max + 1.0).max(2.0);
+        // A model over the whole circle (harmonic terms, or a trim away from 0°) is drawn over
+        // it; a power series to 1.3× the largest α_t flown, never past 180°.
+        let a_max = match fit.is_whole_circle() {
+            true => 180.0,
+            false => (1.3 * dense_max).max(dense_max + 1.0).clamp(2.0, 180.0),
+        };
         let curves = [
             Coefficient::Cm,
             Coefficient::Cmqs,

@@ -24,6 +24,7 @@ pub fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     initial_state_section(doc, d);
     statistics_section(doc, d);
     linear_theory_section(doc, d);
+    trim_section(doc, d);
     uncertainty_checks_section(doc, d);
     flags_section(doc, d);
 }
@@ -224,9 +225,15 @@ fn coefficient_section(doc: &mut Document, d: &ReportData) {
     // The estimates, then how the fit went; headings kept with their tables.
     doc.ensure(HEADING * 2.5 + BODY * 6.0 + Document::table_height(fit.coefficients.len(), SMALL));
     doc.heading("Aerodynamic coefficients");
+    // The form of the terms: powers of α_t, and the harmonics when the model has any.
+    let form = match fit.coefficients.iter().any(|c| !c.alpha_form.is_power()) {
+        true => "C = \u{3a3} c\u{2c7c} f\u{2c7c}(\u{3b1}_t) (M \u{2212} M_ref)^b with f = \u{3b1}_t^a (key aKmJ), \
+                 sin K\u{3b1}_t (sK) or cos K\u{3b1}_t (cK)",
+        false => "C = \u{3a3} c\u{2c7c} \u{3b1}_t^a (M \u{2212} M_ref)^b",
+    };
     doc.paragraph(
         &format!(
-            "C = \u{3a3} c\u{2c7c} \u{3b1}_t^a (M \u{2212} M_ref)^b, \u{3b1}_t in rad, M_ref = {}. \
+            "{form}, \u{3b1}_t in rad, M_ref = {}. \
              \u{3c3}: covariance scaled by the reduced \u{3c7}\u{b2}; \u{3c3} CRB: Cram\u{e9}r\u{2013}Rao \
              bound at the stated measurement \u{3c3}'s; 95 % interval: Student t on {} degrees of \
              freedom.",
@@ -481,6 +488,60 @@ fn linear_theory_section(doc: &mut Document, d: &ReportData) {
         ]
     };
     doc.key_values(&rows, VALUE_X);
+}
+
+/// The trims of the fitted C_m in (0°, 180°) (`trim` in the JSON): α_eq, the slope and the
+/// damping there and the reduced frequency, with delta-method 1σ.
+fn trim_section(doc: &mut Document, d: &ReportData) {
+    let trims = &d.fit.trim;
+    let Some(first) = trims.first() else {
+        return;
+    };
+    doc.ensure(HEADING * 2.5 + BODY * 1.4 * (3.0 + 5.0 * trims.len() as f64));
+    doc.heading("Trims");
+    doc.paragraph(
+        &format!(
+            "Every zero of the fitted C_m(\u{3b1}_t) in (0\u{b0}, 180\u{b0}) at the mean Mach number \
+             {:.3}, with the slope C_m\u{3b1} and the damping C_mqs there and the reduced frequency \
+             k = \u{3c9}D/2V of the small oscillation about it (\u{3c9}\u{b2} = \u{2212}q\u{221e}SD \
+             C_m\u{3b1}/I_yy); 1\u{3c3} by the delta method. The linear-theory block above is about \
+             \u{3b1}_t = 0.",
+            first.mach
+        ),
+        BODY,
+        true,
+    );
+    let vs = |v: f64, s: Option<f64>| {
+        value_sigma(&Some(crate::fit::result::ValueSigma { value: v, sigma: s }))
+    };
+    for t in trims {
+        let rows: Vec<(&str, String)> = vec![
+            (
+                "trim \u{3b1}_eq (deg)",
+                format!(
+                    "{} ({}{})",
+                    vs(t.alpha_eq_deg, t.sigma_deg),
+                    if t.stable { "stable" } else { "unstable" },
+                    if t.extrapolated {
+                        ", outside the fitted \u{3b1}_t range"
+                    } else {
+                        ""
+                    }
+                ),
+            ),
+            (
+                "C_m\u{3b1} at the trim (1/rad)",
+                vs(t.cm_alpha, t.cm_alpha_sigma),
+            ),
+            ("C_mqs at the trim", vs(t.cmqs, t.cmqs_sigma)),
+            (
+                "reduced frequency k",
+                t.reduced_frequency
+                    .map_or("\u{2014} (no oscillation)".into(), sig3),
+            ),
+        ];
+        doc.key_values(&rows, VALUE_X);
+    }
 }
 
 /// Three significant digits, the precision a σ or a bias deserves.

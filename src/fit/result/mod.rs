@@ -568,6 +568,13 @@ impl FitResult {
         crate::physics::FlightContext::new(&self.body, &self.atmosphere, self.gravity_m_s2)
     }
 
+    /// Whether the model is one over the whole circle — harmonic terms, or a trim of `C_m` away
+    /// from 0° — rather than a series about α_t = 0: the analyses about α_t = 0 (the energy
+    /// method's ξ, its predicted envelope) do not apply to it.
+    pub fn is_whole_circle(&self) -> bool {
+        self.coefficients.iter().any(|c| !c.alpha_form.is_power()) || !self.trim.is_empty()
+    }
+
     /// The estimate of a term by config key (`Cm.a1`).
     pub fn term(&self, key: &str) -> Option<&CoefficientEstimate> {
         self.coefficients.iter().find(|c| c.key == key)

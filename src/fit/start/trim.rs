@@ -10,10 +10,14 @@
 //!    λ with the three linear unknowns solved by least squares (variable projection, Golub & Pereyra
 //!    1973), each local minimum refined by a shrinking pattern search; every distinct minimum is a
 //!    candidate (clustered stations alias frequencies), the 6-DoF fit decides.
-//! 2. **Initial attitude and rates.** Each component of the body axis is fitted with the same
-//!    oscillation plus a quadratic drift (the plane of the angle of attack turns when the body
-//!    cones), `n_j(s) = c_j + d_j s + e_j s² + e^{λs}(A_j cos ωs + B_j sin ωs)`; pitch and yaw at the
-//!    first station come from the fitted axis, the body rates from its rate `ω_b⊥ = n × ṅ`.
+//! 2. **Initial attitude and rates.** The azimuth φ of the body axis about the track (from the
+//!    plane of the track and the downward vertical) is fitted with the same oscillation plus a
+//!    quadratic drift (a body that cones turns its plane of incidence),
+//!    `φ(s) = c + d s + e s² + e^{λs}(A cos ωs + B sin ωs)`; the body axis at the first station is
+//!    `n = cos α v̂ + sin α u` (`u` the direction of azimuth φ normal to v̂), its rate
+//!    `dn/ds = α'(−sin α v̂ + cos α u) + φ' sin α u⊥`, and the body rates those of `ω_⊥ = n × ṅ`.
+//!    (A fit of the axis' three components with a drift instead missed the rates of coning shots:
+//!    3 of 300 twin seeds in a wrong basin.)
 //! 3. **Coefficients** from linear theory about the trim (seed notes §2; derivatives taken at
 //!    α_eq): `ω_t² = −q∞SD C_mα(α_eq)/I_yy` ⇒ `C_mα(α_eq) = −2 I_yy ω²/(ρSD)` (ω per metre);
 //!    the two-harmonic moment through the trim with that slope (Aslanov & Timbai 1997),

@@ -2,7 +2,7 @@
 
 use crate::report::data::{CoefficientCurve, ReportData};
 use crate::report::kit::axes::{extent, padded, panel, Area, Backend, Drawn};
-use crate::report::kit::format::{coefficient_name, Symbol};
+use crate::report::kit::format::{coefficient_name, significant, Symbol};
 use crate::report::kit::frame::{frame, note, text_style, Key};
 use crate::report::kit::style::{self, fill, stroke};
 use plotters::prelude::*;
@@ -17,12 +17,27 @@ pub(super) fn coefficients<DB: Backend>(d: &ReportData, area: &Area<DB>, title: 
         (Key::Dashed(style::FIT), "extrapolated".to_string()),
         (Key::Band(style::FIT_BAND), "\u{b1}1\u{3c3}".to_string()),
     ];
+    let mut keys = keys;
+    if whole_circle(d) {
+        keys.push((
+            Key::Band(style::SIGMA_BAND),
+            "\u{3b1}_t range of the shot".to_string(),
+        ));
+    }
     let body = frame(area, title, &keys)?;
     let panels = body.split_evenly((2, 2));
     for (c, a) in d.curves.iter().zip(&panels) {
         coefficient_panel(d, c, a)?;
     }
     Ok(())
+}
+
+/// Whether the panels span the whole circle (0–180°: harmonic terms or a trim away from 0°).
+fn whole_circle(d: &ReportData) -> bool {
+    d.curves
+        .first()
+        .and_then(|c| c.alpha_t_deg.last())
+        .is_some_and(|a| *a >= 180.0)
 }
 
 fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &Area<DB>) -> Drawn {
@@ -48,6 +63,14 @@ fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &A
         "total angle of attack \u{3b1}_t (deg)",
         c.coefficient.key(),
     )?;
+    if whole_circle(d) {
+        // Over the whole circle the shot's α_t range is a narrow stretch: shade it.
+        let [lo, hi] = d.alpha_t_covered_deg;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(lo, yr.start), (hi, yr.end)],
+            fill(style::SIGMA_BAND),
+        )))?;
+    }
     if c.any_free {
         let mut band: Vec<(f64, f64)> = c
             .alpha_t_deg
@@ -93,6 +116,9 @@ fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &A
         stroke(style::FIT, style::CURVE_W + 1),
     ))?;
     draw_knots(d, c, &mut chart, &yr)?;
+    if c.coefficient == crate::physics::Coefficient::Cm {
+        draw_trims(d, &mut chart, &yr)?;
+    }
     // The terms, in the upper-left corner of the plotting area.
     let mut note_text = format!("terms: {}", c.terms.join(", "));
     if !c.any_free {
@@ -114,6 +140,48 @@ fn coefficient_panel<DB: Backend>(d: &ReportData, c: &CoefficientCurve, area: &A
         (a_max * 0.02, y),
         text_style(style::TICK_PX, &style::MUTED, HPos::Left, v),
     )))?;
+    Ok(())
+}
+
+/// The trims of the fit (zeros of C_m in (0°, 180°), [`crate::fit::result::Trim`]) as vertical
+/// lines across the panel, each labelled with α_eq ± σ and whether it is stable.
+fn draw_trims<DB: Backend>(
+    d: &ReportData,
+    chart: &mut crate::report::kit::axes::Chart<DB>,
+    yr: &std::ops::Range<f64>,
+) -> Drawn {
+    let span = yr.end - yr.start;
+    for (i, t) in d.fit.trim.iter().enumerate() {
+        let a = t.alpha_eq_deg;
+        let color: &'static RGBColor = if t.stable {
+            &style::SECONDARY
+        } else {
+            &style::FLAGGED
+        };
+        chart.draw_series(DashedLineSeries::new(
+            vec![(a, yr.start), (a, yr.end)],
+            6,
+            5,
+            stroke(*color, 1),
+        ))?;
+        let sigma = t.sigma_deg.map_or(String::new(), |s| {
+            format!(" \u{b1} {}", significant(s, 2, "").trim_end())
+        });
+        let label = format!(
+            "trim {a:.2}\u{b0}{sigma}\u{b0}, {}",
+            if t.stable { "stable" } else { "unstable" }
+        );
+        let (h, x) = if a > 90.0 {
+            (HPos::Right, a - 1.5)
+        } else {
+            (HPos::Left, a + 1.5)
+        };
+        chart.draw_series(std::iter::once(Text::new(
+            label,
+            (x, yr.start + (0.06 + 0.08 * i as f64) * span),
+            text_style(style::TICK_PX, color, h, VPos::Bottom),
+        )))?;
+    }
     Ok(())
 }
 

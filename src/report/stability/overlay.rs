@@ -13,8 +13,13 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::RGBColor;
 
 /// The envelope predicted by `dA/ds = λ(A, M(s)) A` along a shot's fitted flight from its first
-/// fitted α_t peak: `(x_m, mach, amplitude_deg)` per dense sample (`None` without a peak).
+/// fitted α_t peak: `(x_m, mach, amplitude_deg)` per dense sample (`None` without a peak, or for
+/// a model over the whole circle, [`crate::fit::FitResult::is_whole_circle`]).
 pub fn predicted_envelope(d: &ReportData) -> Option<Vec<(f64, f64, f64)>> {
+    // The energy method is about α_t = 0; a body about a trim has no envelope from it (yet).
+    if d.fit.is_whole_circle() {
+        return None;
+    }
     let first = d.envelope.peaks.first()?;
     let src = StabilitySource::of_fit(d.fit);
     Some(
