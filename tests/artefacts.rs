@@ -73,7 +73,29 @@ fn pdf_text(path: &Path) -> String {
             i += ch.len_utf8();
         }
     }
-    masked
+    mask_fit_time(&masked)
+}
+
+/// A shot report's `(fit time 0.09 s)` (wall time, like `elapsed_s`) → `(fit time T s)`; the
+/// number may follow a line break of the layout.
+fn mask_fit_time(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(k) = rest.find("fit time") {
+        let (head, tail) = rest.split_at(k + "fit time".len());
+        out.push_str(head);
+        let ws = tail.len() - tail.trim_start().len();
+        let num = tail[ws..]
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(tail.len() - ws);
+        out.push_str(&tail[..ws]);
+        if num > 0 {
+            out.push('T');
+        }
+        rest = &tail[ws + num..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// The first line where two texts differ, for the message.
@@ -286,4 +308,35 @@ fn statistical_uncertainty_reproduces_the_joint_fits_database() {
     .unwrap_or_else(|e| panic!("database.csv with uncertainty = \"statistical\": {e}"));
     same_artefact(&root().join("report/summary.csv"), &out.join("summary.csv"))
         .unwrap_or_else(|e| panic!("summary.csv: {e}"));
+}
+
+/// The fragment example's shot is its spec simulated again.
+#[test]
+fn bundled_fragment_shot_is_what_simulate_writes() {
+    assert_specs_reproduce(
+        &root().join("ranges/fragment/specs"),
+        &root().join("ranges/fragment"),
+        "cargo run --release -- simulate ranges/fragment/specs/FRAG-01.toml --out ranges/fragment",
+    );
+}
+
+/// `report/fragment/` is the fragment example's fit and report, run again.
+#[test]
+fn committed_fragment_report_is_what_its_command_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = rangefit(&[
+        "fit",
+        "ranges/fragment/FRAG-01.toml",
+        "--report",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_folder(
+        &root().join("report/fragment"),
+        &out,
+        &[],
+        "cargo run --release -- fit ranges/fragment/FRAG-01.toml --report --out report/fragment",
+    );
 }

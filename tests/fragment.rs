@@ -293,3 +293,31 @@ fn both_branches_give_the_same_fit() {
         );
     }
 }
+
+/// A harmonic of the wrong kind is refused with the file, the field and why.
+#[test]
+fn harmonic_of_the_wrong_kind_is_refused_with_its_field() {
+    let parse = |text: &str| {
+        let file: rangefit::fit::config::FitConfigFile = toml::from_str(text).unwrap();
+        FitConfig::from_file(file, Path::new("frag.fit.toml"))
+            .err()
+            .map(|e| e.to_string())
+    };
+    let cases = [
+        ("[terms]\nCm = [\"c1\"]\n", "frag.fit.toml: terms.Cm: 'c1':"),
+        ("[terms]\nCA = [\"s1\"]\n", "frag.fit.toml: terms.CA: 's1':"),
+        (
+            "[terms]\nCm = [\"s10\"]\n",
+            "frag.fit.toml: terms.Cm: 's10'",
+        ),
+        (
+            "[terms]\nCm = [\"s1\"]\n[fixed]\n\"Cmqs.s1\" = 1.0\n",
+            "frag.fit.toml: fixed.\"Cmqs.s1\"",
+        ),
+    ];
+    for (text, want) in cases {
+        let msg = parse(text).unwrap_or_else(|| panic!("{text:?} was accepted"));
+        assert!(msg.starts_with(want), "{text:?}: {msg}");
+    }
+    assert!(parse("[terms]\nCm = [\"s1\", \"s2\"]\nCA = [\"c0\"]\n").is_none());
+}
