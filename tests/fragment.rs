@@ -321,3 +321,25 @@ fn harmonic_of_the_wrong_kind_is_refused_with_its_field() {
     }
     assert!(parse("[terms]\nCm = [\"s1\", \"s2\"]\nCA = [\"c0\"]\n").is_none());
 }
+
+/// A fragment whose axial force varies with α_t (`CA.c1` in the truth) fitted with the default
+/// terms (constant C_A) converges far above the noise: the status is `misfit` (not a result, exit
+/// 1), and the flag names the model, not the start, as the likely cause.
+#[test]
+fn a_model_short_of_terms_is_a_misfit_that_names_the_model() {
+    let (mut spec, _) = spec_of(1);
+    spec.aero.get_mut("CA.c").unwrap().push([1.0, 1.0, 0.0]);
+    let dir = tempfile::tempdir().unwrap();
+    let facility = resolve_facility(&spec).unwrap();
+    let synthetic = simulate_shot(&spec, &facility).unwrap();
+    let written = write_shot(&synthetic, &spec, &facility, dir.path()).unwrap();
+    let fit = fit_shot(&load_shot(&written.shot).unwrap(), &FitConfig::default()).unwrap();
+    assert!(fit.reduced_chi2 > 3.0, "χ²_ν {}", fit.reduced_chi2);
+    assert_eq!(fit.status, FitStatus::Misfit, "{}", fit.message);
+    assert!(!fit.status.is_success());
+    assert!(
+        fit.message.contains("the model is the likely cause"),
+        "{}",
+        fit.message
+    );
+}

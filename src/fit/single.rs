@@ -311,6 +311,9 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         .flags
         .extend(tables::not_identified_flag(&unreached, &flows));
     result.flags.extend(trim_flag);
+    if let Some(t) = &starts[winner].trim {
+        misfit_about_trim(&mut result, t);
+    }
     Ok(result)
 }
 
@@ -338,6 +341,50 @@ fn start_method(starts: &[StartPoint], replaced: bool) -> (String, Option<Flag>)
         ),
     });
     (method, trim_flag)
+}
+
+/// The angle residual RMS, as a fraction of the measured oscillation's half range, beyond which
+/// the fitted motion does not follow the measured oscillation at all (a wrong frequency or basin:
+/// the start) rather than following it short of the noise (the model). A fit in the right basin
+/// with a missing term misses by a small part of the motion (a fragment whose truth has `CA.c1`,
+/// fitted without it: 0.20° RMS on a ±8.6° oscillation, 2 %, at χ²_ν = 16); one whose frequency or
+/// phase is wrong misses by about the motion itself.
+pub const MISFIT_START_FRACTION: f64 = 0.3;
+
+/// A fit about a trim that converged far above the noise (χ²_ν beyond
+/// [`crate::fit::core::solver::HOPELESS_REDUCED_CHI2`]) is not a result: its status becomes
+/// [`FitStatus::Misfit`], and the `chi2` flag says whether the start or the model is the likelier
+/// cause, from how much of the measured oscillation the residuals leave.
+fn misfit_about_trim(result: &mut FitResult, t: &crate::fit::start::TrimStart) {
+    if result.status != FitStatus::Converged
+        || result.reduced_chi2 <= crate::fit::core::solver::HOPELESS_REDUCED_CHI2
+    {
+        return;
+    }
+    let rms = &result.residual_rms;
+    let angle_rms = rms.pitch_deg.unwrap_or(0.0).max(rms.yaw_deg.unwrap_or(0.0));
+    let half = 0.5 * (t.alpha_range_rad[1] - t.alpha_range_rad[0]).to_degrees();
+    let why = if angle_rms >= MISFIT_START_FRACTION * half {
+        format!(
+            "the fitted motion does not follow the measured oscillation (angle residual RMS {angle_rms:.2}° against its ±{half:.1}°): the start is the likely cause (a wrong frequency or basin); try more candidates (settings.start_candidates) or give the rates in [initial]"
+        )
+    } else {
+        format!(
+            "the fitted motion follows the measured oscillation (angle residual RMS {angle_rms:.2}° against its ±{half:.1}°) but not to the noise: the model is the likely cause; free more of the moment about the trim (Cm.s3, or a C_m table around it), the axial force's variation (CA.c1), or Mach terms (Cm.s1m1)"
+        )
+    };
+    result.status = FitStatus::Misfit;
+    result.message = format!(
+        "converged at χ²_ν = {:.2}, far above the noise: not a result; {why}",
+        result.reduced_chi2
+    );
+    for f in result.flags.iter_mut().filter(|f| f.kind == FlagKind::Chi2) {
+        f.message = format!("reduced χ² = {:.3}: {why}", result.reduced_chi2);
+    }
+    result.flags.push(Flag {
+        kind: FlagKind::NotConverged,
+        message: result.message.clone(),
+    });
 }
 
 /// What the stages of one shot's fit share: the shot and its flight context (as the one-block

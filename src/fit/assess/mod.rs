@@ -538,6 +538,11 @@ fn fill_status(
             "stopped at the time limit ({} s, settings.time_limit_s) before convergence",
             config.settings.time_limit_s
         ),
+        // Set after the assessment (fit::single, a fit about a trim); not an outcome of the solver.
+        FitStatus::Misfit => format!(
+            "converged at χ²_ν = {:.2}, far above the noise",
+            r.reduced_chi2
+        ),
     };
     if !matches!(r.status, FitStatus::Converged | FitStatus::Singular) {
         // Say which start (and so which arm pair / frequency) the failed fit came from.

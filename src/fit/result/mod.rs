@@ -28,6 +28,10 @@ pub enum FitStatus {
     NoProgress,
     /// Stopped at the wall-clock budget (`settings.time_limit_s`).
     TimeLimit,
+    /// Converged, but far above the noise (χ²_ν beyond the solver's hopeless level) on a body fitted
+    /// about a trim: a wrong basin or a model that lacks terms, not a result (the flag `chi2` says
+    /// which is the likelier).
+    Misfit,
 }
 
 impl FitStatus {
@@ -46,6 +50,7 @@ impl FitStatus {
             FitStatus::SimulationFailed => "simulation failed",
             FitStatus::NoProgress => "no progress",
             FitStatus::TimeLimit => "time limit",
+            FitStatus::Misfit => "misfit",
         }
     }
 }
