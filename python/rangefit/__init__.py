@@ -292,6 +292,13 @@ class FitResult:
         return self._d()["flags"]
 
     @property
+    def trims(self) -> List[Dict[str, Any]]:
+        """The trims of the fitted C_m in (0°, 180°) (``trim`` of the fit JSON: ``alpha_eq_deg``,
+        ``sigma_deg``, ``cm_alpha``, ``cmqs``, ``reduced_frequency``, ``stable`` …); empty for a
+        body whose only trim is α_t = 0."""
+        return list(self._d().get("trim", []))
+
+    @property
     def parameter_names(self) -> List[str]:
         """Names of the rows of ``correlation`` and ``covariance`` (aero terms, then states)."""
         return list(self._d()["correlation"]["names"])

@@ -273,6 +273,16 @@ def test_simulate_then_fit(in_root, tmp_path):
     assert truth  # written beside the shot, as the CLI does
 
 
+def test_fragment_trim(in_root):
+    fit = rangefit.fit("ranges/fragment/FRAG-01.toml")
+    assert fit.converged
+    assert "Cm.s2" in fit.coefficients
+    (trim,) = fit.trims
+    assert trim["stable"]
+    assert abs(trim["alpha_eq_deg"] - 120.0) < 4 * trim["sigma_deg"]
+    assert any(f["kind"] == "trimmed" for f in fit.flags)
+
+
 def test_plan(in_root, tmp_path):
     p = rangefit.plan("tests/data/ref-cap-01.plan.toml")
     assert "combined" in p and p["combined"]["terms"]
