@@ -1,5 +1,5 @@
 //! Small numerical helpers used by more than one stage of the pipeline (below `input`, so that
-//! every stage may use them): least-squares polynomials.
+//! every stage may use them): least-squares polynomials and the SVD solve under them.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -23,9 +23,18 @@ pub fn polyfit(t: &[f64], y: &[f64], deg: usize) -> Option<Vec<f64>> {
     let ts = t.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300);
     let a = DMatrix::from_fn(n, k, |i, j| (t[i] / ts).powi(j as i32));
     let b = DVector::from_column_slice(y);
-    let svd = a.svd(true, true);
-    let x = svd.solve(&b, POLYFIT_RCOND).ok()?;
+    let x = lstsq(a, &b, POLYFIT_RCOND)?;
     Some((0..k).map(|j| x[j] / ts.powi(j as i32)).collect())
+}
+
+/// Least-squares solution of `a x ≈ b` by SVD with singular values below `rcond` of the largest
+/// treated as zero; `None` when the system holds a non-finite value (nalgebra's SVD iterates
+/// without end on NaN: a start whose modes overflowed must fail, not hang) or the solve fails.
+pub fn lstsq(a: DMatrix<f64>, b: &DVector<f64>, rcond: f64) -> Option<DVector<f64>> {
+    if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+        return None;
+    }
+    a.svd(true, true).solve(b, rcond).ok()
 }
 
 /// The polynomial `c[0] + c[1]·t + c[2]·t² + …` at `t` (Horner's rule), in [`polyfit`]'s order.

@@ -407,6 +407,7 @@ fn fly(c: &Capsule, v0: f64, a0_deg: f64, t_s: f64, n: usize) -> Vec<(f64, f64, 
         p_rad_s: 0.0,
         q_rad_s: 0.0,
         r_rad_s: 0.0,
+        twist_calibres: None,
     }
     .state_vector();
     let flight = sample_flight(&ctx, &c.aero, 0.0, y0, &time_grid(0.0, t_s, n)).unwrap();

@@ -19,7 +19,7 @@
 //! interpolation = "cubic"        # (default) or "linear"; a CN, Cm or Cnp table is 0 at 0°
 //! values = [0.5, 0.4, 0.0, -0.2, -0.2, 0.5, 0.4, 0.0, -0.2, -0.2]  # optional starts, α-fastest
 //! [initial]                      # values for held initial-state parameters (or starts)
-//! p_rad_s = 1423.0
+//! p_rad_s = 1423.0               # or twist_calibres = 20.0: the start spin 2πV₀/(nD), fitted
 //! [settings]                     # extension: solver settings, see FitSettings
 //! max_iterations = 200
 //! ```
@@ -517,6 +517,10 @@ fn knot_text(k: &Knot) -> String {
     }
 }
 
+/// The `[initial]` key of the rifling twist, calibres per turn.
+pub const TWIST_KEY: &str = "twist_calibres";
+pub use crate::physics::linear_theory::{check_twist, twist_spin_rad_s, MIN_TWIST_CALIBRES};
+
 /// A resolved fit configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitConfig {
@@ -532,6 +536,10 @@ pub struct FitConfig {
     pub constraints: Vec<(Vec<(TermKey, f64)>, f64)>,
     /// Initial-state values (file units: m, m/s, deg, rad/s).
     pub initial: BTreeMap<StateParam, f64>,
+    /// The rifling twist, calibres per turn (`[initial] twist_calibres`; negative for a
+    /// left-hand twist): the start spin of each shot is `2πV₀/(nD)` at its own first-station
+    /// speed, and the spin is fitted when the roll is not measured.
+    pub twist_calibres: Option<f64>,
     /// Coefficient tables (their knots are in `free`, or in `fixed` when held).
     pub tables: Vec<TableSpec>,
     /// Settings.
@@ -564,6 +572,14 @@ impl FitConfig {
         ]
     }
 
+    /// The configuration with the spin fitted (`settings.fit_roll`): for a spin the start
+    /// estimated (the yaw motion's arms, the twist) and for a result whose spin was fitted.
+    pub fn with_spin_fitted(&self) -> FitConfig {
+        let mut c = self.clone();
+        c.settings.fit_roll = true;
+        c
+    }
+
     /// Whether the free terms are the default linear set and nothing else is configured of the
     /// model (no held terms, tables, bounds or constraints): the model a shot gets without
     /// `[terms]`.
@@ -592,6 +608,7 @@ impl Default for FitConfig {
             bounds: vec![],
             constraints: vec![],
             initial: BTreeMap::new(),
+            twist_calibres: None,
             tables: vec![],
             settings: FitSettings::default(),
         }
@@ -690,6 +707,10 @@ impl FitConfig {
             cfg.constraints.push((row, c.le));
         }
         for (k, v) in &f.initial {
+            if k == TWIST_KEY {
+                cfg.twist_calibres = Some(check_twist(*v).map_err(&err)?);
+                continue;
+            }
             let Some(param) = StateParam::from_name(k) else {
                 return Err(err(format!(
                     "initial.{k}: unknown state parameter (expected one of {})",
@@ -700,6 +721,11 @@ impl FitConfig {
                 return Err(err(format!("initial.{k}: must be finite")));
             }
             cfg.initial.insert(param, *v);
+        }
+        if cfg.twist_calibres.is_some() && cfg.initial.contains_key(&StateParam::P) {
+            return Err(err(format!(
+                "initial.{TWIST_KEY}: give the twist or p_rad_s, not both"
+            )));
         }
         f.settings.validate().map_err(err)?;
         cfg.settings = f.settings;

@@ -237,6 +237,16 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         }
         false => config,
     };
+    // A spin the shot does not measure nor the configuration give, estimated by the start (the
+    // yaw motion's arms, the twist), is fitted.
+    let spin_freed;
+    let config = match starts[0].spin.is_some() && !config.settings.fit_roll {
+        true => {
+            spin_freed = config.with_spin_fitted();
+            &spin_freed
+        }
+        false => config,
+    };
     check_counts(shot, config)?;
     let mach_ref = config
         .mach_ref
@@ -250,15 +260,17 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
         gyroscopic: starts[0].gyroscopic,
         about_trim: starts[0].trim.is_some(),
     };
-    let race = fit.race(&starts);
+    let (candidates, best) = fit.race_spins(&starts);
     // The candidates are all single-arm or all tricyclic (start::GYROSCOPIC_PHASE_MIN_RAD).
-    let (method, trim_flag) = start_method(&starts, replaced);
+    let winner_index = best.as_ref().map_or(0, |b| b.0);
+    let (method, trim_flag) = start_method(&starts, replaced, winner_index);
     let start_info = |winner: usize| StartInfo {
         method: method.clone(),
-        candidates: race.candidates.clone(),
+        candidates: candidates.clone(),
         winner,
+        spin: starts.get(winner).and_then(|s| s.spin.clone()),
     };
-    let Some(best) = race.best else {
+    let Some((winner, prob1, p1, mut log)) = best else {
         return Ok(failed_result(
             shot,
             config,
@@ -269,8 +281,6 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
             t_start,
         ));
     };
-    let winner = best.index;
-    let (prob1, p1, mut log) = fit.continue_winner(best);
     // Table knots no station reaches are held at their starts from here on (build::tables); the
     // stations' flow needs one more simulation, made only when there is a table.
     let flows = match config.tables.is_empty() {
@@ -317,13 +327,18 @@ pub fn fit_shot(shot: &Shot, config: &FitConfig) -> Result<FitResult, FitError> 
     Ok(result)
 }
 
-/// The start's method line of the result and, for a start about a trim, its flag (saying whether
-/// the full-circle default terms replaced the linear ones).
-fn start_method(starts: &[StartPoint], replaced: bool) -> (String, Option<Flag>) {
+/// The start's method line of the result (naming the winner's estimated spin) and, for a start
+/// about a trim, its flag (saying whether the full-circle default terms replaced the linear ones).
+fn start_method(starts: &[StartPoint], replaced: bool, winner: usize) -> (String, Option<Flag>) {
     let method = if let Some(t) = &starts[0].trim {
         format!("measured α_t {:.1}–{:.1}° (mean beyond {TRIM_START_MIN_DEG}°): polynomial trajectory + scan of the oscillation of α_t about the measured trim over frequency and damping; every term from linear theory about the trim, 6-DoF fit from each candidate, lowest χ² wins", t.alpha_range_rad[0].to_degrees(), t.alpha_range_rad[1].to_degrees())
     } else if starts.iter().any(|sp| sp.gyroscopic) {
-        "polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".to_string()
+        let spin = starts
+            .get(winner)
+            .and_then(|s| s.spin.as_ref())
+            .map(|s| format!(" ({})", s.text()))
+            .unwrap_or_default();
+        format!("polynomial trajectory + tricyclic (linear-theory) scan over the fast- and slow-arm frequencies{spin}; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins")
     } else {
         "polynomial trajectory + epicyclic (linear-theory) scan over pitch frequency; staged 6-DoF fit of the linear terms from each candidate, lowest χ² wins".to_string()
     };
@@ -419,6 +434,20 @@ struct Best {
     log: FitLog,
 }
 
+/// Spins whose stage 1 ends within this factor of the best χ² go on to the final stage to be
+/// compared ([`ShotFit::race_spins`]); an alias further off is not the answer (its stage 1 ends
+/// 3× above the best on the twin shots).
+const SPIN_STAGE1_KEEP: f64 = 1.5;
+/// A spin whose raced (staged) χ² is beyond this factor of the best spin's is not continued:
+/// the staged χ² of a few iterations ranks a cluster alias and the true spin within 1.5× of each
+/// other either way round (seen: 4423 alias vs 5819 truth), but leaves the far ones beyond 4×.
+const SPIN_RACE_KEEP: f64 = 4.0;
+/// Stage-1 ends this close in χ² (relative) are the same minimum reached from two spins.
+const SAME_MINIMUM_REL: f64 = 1e-6;
+
+/// The end of stage 1: the winning candidate's index, its problem, point and log.
+type Stage1 = (usize, FitProblem, Vec<f64>, FitLog);
+
 /// The race of the start candidates: each one's line in the result, and the winner.
 struct Race {
     candidates: Vec<StartCandidate>,
@@ -442,6 +471,81 @@ impl ShotFit<'_> {
             self.config.settings.chi2_tolerance,
         )
         .until(self.deadline)
+    }
+
+    /// The race per spin: the candidates of each spin the start offers (one, or the aliases of
+    /// a spin estimated from the arms, start::spin) race ([`ShotFit::race`]), each spin's winner
+    /// is continued to the end of stage 1 ([`ShotFit::continue_winner`]) and the lowest χ² there
+    /// wins. The staged χ² of a few iterations does not tell a cluster alias of the spin from the
+    /// true one; stage 1 converged does (the alias stays several times above the noise). Each
+    /// candidate's line in the result, and the winner (its index, stage-1 problem, point, log).
+    fn race_spins(&self, starts: &[StartPoint]) -> (Vec<StartCandidate>, Option<Stage1>) {
+        let spin_of = |i: usize| starts[i].spin.as_ref().map(|s| s.p_rad_s.to_bits());
+        let mut groups: Vec<Vec<usize>> = vec![];
+        for i in 0..starts.len() {
+            match groups.iter_mut().find(|g| spin_of(g[0]) == spin_of(i)) {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        let mut lines: Vec<Option<StartCandidate>> = vec![None; starts.len()];
+        let mut winners: Vec<(usize, Best)> = vec![];
+        for g in &groups {
+            let sub: Vec<StartPoint> = g.iter().map(|&i| starts[i].clone()).collect();
+            let race = self.race(&sub);
+            for (j, c) in race.candidates.into_iter().enumerate() {
+                lines[g[j]] = Some(c);
+            }
+            if let Some(b) = race.best {
+                winners.push((g[b.index], b));
+            }
+        }
+        let best_raced = winners
+            .iter()
+            .map(|w| w.1.chi2)
+            .fold(f64::INFINITY, f64::min);
+        let mut ends: Vec<(f64, Stage1)> = vec![];
+        for (index, b) in winners {
+            if b.chi2 > SPIN_RACE_KEEP * best_raced {
+                continue;
+            }
+            let (problem, p, log) = self.continue_winner(b);
+            let chi2 = log.last_chi2().unwrap_or(f64::INFINITY);
+            ends.push((chi2, (index, problem, p, log)));
+        }
+        ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let best = ends.first().map_or(f64::INFINITY, |e| e.0);
+        // Spins whose stage 1 ended within SPIN_STAGE1_KEEP of the best (and not at the same
+        // point) are told apart by the final stage: stage 1 lacks the nonlinear terms, and a
+        // cluster alias of the spin can end it a little lower than the true spin (seen: 543 vs
+        // 555, where the final stage gives χ²_ν 1.39 to the alias and 1.0 to the truth).
+        let mut close: Vec<(f64, Stage1)> = vec![];
+        for e in ends {
+            let same = close
+                .iter()
+                .any(|c| (c.0 - e.0).abs() <= SAME_MINIMUM_REL * e.0.abs());
+            if e.0 <= SPIN_STAGE1_KEEP * best && !same {
+                close.push(e);
+            }
+        }
+        let pick = match close.len() {
+            0 | 1 => 0,
+            _ => {
+                let finals: Vec<f64> = close
+                    .iter()
+                    .map(|(_, (_, prob, p, log))| {
+                        let mut log = log.clone();
+                        let (_, run) = self.final_stage(prob, p, &mut log);
+                        run.history.last().map_or(f64::INFINITY, |h| h.chi2)
+                    })
+                    .collect();
+                (0..finals.len())
+                    .min_by(|&a, &b| finals[a].total_cmp(&finals[b]))
+                    .unwrap_or(0)
+            }
+        };
+        let chosen = (pick < close.len()).then(|| close.swap_remove(pick).1);
+        (lines.into_iter().flatten().collect(), chosen)
     }
 
     /// Stage 1 from every candidate: the linear terms and the state, the rest held at zero. A

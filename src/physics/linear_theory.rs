@@ -209,6 +209,28 @@ pub fn coefficients_from_arms(
     (cma, cmqs, cnpa)
 }
 
+/// Shortest twist accepted, calibres per turn: guns are rifled at 15–50 calibres per turn
+/// (McCoy 1999, ch. 11); one calibre per turn would spin a shell at `pD/V = 2π`, far beyond any
+/// that flies.
+pub const MIN_TWIST_CALIBRES: f64 = 1.0;
+
+/// A twist as written: finite and at least [`MIN_TWIST_CALIBRES`] in magnitude (negative: a
+/// left-hand twist).
+pub fn check_twist(n: f64) -> Result<f64, String> {
+    match n.is_finite() && n.abs() >= MIN_TWIST_CALIBRES {
+        true => Ok(n),
+        false => Err(format!(
+            "initial.twist_calibres: {n} calibres per turn; must be finite and at least {MIN_TWIST_CALIBRES} in magnitude (negative for a left-hand twist)"
+        )),
+    }
+}
+
+/// The spin a twist of `n` calibres per turn gives at speed `v` (m/s) for reference diameter
+/// `d` (m): `p = 2πV/(nD)`, rad/s (one turn per `nD` of travel).
+pub fn twist_spin_rad_s(n: f64, v_m_s: f64, d_m: f64) -> f64 {
+    2.0 * std::f64::consts::PI * v_m_s / (n * d_m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

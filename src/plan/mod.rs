@@ -157,6 +157,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
             p_rad_s: s.p_rad_s,
             q_rad_s: 0.0,
             r_rad_s: 0.0,
+            twist_calibres: None,
         },
     };
     let mut spec = plan.template.clone();

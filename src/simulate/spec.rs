@@ -262,8 +262,34 @@ pub fn load_spec(path: &Path) -> Result<SimulationSpec, SynthError> {
     let mut spec: SimulationSpec =
         toml::from_str(&text).map_err(|e| InputError::toml(path, &text, &e))?;
     spec.path = path.to_path_buf();
+    spec.resolve_twist()?;
     spec.validate()?;
     Ok(spec)
+}
+
+impl SimulationSpec {
+    /// `[initial] twist_calibres = n`: the launch spin `p = 2πV/(nD)` (V the launch speed, D the
+    /// model's diameter), written into `p_rad_s` (and the twist dropped, so that the spec as
+    /// written back holds one spin). Refused beside a nonzero `p_rad_s`.
+    pub fn resolve_twist(&mut self) -> Result<(), SynthError> {
+        let Some(n) = self.initial.twist_calibres else {
+            return Ok(());
+        };
+        let n = crate::physics::linear_theory::check_twist(n)
+            .map_err(|m| self.err("initial.twist_calibres", m))?;
+        if self.initial.p_rad_s != 0.0 {
+            return Err(self.err(
+                "initial.twist_calibres",
+                "give the twist or p_rad_s, not both",
+            ));
+        }
+        let i = &self.initial;
+        let v = (i.vx_m_s * i.vx_m_s + i.vy_m_s * i.vy_m_s + i.vz_m_s * i.vz_m_s).sqrt();
+        self.initial.p_rad_s =
+            crate::physics::linear_theory::twist_spin_rad_s(n, v, self.model.diameter_m);
+        self.initial.twist_calibres = None;
+        Ok(())
+    }
 }
 
 /// Initial state of a flight in file units.
@@ -308,6 +334,10 @@ pub struct InitialStateFile {
     /// Body yaw rate r, rad/s.
     #[serde(default)]
     pub r_rad_s: f64,
+    /// Rifling twist, calibres per turn: sets `p_rad_s = 2πV/(nD)` at the launch speed
+    /// ([`SimulationSpec::resolve_twist`]); instead of `p_rad_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twist_calibres: Option<f64>,
 }
 
 impl InitialStateFile {
@@ -352,6 +382,7 @@ impl InitialStateFile {
             p_rad_s: y[10],
             q_rad_s: y[11],
             r_rad_s: y[12],
+            twist_calibres: None,
         }
     }
 }

@@ -247,6 +247,11 @@ impl FitLog {
         }
     }
 
+    /// χ² after the last recorded step.
+    pub fn last_chi2(&self) -> Option<f64> {
+        self.history.last().map(|h| h.chi2)
+    }
+
     /// Accepted steps recorded.
     pub fn iterations(&self) -> usize {
         self.history.last().map_or(0, |h| h.iteration)

@@ -60,11 +60,15 @@ pub fn free_terms(fit: &FitResult) -> Vec<TermKey> {
         .collect()
 }
 
-/// The configuration that produced `fit`: `config` itself, or with the free terms of the model
-/// that model selection chose (`fit.selection`, with its table when it chose one) at the fit's
+/// The configuration that produced `fit`: `config` itself (with the spin fitted when the fit
+/// freed an estimated one), or with the free terms of the model that model selection chose (`fit.selection`, with its table when it chose one) at the fit's
 /// reference Mach; the knots the fit held are held at their values.
 pub fn chosen_config(config: &FitConfig, fit: &FitResult) -> FitConfig {
-    let mut used = config.clone();
+    // A spin the fit estimated and freed (the start's `spin`) is free here too.
+    let mut used = match fit.start.spin.is_some() {
+        true => config.with_spin_fitted(),
+        false => config.clone(),
+    };
     if let Some(sel) = &fit.selection {
         used.free = sel
             .chosen

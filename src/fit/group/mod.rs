@@ -61,6 +61,18 @@ fn start_method(n: usize, shared: &str, retried: bool) -> String {
     )
 }
 
+/// Whether the group fits the members' spins: some member's single fit estimated its spin (roll
+/// not measured, none given: [`crate::fit::result::SpinStart`]) and every member without roll
+/// data did (a member whose spin the group would hold at 0 is not a spinner of the series).
+fn spins_estimated(shots: &[&Shot], singles: &[FitResult]) -> bool {
+    let rolls = |s: &Shot| s.count(crate::input::Channel::Roll) >= 2;
+    singles.iter().any(|f| f.start.spin.is_some())
+        && shots
+            .iter()
+            .zip(singles)
+            .all(|(s, f)| rolls(s) || f.start.spin.is_some())
+}
+
 /// Whether a fit result holds a value of every initial-state parameter.
 fn has_every_state(fit: &FitResult) -> bool {
     StateParam::ALL
@@ -84,6 +96,14 @@ pub fn fit_group(
 ) -> Result<GroupFitResult, FitError> {
     let t0 = Instant::now();
     let starts = member_fits(shots, config, singles)?;
+    let spin_fitted;
+    let config = match spins_estimated(shots, &starts) && !config.settings.fit_roll {
+        true => {
+            spin_fitted = config.with_spin_fitted();
+            &spin_fitted
+        }
+        false => config,
+    };
     let (held_config, unreached, flows) = tables::hold_unreached_in_group(config, &starts);
     let config = &held_config;
     let ctxs: Vec<FlightContext> = shots.iter().map(|s| s.flight_context()).collect();
@@ -114,6 +134,7 @@ pub fn fit_group(
         method: start_method(shots.len(), shared.name, retried),
         candidates: vec![],
         winner: 0,
+        spin: None,
     };
     // One exact linearisation and one (Schur) covariance for all members.
     let solved = Solved::new(&lay.problem, &run.p);

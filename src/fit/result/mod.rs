@@ -177,6 +177,7 @@ impl InitialStateEstimate {
             p_rad_s: g("p_rad_s"),
             q_rad_s: g("q_rad_s"),
             r_rad_s: g("r_rad_s"),
+            twist_calibres: None,
         }
         .state_vector()
     }
@@ -345,6 +346,53 @@ pub struct StartInfo {
     pub candidates: Vec<StartCandidate>,
     /// Index of the winning candidate.
     pub winner: usize,
+    /// Where the spin came from when the fit estimated it (roll not measured, no `p_rad_s`
+    /// given): the yaw motion's arms or the rifling twist. Absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spin: Option<SpinStart>,
+}
+
+/// How a spin the shot does not measure was estimated for the start (issue 39); the fit then
+/// frees it (the initial state's `p_rad_s` carries the fitted value and its σ).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpinStart {
+    /// Its source.
+    pub source: SpinSource,
+    /// Start spin at the first station, rad/s.
+    pub p_rad_s: f64,
+    /// 1-σ of the start spin, rad/s (from the arms' frequencies; absent for a twist).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_rad_s: Option<f64>,
+    /// The rifling twist, calibres per turn (a twist start only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twist_calibres: Option<f64>,
+}
+
+/// Source of an estimated spin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpinSource {
+    /// The tricyclic arms of the yaw motion: `p = P I_yy V/I_xx`, `P = φ'_F + φ'_S`.
+    Motion,
+    /// The rifling twist: `p = 2πV₀/(nD)`.
+    Twist,
+}
+
+impl SpinStart {
+    /// The sentence of the start: "spin from the tricyclic arms: p = … rad/s".
+    pub fn text(&self) -> String {
+        match (self.source, self.sigma_rad_s, self.twist_calibres) {
+            (SpinSource::Twist, _, Some(n)) => format!(
+                "spin from the rifling twist ({n} calibres per turn): p = 2πV₀/(nD) = {:.1} rad/s, fitted",
+                self.p_rad_s
+            ),
+            (_, Some(s), _) => format!(
+                "spin from the tricyclic arms: p = {:.1} ± {s:.1} rad/s, fitted",
+                self.p_rad_s
+            ),
+            _ => format!("spin from the tricyclic arms: p = {:.1} rad/s, fitted", self.p_rad_s),
+        }
+    }
 }
 
 /// One solver iteration, for the report.

@@ -28,7 +28,8 @@
 //!    `λ_F − λ_S = P(2T − H)/(φ'_F − φ'_S)`, `T = ρS/(2m)(C_Nα − C_A) + ρSD² C_npα/(4 I_xx)`
 //!    ([`coefficients_from_arms`]), and `C_lp` from the measured spin decay.
 
-use crate::fit::config::{FitConfig, StateParam, TermKey};
+use crate::fit::config::{twist_spin_rad_s, FitConfig, StateParam, TermKey};
+use crate::fit::result::{SpinSource, SpinStart};
 use crate::input::{Channel, Shot};
 use crate::physics::frames::wrap_pi;
 use crate::physics::linear_theory::{coefficients_from_arms, Arm, LinearFlight};
@@ -70,6 +71,9 @@ pub struct StartPoint {
     /// Start values of the configuration's free terms that this start sets itself (a start about
     /// a trim sets every one; the small-angle start only the linear ones, through its fields).
     pub terms: Vec<(TermKey, f64)>,
+    /// A spin the shot does not measure nor the configuration give, estimated by the start (from
+    /// the yaw motion or the twist); the fit frees it.
+    pub spin: Option<SpinStart>,
 }
 
 impl StartPoint {
@@ -84,6 +88,10 @@ impl StartPoint {
 /// quarter turn the spin-split arms cannot be told from a planar (single-arm) oscillation over
 /// the stations (the same resolution as the lowest frequency of the scan).
 pub const GYROSCOPIC_PHASE_MIN_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Start candidates of each alias of an estimated spin beyond the best one (its best pitch
+/// frequencies at that spin).
+const ALIAS_CANDIDATES: usize = 2;
 
 /// Why no start could be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -107,6 +115,7 @@ pub enum StartError {
 pub use crate::numeric::{polyfit, polyval};
 
 mod roll;
+pub mod spin;
 pub mod trim;
 use roll::choose_roll;
 pub use roll::{unwrap_roll, RollFit, MAX_SPIN_RATIO};
@@ -370,8 +379,50 @@ pub fn start_points(
             return Ok(out);
         }
     }
-    let minima = scan_minima(&angles, &grid, &roll);
     let n_cand = config.settings.start_candidates.max(1);
+    let scale = ctx.inertia[1][1] * traj.speed0 / ctx.inertia[0][0];
+    let mut rolls = vec![];
+    for a in &roll.aliases {
+        rolls.push(roll.alias(a, scale));
+    }
+    rolls.insert(0, roll);
+    // Each spin the arms allow gets its candidates (an alias of the best spin its best
+    // ALIAS_CANDIDATES: the spin, not the frequency, is what it stands for).
+    let per_roll: Vec<Vec<StartPoint>> = rolls
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let n = if i == 0 {
+                n_cand
+            } else {
+                n_cand.min(ALIAS_CANDIDATES)
+            };
+            small_angle_candidates(obs, &traj, &angles, &grid, r, ctx, n)
+        })
+        .collect();
+    let mut out = vec![];
+    for i in 0..n_cand {
+        out.extend(per_roll.iter().filter_map(|c| c.get(i).cloned()));
+    }
+    if out.is_empty() {
+        out.push(no_oscillation_start(&traj, &angles, &rolls[0]));
+    }
+    Ok(out)
+}
+
+/// The small-angle candidates at one roll: the scan's local minima ([`scan_minima`]), refined
+/// ([`refine_modes`]), aliases past the Nyquist limit and repeats dropped, each made a start
+/// ([`candidate`]); at most `n_cand`.
+fn small_angle_candidates(
+    obs: &[crate::input::Observation],
+    traj: &Trajectory,
+    angles: &Angles,
+    grid: &Grid,
+    roll: &Roll,
+    ctx: &FlightContext,
+    n_cand: usize,
+) -> Vec<StartPoint> {
+    let minima = scan_minima(angles, grid, roll);
     let flight = LinearFlight::of(ctx, traj.speed0, roll.rate);
     let mut out = Vec::new();
     for &(w, l, l2, _) in minima.iter() {
@@ -395,12 +446,9 @@ pub fn start_points(
             continue;
         }
         let modes = Modes { th, k, ss, w_eff };
-        out.push(candidate(obs, &traj, &angles, &roll, &flight, &modes));
+        out.push(candidate(obs, traj, angles, roll, &flight, &modes));
     }
-    if out.is_empty() {
-        out.push(no_oscillation_start(&traj, &angles, &roll));
-    }
-    Ok(out)
+    out
 }
 
 /// The trajectory of the CG from the positions: least-squares polynomials `X(t)` (cubic), `Y(t)`,
@@ -612,6 +660,35 @@ struct Roll {
     free_p: bool,
     /// Whether the arms are split by the spin ([`GYROSCOPIC_PHASE_MIN_RAD`]).
     gyroscopic: bool,
+    /// A spin neither measured nor given, estimated (the arms, the twist): the fit frees it.
+    spin: Option<SpinStart>,
+    /// The other spins the arms allow (aliases of clustered stations), for more candidates.
+    aliases: Vec<spin::ArmsSpin>,
+}
+
+/// The start spin of arms whose gyroscopic term is `a.p_gyro`: `p = P·I_yy V/I_xx` (`scale`).
+fn motion_spin(a: &spin::ArmsSpin, scale: f64) -> SpinStart {
+    SpinStart {
+        source: SpinSource::Motion,
+        p_rad_s: a.p_gyro * scale,
+        sigma_rad_s: Some(a.sigma * scale.abs()),
+        twist_calibres: None,
+    }
+}
+
+impl Roll {
+    /// The same roll with the spin of another alias of the arms.
+    fn alias(&self, a: &spin::ArmsSpin, scale: f64) -> Roll {
+        let start = motion_spin(a, scale);
+        Roll {
+            fit: None,
+            rate: start.p_rad_s,
+            p_gyro: a.p_gyro,
+            spin: Some(start),
+            aliases: vec![],
+            ..*self
+        }
+    }
 }
 
 impl Roll {
@@ -631,7 +708,10 @@ impl Roll {
             .iter()
             .filter_map(|o| o.get(Channel::Roll).map(|v| (o.t_s - traj.t0, v)))
             .collect();
-        let p_hint = config.initial.get(&StateParam::P).copied();
+        let twist = config
+            .twist_calibres
+            .map(|n| twist_spin_rad_s(n, speed0, d_ref));
+        let p_hint = config.initial.get(&StateParam::P).copied().or(twist);
         let roll_fit = if roll_meas.len() >= 2 && p_hint.is_none() {
             choose_roll(&roll_meas, speed0, d_ref, ixx / iyy, &|p_gyro: f64| {
                 // Best epicyclic residual over the frequency grid with the arms split by p_gyro.
@@ -660,7 +740,35 @@ impl Roll {
             ),
         };
         let mut p_gyro = ixx * roll_rate / (iyy * speed0);
-        let free_p = roll_meas.len() < 2 && config.settings.fit_roll;
+        // Neither measured nor given: the spin the yaw motion's arms imply, when they say the
+        // body spins (spin::ArmsSpin::is_spin); the roll angle stays at its configured value.
+        let unknown = roll_meas.len() < 2 && p_hint.is_none();
+        let mut arms: Vec<spin::ArmsSpin> = match unknown {
+            true => spin::spin_from_arms(angles, grid),
+            false => vec![],
+        };
+        if !arms.first().is_some_and(|a| a.is_spin(angles.length)) {
+            arms.clear();
+        }
+        arms.retain(|a| a.is_spin(angles.length));
+        let (roll_rate, spin) = match (arms.first(), config.twist_calibres) {
+            (Some(a), _) => {
+                p_gyro = a.p_gyro;
+                let start = motion_spin(a, iyy * speed0 / ixx);
+                (start.p_rad_s, Some(start))
+            }
+            (None, Some(n)) if roll_meas.len() < 2 => (
+                roll_rate,
+                Some(SpinStart {
+                    source: SpinSource::Twist,
+                    p_rad_s: roll_rate,
+                    sigma_rad_s: None,
+                    twist_calibres: Some(n),
+                }),
+            ),
+            _ => (roll_rate, None),
+        };
+        let free_p = roll_meas.len() < 2 && (config.settings.fit_roll || spin.is_some());
         let gyroscopic = p_gyro.abs() * angles.length >= GYROSCOPIC_PHASE_MIN_RAD;
         // A spinner's measured roll decays visibly: take the angle and rate at the first station
         // from the quadratic (the line gives the mean rate over the flight).
@@ -679,6 +787,8 @@ impl Roll {
             p_gyro,
             free_p,
             gyroscopic,
+            spin,
+            aliases: arms.into_iter().skip(1).collect(),
         }
     }
 }
@@ -845,6 +955,7 @@ fn candidate(
         epicyclic_ss: ss,
         trim: None,
         terms: vec![],
+        spin: roll.spin.clone(),
     }
 }
 
@@ -881,6 +992,7 @@ fn no_oscillation_start(traj: &Trajectory, angles: &Angles, roll: &Roll) -> Star
         epicyclic_ss: f64::INFINITY,
         trim: None,
         terms: vec![],
+        spin: roll.spin.clone(),
     }
 }
 
@@ -935,6 +1047,6 @@ fn swerve_lift(
         a[(2 * i + 1, 6)] = fs.im;
         b[2 * i + 1] = mz;
     }
-    let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
+    let x = crate::numeric::lstsq(a, &b, 1e-12)?;
     x[6].is_finite().then_some(x[6])
 }

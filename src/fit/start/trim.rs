@@ -115,7 +115,7 @@ impl TrimStart {
                 });
                 let b =
                     DVector::from_iterator(alphas.len(), alphas.iter().map(|&x| self.value(c, x)));
-                let x = a.svd(true, true).solve(&b, 1e-12).ok();
+                let x = crate::numeric::lstsq(a, &b, 1e-12);
                 for (j, k) in keys.iter().enumerate() {
                     let v = x.as_ref().map_or(0.0, |x| x[j]);
                     out.push((**k, if v.is_finite() { v } else { 0.0 }));
@@ -198,7 +198,7 @@ fn lsq(s: &[f64], y: &[f64], basis: &dyn Fn(f64) -> Vec<f64>) -> Option<(DVector
     }
     let a = DMatrix::from_fn(s.len(), m, |i, j| rows[i][j]);
     let b = DVector::from_column_slice(y);
-    let x = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
+    let x = crate::numeric::lstsq(a.clone(), &b, 1e-12)?;
     let r = &a * &x - b;
     let ss = r.norm_squared();
     ss.is_finite().then_some((x, ss))
@@ -451,6 +451,7 @@ pub(super) fn trim_candidate(
         epicyclic_ss: ss,
         trim: Some(trim),
         terms,
+        spin: None,
     })
 }
 

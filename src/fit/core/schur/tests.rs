@@ -418,6 +418,7 @@ mod group_tests {
             method: "test".into(),
             candidates: vec![],
             winner: 0,
+            spin: None,
         };
         let mut log = FitLog::default();
         log.push(&run);
