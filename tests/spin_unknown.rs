@@ -8,6 +8,12 @@
 //! stations; roll not measured. Fitted from scratch: the aerodynamic terms of the truth (keys
 //! only), `C_lp` held at its truth (no roll data to decide it), and the spin not given.
 //!
+//! Each shot is fitted three times: started at the true state (spin freed), with no spin given,
+//! and with the twist that gave its launch spin. Measured (60 seeds): 60/60 converge from the
+//! motion and from the twist at the truth-started minimum; the terms' pooled coverage
+//! 66.7 % / 95.3 % (360 z-scores), the spin within 2σ of the truth in 93.3 %, the same for all
+//! three.
+//!
 //! `RANGEFIT_SPIN_SEEDS=n` sets the seed count (default 60); `RANGEFIT_SPIN_ONLY=k` runs seed k
 //! alone and prints its fit.
 
