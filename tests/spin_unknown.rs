@@ -341,3 +341,105 @@ fn spin_from_the_motion_and_the_twist() {
         }
     }
 }
+
+/// One gun, one campaign file: six shells of the 30 mm family (`C_mα` 2, `S_g` 2, the same
+/// twist) fired at 550–900 m/s, roll not measured, fitted by a campaign whose one configuration
+/// gives `[initial] twist_calibres`, and the six in one multiple fit (the series shares its
+/// Mach-independent coefficients). Each shot starts from its own `2πV₀/(nD)` and fits its spin;
+/// the group fits every member's spin too. Truth within [`CAMPAIGN_Z_MAX`] σ everywhere.
+#[test]
+fn one_twist_for_a_campaign_of_spinners() {
+    use rangefit::campaign::{run_campaign, Campaign, RunOptions, Silent};
+    /// Truth within this many σ on each of the 6 shots' 6 terms and spin and the group's 6
+    /// terms (48 z-scores: a 0.05 % tail each at 3.5σ, 2 % that one falls beyond by chance).
+    const CAMPAIGN_Z_MAX: f64 = 3.5;
+    let dir = tempfile::tempdir().unwrap();
+    let shots_dir = dir.path().join("shots");
+    let speeds = [550.0, 620.0, 690.0, 760.0, 830.0, 900.0];
+    let mut twist = 0.0;
+    let mut truths = vec![];
+    for (k, v) in speeds.iter().enumerate() {
+        let f = Flight {
+            cma: 2.0,
+            sg: 2.0,
+            speed_m_s: *v,
+            clustered: k % 2 == 0,
+            scale: 1.0,
+            ..twin_case(k as u64)
+        };
+        twist = twist_of(&f);
+        let id = format!("GUN-{k:02}");
+        let spec = spec_for(&f, &id, 7700 + k as u64);
+        let facility = resolve_facility(&spec).unwrap();
+        let synthetic = simulate_shot(&spec, &facility).unwrap();
+        write_shot(&synthetic, &spec, &facility, &shots_dir).unwrap();
+        truths.push((id, spec));
+    }
+    std::fs::write(
+        dir.path().join("fit.toml"),
+        format!(
+            "[terms]\nCA = [\"a0\", \"a2\"]\nCN = [\"a1\"]\nCm = [\"a1\"]\nCmqs = [\"a0\"]\nCnp = [\"a1\"]\n[fixed]\n\"Clp.a0\" = -0.015\n[initial]\ntwist_calibres = {twist}\n"
+        ),
+    )
+    .unwrap();
+    let path = dir.path().join("gun.campaign.toml");
+    std::fs::write(
+        &path,
+        "name = \"one gun\"\nshots = [\"shots/GUN-*.toml\"]\nconfig = \"fit.toml\"\n[[group]]\nname = \"series\"\nshots = [\"GUN-00\", \"GUN-01\", \"GUN-02\", \"GUN-03\", \"GUN-04\", \"GUN-05\"]\n",
+    )
+    .unwrap();
+    let c = Campaign::load(&path).unwrap();
+    let run = run_campaign(&c, RunOptions { jobs: 2 }, &Silent).unwrap();
+    assert!(run.all_succeeded(), "{:?}", run.failures());
+    let mut worst: f64 = 0.0;
+    for (id, spec) in &truths {
+        let fit = run.shot(id).and_then(|r| r.converged_fit()).unwrap();
+        let spin = fit.start.spin.as_ref().expect("the start names its spin");
+        assert_eq!(spin.twist_calibres, Some(twist));
+        for (key, v) in true_terms(spec) {
+            if let Some(e) = fit.term(&key).filter(|e| !e.fixed) {
+                worst = worst.max(((e.value - v) / e.sigma.unwrap()).abs());
+            }
+        }
+        let p = fit
+            .initial_state
+            .values
+            .iter()
+            .find(|s| s.name == "p_rad_s")
+            .unwrap();
+        assert!(!p.fixed, "{id}: the spin from the twist is fitted");
+        // The true spin at the first station.
+        let shot = rangefit::input::load_shot(&shots_dir.join(format!("{id}.toml"))).unwrap();
+        let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
+        let prop = propagate(
+            &shot.flight_context(),
+            &aero,
+            spec.initial.t_s,
+            spec.initial.state_vector(),
+            &[shot.observations[0].t_s],
+            IntegratorSettings::default(),
+        )
+        .unwrap();
+        worst = worst.max(((p.value - prop.states[0][10]) / p.sigma.unwrap()).abs());
+        println!(
+            "{id}: start p {:.1}, fitted {:.1} ± {:.2} rad/s, χ²_ν {:.3}",
+            spin.p_rad_s,
+            p.value,
+            p.sigma.unwrap(),
+            fit.reduced_chi2
+        );
+    }
+    let g = run.groups[0].converged_fit().expect("the series converged");
+    for (key, v) in true_terms(&truths[0].1) {
+        if let Some(t) = g.term_estimate(&key).filter(|e| !e.fixed) {
+            let z = (t.value - v) / t.sigma.unwrap();
+            println!(
+                "group {key}: {:.4} ± {:.4} (z {z:+.2})",
+                t.value,
+                t.sigma.unwrap()
+            );
+            worst = worst.max(z.abs());
+        }
+    }
+    assert!(worst < CAMPAIGN_Z_MAX, "worst |z| {worst:.2}");
+}
