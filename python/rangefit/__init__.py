@@ -299,6 +299,14 @@ class FitResult:
         return list(self._d().get("trim", []))
 
     @property
+    def spin(self) -> Optional[Dict[str, Any]]:
+        """How the fit estimated a spin the shot does not measure nor the configuration give
+        (``start.spin`` of the fit JSON: ``source`` ``"motion"`` or ``"twist"``, ``p_rad_s`` of
+        the start, ``sigma_rad_s``, ``twist_calibres``); None otherwise. The fitted spin is the
+        initial state's ``p_rad_s``."""
+        return self._d()["start"].get("spin")
+
+    @property
     def parameter_names(self) -> List[str]:
         """Names of the rows of ``correlation`` and ``covariance`` (aero terms, then states)."""
         return list(self._d()["correlation"]["names"])

@@ -283,6 +283,19 @@ def test_fragment_trim(in_root):
     assert any(f["kind"] == "trimmed" for f in fit.flags)
 
 
+def test_spin_from_the_motion(in_root):
+    fit = rangefit.fit("ranges/examples/EX-SHL-01.toml", "ranges/examples/EX-SHL-01.fit.toml")
+    assert fit.converged
+    assert fit.spin["source"] == "motion"
+    # The fitted spin against the launch spin of the truth file, within 4σ plus 1e-3 of it (the
+    # spin decays by ~4e-4 over the 5 m before the first station).
+    truth = json.loads(Path("ranges/examples/EX-SHL-01.truth.json").read_text())
+    p_launch = truth["case"]["initial"]["p_rad_s"]
+    (p,) = [v for v in fit.to_dict()["initial_state"]["values"] if v["name"] == "p_rad_s"]
+    assert not p["fixed"]
+    assert abs(p["value"] - p_launch) < 4 * p["sigma"] + 1e-3 * p_launch
+
+
 def test_plan(in_root, tmp_path):
     p = rangefit.plan("tests/data/ref-cap-01.plan.toml")
     assert "combined" in p and p["combined"]["terms"]

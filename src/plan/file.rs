@@ -25,7 +25,7 @@
 //! [[shot]]
 //! mach = 2.8
 //! alpha0_deg = 6.0
-//! p_rad_s = 0.0                  # optional
+//! p_rad_s = 0.0                  # optional (or twist_calibres = n: 2πV/(nD) at launch, fitted)
 //! count = 2                      # optional, default 1
 //! [sweep]                        # optional
 //! alpha0_deg = [2, 4, 6, 8, 10, 12, 14]
@@ -58,6 +58,10 @@ pub struct PlannedShot {
     /// Spin, rad/s (default 0).
     #[serde(default)]
     pub p_rad_s: f64,
+    /// Rifling twist, calibres per turn, instead of `p_rad_s`: the launch spin `2πV/(nD)`; the
+    /// planned fit estimates the spin (fit.md, the three ways a spin is known).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twist_calibres: Option<f64>,
     /// Number of such shots (default 1).
     #[serde(default = "one")]
     pub count: usize,
@@ -151,6 +155,14 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
                 &format!("shot[{}].mach", i + 1),
                 format!("expected a Mach number > 0, found {}", s.mach),
             ));
+        }
+        if let Some(n) = s.twist_calibres {
+            let at = format!("shot[{}].twist_calibres", i + 1);
+            crate::physics::linear_theory::check_twist(n).map_err(|m| field(&at, m))?;
+            let p_given = s.p_rad_s != 0.0 || s.initial.is_some_and(|i| i.p_rad_s != 0.0);
+            if p_given {
+                return Err(field(&at, "give the twist or p_rad_s, not both".into()));
+            }
         }
         if !(s.alpha0_deg.is_finite() && (0.0..90.0).contains(&s.alpha0_deg)) {
             return Err(field(

@@ -107,6 +107,8 @@ pub struct PlannedFlight {
     pub alpha_t_range_deg: [f64; 2],
     /// Mach at the first station.
     pub mach: f64,
+    /// Its spin is estimated by the fit (from the twist, roll not measured): the plan frees it.
+    pub spin_fitted: bool,
 }
 
 /// The resolved plan.
@@ -163,6 +165,9 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
     let mut spec = plan.template.clone();
     spec.id = label.to_string();
     spec.initial = initial;
+    let twist = s.twist_calibres.or(initial.twist_calibres);
+    spec.initial.twist_calibres = twist;
+    spec.resolve_twist().map_err(|e| e.to_string())?;
     let syn = simulate_shot(&spec, &plan.facility).map_err(|e| e.to_string())?;
     let sig = syn.sigma;
     let observations: Vec<Observation> = syn
@@ -228,6 +233,7 @@ pub fn flight(plan: &Plan, s: &PlannedShot, label: &str) -> Result<PlannedFlight
             al.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ],
         mach: syn.truth.first().map(|r| r.mach).unwrap_or(f64::NAN),
+        spin_fitted: twist.is_some(),
     })
 }
 
@@ -240,10 +246,15 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
     let truth = |k: &TermKey| crate::fit::build::tables::value_of(&plan.aero, k);
     let states: Vec<[f64; 12]> = flights.iter().map(|f| f.state).collect();
     let rejected = vec![BTreeSet::new(); flights.len()];
+    // A spin from the twist is fitted (fit::single), so the plan frees it too.
+    let config = match flights.iter().any(|f| f.spin_fitted) {
+        true => plan.config.with_spin_fitted(),
+        false => plan.config.clone(),
+    };
     let lay = ProblemSpec {
         shots: &shots,
         ctxs: &ctxs,
-        config: &plan.config,
+        config: &config,
         mach_ref: plan.aero.mach_ref,
     }
     .build(&Stage {
@@ -500,6 +511,9 @@ pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, Plan
     let mut sweep_alpha0 = vec![];
     if let Some(first) = plan.shots.first() {
         // A shot given by its full initial state sweeps at that state's Mach and spin.
+        let twist_calibres = first
+            .twist_calibres
+            .or(first.initial.and_then(|i| i.twist_calibres));
         let (mach, p_rad_s) = match &first.initial {
             Some(i) => {
                 let ctx =
@@ -515,6 +529,7 @@ pub fn evaluate(plan: &Plan, progress: &dyn Fn(&str)) -> Result<PlanResult, Plan
                 p_rad_s,
                 alpha0_deg: a,
                 initial: None,
+                twist_calibres,
                 count: 1,
             };
             let label = format!("alpha0 {a} deg");

@@ -360,7 +360,9 @@ pub struct SpinStart {
     pub source: SpinSource,
     /// Start spin at the first station, rad/s.
     pub p_rad_s: f64,
-    /// 1-σ of the start spin, rad/s (from the arms' frequencies; absent for a twist).
+    /// 1-σ of the start spin, rad/s, from the scatter of the arms about linear theory's
+    /// constant-coefficient motion: a lower bound (on the bundled EX-SHL-01 the start is 2 % off,
+    /// 13 of these σ; the fitted spin's σ is the initial state's). Absent for a twist.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_rad_s: Option<f64>,
     /// The rifling twist, calibres per turn (a twist start only).
@@ -387,7 +389,7 @@ impl SpinStart {
                 self.p_rad_s
             ),
             (_, Some(s), _) => format!(
-                "spin from the tricyclic arms: p = {:.1} ± {s:.1} rad/s, fitted",
+                "spin from the tricyclic arms: p = {:.1} rad/s (±{s:.1} from the arms' scatter, a lower bound: linear theory holds the speed and coefficients constant), fitted",
                 self.p_rad_s
             ),
             _ => format!("spin from the tricyclic arms: p = {:.1} rad/s, fitted", self.p_rad_s),

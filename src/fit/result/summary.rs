@@ -58,6 +58,9 @@ pub fn summary_text(f: &FitResult) -> String {
             f.start.candidates.len()
         );
     }
+    if let Some(spin) = &f.start.spin {
+        let _ = writeln!(s, "  {}", spin.text());
+    }
     let _ = writeln!(
         s,
         "\n  {:<12} {:>14} {:>12} {:>12}   {:<30}",
