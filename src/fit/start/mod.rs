@@ -362,12 +362,14 @@ pub fn start_points(
     let traj = Trajectory::fit(obs, ctx)?;
     let angles = Angles::new(obs, &traj);
     let grid = Grid::new(&angles);
-    let roll = Roll::new(obs, &traj, &angles, &grid, ctx, config);
     let about_trim = trim::TrimAngles::new(obs, &traj);
-    if about_trim
+    let trimmed = about_trim
         .mean_alpha()
-        .is_some_and(|a| a.to_degrees() > TRIM_START_MIN_DEG)
-    {
+        .is_some_and(|a| a.to_degrees() > TRIM_START_MIN_DEG);
+    // The tricyclic arms (and the spin they imply) describe small angles about the velocity, not
+    // an oscillation about a trim far from it.
+    let roll = Roll::new(obs, &traj, &angles, &grid, ctx, config, !trimmed);
+    if trimmed {
         let n_cand = config.settings.start_candidates.max(1);
         let out: Vec<StartPoint> = trim::oscillation_minima(&about_trim, &grid, n_cand)
             .into_iter()
@@ -693,7 +695,7 @@ impl Roll {
 
 impl Roll {
     /// Roll: measured → unwrapped with the expected advance between stations; else the configured
-    /// or zero value.
+    /// or zero value, or (`small_angles`, neither measured nor given) the spin the arms imply.
     fn new(
         obs: &[crate::input::Observation],
         traj: &Trajectory,
@@ -701,6 +703,7 @@ impl Roll {
         grid: &Grid,
         ctx: &FlightContext,
         config: &FitConfig,
+        small_angles: bool,
     ) -> Self {
         let (speed0, d_ref) = (traj.speed0, ctx.diameter_m);
         let (ixx, iyy) = (ctx.inertia[0][0], ctx.inertia[1][1]);
@@ -742,7 +745,7 @@ impl Roll {
         let mut p_gyro = ixx * roll_rate / (iyy * speed0);
         // Neither measured nor given: the spin the yaw motion's arms imply, when they say the
         // body spins (spin::ArmsSpin::is_spin); the roll angle stays at its configured value.
-        let unknown = roll_meas.len() < 2 && p_hint.is_none();
+        let unknown = roll_meas.len() < 2 && p_hint.is_none() && small_angles;
         let mut arms: Vec<spin::ArmsSpin> = match unknown {
             true => spin::spin_from_arms(angles, grid),
             false => vec![],
