@@ -25,7 +25,6 @@ use rand_chacha::ChaCha8Rng;
 use rangefit::fit::config::FitConfigFile;
 use rangefit::fit::{fit_shot, FitConfig, FitResult, FitStatus};
 use rangefit::input::load_shot;
-use rangefit::physics::aero::exponent_key;
 use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
 use rangefit::simulate::synth::{resolve_facility, simulate_shot, SimulationSpec};
 use rangefit::simulate::write::write_shot;
@@ -105,15 +104,20 @@ fn config(
     FitConfig::from_file(file, Path::new("<spin config>")).unwrap()
 }
 
-/// True terms `(key, value)` of a spec.
-fn true_terms(spec: &SimulationSpec) -> Vec<(String, f64)> {
-    let mut out = vec![];
-    for (coef, list) in &spec.aero {
-        for [v, a, m] in list {
-            out.push((format!("{coef}.{}", exponent_key(*a as u32, *m as u32)), *v));
-        }
-    }
-    out
+/// The true state of a simulated shot at its first station.
+fn truth_at_first_station(spec: &SimulationSpec, shot: &rangefit::input::Shot) -> InitialStateFile {
+    let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
+    let t_first = shot.observations[0].t_s;
+    let prop = propagate(
+        &shot.flight_context(),
+        &aero,
+        spec.initial.t_s,
+        spec.initial.state_vector(),
+        &[t_first],
+        IntegratorSettings::default(),
+    )
+    .unwrap();
+    InitialStateFile::from_state(t_first, &prop.states[0])
 }
 
 /// Simulate, write, read back and fit; the true spin at the first station.
@@ -123,19 +127,8 @@ fn simulate_and_fit(spec: &SimulationSpec, source: SpinSource) -> (Result<FitRes
     let dir = tempfile::tempdir().unwrap();
     let written = write_shot(&synthetic, spec, &facility, dir.path()).unwrap();
     let shot = load_shot(&written.shot).unwrap();
-    let ctx = shot.flight_context();
-    let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
-    let prop = propagate(
-        &ctx,
-        &aero,
-        spec.initial.t_s,
-        spec.initial.state_vector(),
-        &[shot.observations[0].t_s],
-        IntegratorSettings::default(),
-    )
-    .unwrap();
-    let p_true = prop.states[0][10];
-    let st = InitialStateFile::from_state(shot.observations[0].t_s, &prop.states[0]);
+    let st = truth_at_first_station(spec, &shot);
+    let p_true = st.p_rad_s;
     let fit = fit_shot(&shot, &config(spec, source, Some(&st))).map_err(|e| e.to_string());
     (fit, p_true)
 }
@@ -409,18 +402,9 @@ fn one_twist_for_a_campaign_of_spinners() {
             .unwrap();
         assert!(!p.fixed, "{id}: the spin from the twist is fitted");
         // The true spin at the first station.
-        let shot = rangefit::input::load_shot(&shots_dir.join(format!("{id}.toml"))).unwrap();
-        let aero = aero_from_file(&spec.aero, spec.mach_ref).unwrap();
-        let prop = propagate(
-            &shot.flight_context(),
-            &aero,
-            spec.initial.t_s,
-            spec.initial.state_vector(),
-            &[shot.observations[0].t_s],
-            IntegratorSettings::default(),
-        )
-        .unwrap();
-        worst = worst.max(((p.value - prop.states[0][10]) / p.sigma.unwrap()).abs());
+        let shot = load_shot(&shots_dir.join(format!("{id}.toml"))).unwrap();
+        let p_true = truth_at_first_station(spec, &shot).p_rad_s;
+        worst = worst.max(((p.value - p_true) / p.sigma.unwrap()).abs());
         println!(
             "{id}: start p {:.1}, fitted {:.1} ± {:.2} rad/s, χ²_ν {:.3}",
             spin.p_rad_s,

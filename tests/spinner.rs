@@ -21,25 +21,12 @@ use rand_chacha::ChaCha8Rng;
 use rangefit::fit::start::unwrap_roll;
 use rangefit::fit::{fit_shot, FitResult, FitStatus};
 use rangefit::input::load_shot;
-use rangefit::physics::aero::exponent_key;
 use rangefit::simulate::spec::{aero_from_file, InitialStateFile};
 use rangefit::simulate::synth::{resolve_facility, simulate_shot, SimulationSpec};
 use rangefit::simulate::write::write_shot;
 use rangefit::simulate::{propagate, IntegratorSettings};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-
-/// Shell mass, kg, and calibre, m.
-/// True terms `(key, value)` of a spec.
-fn true_terms(spec: &SimulationSpec) -> Vec<(String, f64)> {
-    let mut out = vec![];
-    for (coef, list) in &spec.aero {
-        for [v, a, m] in list {
-            out.push((format!("{coef}.{}", exponent_key(*a as u32, *m as u32)), *v));
-        }
-    }
-    out
-}
 
 /// Simulate, write, read back and fit; optionally also fit from the true state at the first
 /// station. Without roll the spin is held at the spec's launch spin, or (`spin_at_first_station`)

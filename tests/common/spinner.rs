@@ -196,3 +196,20 @@ pub fn twin_flight(k: u64) -> Flight {
         },
     }
 }
+
+/// True terms `(key, value)` of a spec.
+pub fn true_terms(spec: &SimulationSpec) -> Vec<(String, f64)> {
+    let mut out = vec![];
+    for (coef, list) in &spec.aero {
+        for [v, a, m] in list {
+            out.push((
+                format!(
+                    "{coef}.{}",
+                    rangefit::physics::aero::exponent_key(*a as u32, *m as u32)
+                ),
+                *v,
+            ));
+        }
+    }
+    out
+}

@@ -233,24 +233,28 @@ fn modes(u: &[f64; 4]) -> [f64; 4] {
     [u[0], u[2] + 0.5 * u[3], u[1], -u[2] + 0.5 * u[3]]
 }
 
+/// The variable-projection residual of two arms `u = (λ₁, λ₂, ω, P)` (the modes of [`modes`],
+/// amplitudes solved linearly), as real components.
+fn vp_residual(s: &[f64], xi: &[C64], u: &[f64; 4]) -> Option<Vec<f64>> {
+    let m = modes(u);
+    let (k, _) = epicyclic_linear(s, xi, m[0], m[1], m[2], m[3])?;
+    let e1 = C64::new(m[0], m[1]);
+    let e2 = C64::new(m[2], m[3]);
+    let mut r = Vec::with_capacity(2 * s.len());
+    for (&si, &x) in s.iter().zip(xi) {
+        let d = x - (k[0] * (e1 * si).exp() + k[1] * (e2 * si).exp() + k[2]);
+        r.push(d.re);
+        r.push(d.im);
+    }
+    Some(r)
+}
+
 /// Refine `u = (λ₁, λ₂, ω, P)` by Levenberg–Marquardt on the variable-projection residual with
 /// forward differences; `P` is held unless `free_p` (spin fitted). Returns `(λ₁, ω₁, λ₂, ω₂)`.
 /// Holding the modes symmetric about the known spin keeps the refinement from sliding onto an
 /// alias of the sampling (a mode pair that only uniform stations cannot tell apart).
 fn refine_modes(s: &[f64], xi: &[C64], mut th: [f64; 4], free_p: bool) -> [f64; 4] {
-    let resid = |u: &[f64; 4]| -> Option<Vec<f64>> {
-        let m = modes(u);
-        let (k, _) = epicyclic_linear(s, xi, m[0], m[1], m[2], m[3])?;
-        let e1 = C64::new(m[0], m[1]);
-        let e2 = C64::new(m[2], m[3]);
-        let mut r = Vec::with_capacity(2 * s.len());
-        for (&si, &x) in s.iter().zip(xi) {
-            let d = x - (k[0] * (e1 * si).exp() + k[1] * (e2 * si).exp() + k[2]);
-            r.push(d.re);
-            r.push(d.im);
-        }
-        Some(r)
-    };
+    let resid = |u: &[f64; 4]| vp_residual(s, xi, u);
     let np = if free_p { 4 } else { 3 };
     let Some(mut r) = resid(&th) else {
         return modes(&th);

@@ -107,27 +107,11 @@ fn scan(
     minima
 }
 
-/// The variable-projection residual of two arms `u = (λ₁, λ₂, ω, P)` (the modes of
-/// [`super::modes`]), as real components.
-fn residual(s: &[f64], xi: &[C64], u: &[f64; 4]) -> Option<Vec<f64>> {
-    let m = super::modes(u);
-    let (k, _) = super::epicyclic_linear(s, xi, m[0], m[1], m[2], m[3])?;
-    let e1 = C64::new(m[0], m[1]);
-    let e2 = C64::new(m[2], m[3]);
-    let mut r = Vec::with_capacity(2 * s.len());
-    for (&si, &x) in s.iter().zip(xi) {
-        let d = x - (k[0] * (e1 * si).exp() + k[1] * (e2 * si).exp() + k[2]);
-        r.push(d.re);
-        r.push(d.im);
-    }
-    Some(r)
-}
-
 /// 1-σ of `P` at `u`: Gauss–Newton covariance of the four nonlinear parameters (forward
 /// differences), scaled by the residual variance over its degrees of freedom (2n real values less
 /// four exponents and six real amplitude components).
 fn sigma_p(s: &[f64], xi: &[C64], u: &[f64; 4]) -> Option<f64> {
-    let r = residual(s, xi, u)?;
+    let r = super::vp_residual(s, xi, u)?;
     let dof = r.len().checked_sub(10).filter(|d| *d > 0)?;
     let span = s.last().copied().unwrap_or(1.0).max(1e-6);
     let h = 1e-6 / span;
@@ -135,7 +119,7 @@ fn sigma_p(s: &[f64], xi: &[C64], u: &[f64; 4]) -> Option<f64> {
     for k in 0..4 {
         let mut u2 = *u;
         u2[k] += h;
-        let r2 = residual(s, xi, &u2)?;
+        let r2 = super::vp_residual(s, xi, &u2)?;
         for i in 0..r.len() {
             j[(i, k)] = (r2[i] - r[i]) / h;
         }
