@@ -3,7 +3,8 @@
 //! and the shell references with theirs, the wrong-spin shell (a model that cannot describe its
 //! data), plus one
 //! linearisation (residuals + dual Jacobian, as the solver iterates) and one residual evaluation at
-//! the automatic start point. The shot and configuration are loaded once, outside the timing.
+//! the automatic start point; the spark-range shell EX-SHL-01 with its spin from the motion, from
+//! the twist and given. The shot and configuration are loaded once, outside the timing.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rangefit::fit::build::{ProblemSpec, Stage};
@@ -90,6 +91,32 @@ fn bench_fit(c: &mut Criterion) {
     g.bench_function("fit_shot REF-SHL-01 with the wrong spin", |b| {
         b.iter(|| fit_shot(black_box(&shell), black_box(&wrong)).unwrap())
     });
+    g.finish();
+
+    // The spark-range shell EX-SHL-01 (roll not measured) three ways (fit.md, the three ways a
+    // spin is known): no spin given (from the yaw motion's arms), the gun's twist, the spin given
+    // (held at the launch spin): the cost of estimating the spin, as ratios from one run.
+    let shl = load_shot(&root.join("ranges/examples/EX-SHL-01.toml")).unwrap();
+    let base = std::fs::read_to_string(root.join("ranges/examples/EX-SHL-01.fit.toml")).unwrap();
+    let spin_cfg = |extra: &str| {
+        let f: rangefit::fit::config::FitConfigFile =
+            toml::from_str(&format!("{base}\n{extra}")).unwrap();
+        FitConfig::from_file(f, Path::new("<EX-SHL-01>")).unwrap()
+    };
+    let mut g = c.benchmark_group("spin");
+    g.sample_size(10);
+    for (name, cfg) in [
+        ("from the motion", spin_cfg("")),
+        (
+            "from the twist",
+            spin_cfg("[initial]\ntwist_calibres = 37.0\n"),
+        ),
+        ("given", spin_cfg("[initial]\np_rad_s = 4528.4\n")),
+    ] {
+        g.bench_function(format!("fit_shot EX-SHL-01, spin {name}"), |b| {
+            b.iter(|| fit_shot(black_box(&shl), black_box(&cfg)).unwrap())
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("problem");
