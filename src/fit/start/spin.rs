@@ -45,19 +45,51 @@ pub struct ArmsSpin {
     pub ss: f64,
 }
 
-/// Residual of arms with fixed exponents `eps` (one or two) plus a constant, solved linearly.
-fn arms_ss(s: &[f64], xi: &[C64], eps: &[C64]) -> Option<f64> {
-    // The two-arm solver with a vanishing second arm stands for one arm: a zero column is
-    // regularised by its Tikhonov floor.
-    let rows: Vec<[C64; 2]> = s
-        .iter()
-        .map(|&si| {
-            let a = (eps[0] * si).exp();
-            let b = eps.get(1).map_or(C64::new(0.0, 0.0), |e| (e * si).exp());
-            [a, b]
-        })
-        .collect();
-    epicyclic_solve(&rows, xi).map(|(_, ss)| ss)
+/// One arm `e^{(λ+iω)s}` scanned over frequency at each of the start's dampings, beside an
+/// optional fixed arm (its values at the stations), with a constant; amplitudes solved linearly.
+/// The exponentials are factored as in `super::EpicyclicScan`: `e^{λs}` once per damping, one
+/// sin/cos per station and frequency (the scans are most of the spin's cost, and they run on every
+/// shot without roll data or a given spin).
+struct ArmScan<'a> {
+    s: &'a [f64],
+    xi: &'a [C64],
+    /// `e^{λ_k s_i}` per damping, then station.
+    decay: Vec<Vec<f64>>,
+}
+
+impl<'a> ArmScan<'a> {
+    fn new(s: &'a [f64], xi: &'a [C64], lambdas: &[f64]) -> Self {
+        let decay = lambdas
+            .iter()
+            .map(|l| s.iter().map(|si| (l * si).exp()).collect())
+            .collect();
+        ArmScan { s, xi, decay }
+    }
+
+    /// Residual at frequency `w` for each damping, beside `fixed` (a vanishing second column
+    /// stands for no arm: the solver's Tikhonov floor regularises it).
+    fn at(&self, w: f64, fixed: Option<&[C64]>) -> Vec<Option<f64>> {
+        let turn: Vec<C64> = self
+            .s
+            .iter()
+            .map(|si| C64::from_polar(1.0, w * si))
+            .collect();
+        let zero = C64::new(0.0, 0.0);
+        let mut rows = vec![[zero; 2]; self.s.len()];
+        self.decay
+            .iter()
+            .map(|d| {
+                for (i, r) in rows.iter_mut().enumerate() {
+                    let arm = turn[i] * d[i];
+                    *r = match fixed {
+                        Some(f) => [f[i], arm],
+                        None => [arm, zero],
+                    };
+                }
+                epicyclic_solve(&rows, self.xi).map(|(_, ss)| ss)
+            })
+            .collect()
+    }
 }
 
 /// Signed scan frequencies: `−w_max … w_max` at the grid's resolution.
@@ -75,7 +107,7 @@ fn scan(
     lambdas: &[f64],
     avoid: Option<f64>,
     dw: f64,
-    ss: impl Fn(f64, f64) -> Option<f64>,
+    ss: impl Fn(f64) -> Vec<Option<f64>>,
 ) -> Vec<(f64, f64, f64)> {
     let best: Vec<(f64, f64, f64)> = ws
         .iter()
@@ -84,8 +116,8 @@ fn scan(
             if avoid.is_some_and(|a| (a - w).abs() < dw) {
                 return b;
             }
-            for &l in lambdas {
-                if let Some(v) = ss(w, l) {
+            for (&l, v) in lambdas.iter().zip(ss(w)) {
+                if let Some(v) = v {
                     if v < b.2 {
                         b = (w, l, v);
                     }
@@ -143,14 +175,14 @@ pub(super) fn spin_from_arms(angles: &Angles, grid: &Grid) -> Vec<ArmsSpin> {
     }
     let ws = signed_frequencies(grid);
     let lambdas = &grid.lambdas;
-    let firsts = scan(&ws, lambdas, None, 0.0, |w, l| {
-        arms_ss(s, xi, &[C64::new(l, w)])
-    });
+    let arms = ArmScan::new(s, xi, lambdas);
+    let firsts = scan(&ws, lambdas, None, 0.0, |w| arms.at(w, None));
     let mut pairs: Vec<([f64; 4], f64)> = vec![];
     for &(w1, l1, _) in firsts.iter().take(FIRST_ARMS) {
         let e1 = C64::new(l1, w1);
-        let seconds = scan(&ws, lambdas, Some(w1), grid.dw, |w, l| {
-            arms_ss(s, xi, &[e1, C64::new(l, w)])
+        let first: Vec<C64> = s.iter().map(|&si| (e1 * si).exp()).collect();
+        let seconds = scan(&ws, lambdas, Some(w1), grid.dw, |w| {
+            arms.at(w, Some(&first))
         });
         for &(w2, l2, _) in seconds.iter().take(SECOND_ARMS) {
             let u0 = [l1, l2, 0.5 * (w1 - w2), w1 + w2];
