@@ -1,5 +1,6 @@
 //! Small numerical helpers used by more than one stage of the pipeline (below `input`, so that
-//! every stage may use them): least-squares polynomials and the SVD solve under them.
+//! every stage may use them): least-squares polynomials and the SVD solve under them, and the χ²
+//! distribution's upper tail (the whiteness and prior-conflict tests).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -62,4 +63,83 @@ mod tests {
         }
         assert!(polyfit(&t[..3], &y[..3], 3).is_none());
     }
+}
+
+/// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; relative error < 1e-13: Press et al., *Numerical
+/// Recipes*, 3rd ed., §6.1).
+fn ln_gamma(x: f64) -> f64 {
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + 7.5;
+    for (i, c) in C.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// Regularised upper incomplete gamma `Q(a, x)`: series for `x < a + 1`, else Lentz's continued
+/// fraction (Numerical Recipes, 3rd ed., §6.2). Relative accuracy 1e-14.
+pub fn gamma_q(a: f64, x: f64) -> f64 {
+    const EPS: f64 = 1e-15;
+    const TINY: f64 = 1e-300;
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let gln = ln_gamma(a);
+    if x < a + 1.0 {
+        let (mut ap, mut sum, mut del) = (a, 1.0 / a, 1.0 / a);
+        for _ in 0..1000 {
+            ap += 1.0;
+            del *= x / ap;
+            sum += del;
+            if del.abs() < sum.abs() * EPS {
+                break;
+            }
+        }
+        1.0 - sum * (-x + a * x.ln() - gln).exp()
+    } else {
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / TINY;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..1000 {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < TINY {
+                d = TINY;
+            }
+            c = b + an / c;
+            if c.abs() < TINY {
+                c = TINY;
+            }
+            d = 1.0 / d;
+            let del = d * c;
+            h *= del;
+            if (del - 1.0).abs() < EPS {
+                break;
+            }
+        }
+        (-x + a * x.ln() - gln).exp() * h
+    }
+}
+
+/// Upper tail of χ²(k): `P(χ² ≥ x)`.
+pub fn chi2_sf(x: f64, k: usize) -> f64 {
+    gamma_q(k as f64 / 2.0, x / 2.0)
 }

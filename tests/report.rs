@@ -114,6 +114,7 @@ fn truth_fit(shot: &Shot) -> FitResult {
                 fixed: false,
                 at_bound: false,
                 sigma_colored: None,
+                sigma_data: None,
             }
         })
         .collect();

@@ -35,6 +35,7 @@ fn est(c: Coefficient, a: u32, m: u32, v: f64, s: Option<f64>) -> CoefficientEst
         fixed: s.is_none(),
         at_bound: false,
         sigma_colored: None,
+        sigma_data: None,
     }
 }
 

@@ -56,6 +56,7 @@ fn truth_model(path: &Path, fitted: &StabilityModel) -> StabilityModel {
                 fixed: true,
                 at_bound: false,
                 sigma_colored: None,
+                sigma_data: None,
             })
         })
         .collect();

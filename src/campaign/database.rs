@@ -371,6 +371,7 @@ mod tests {
             fixed: false,
             at_bound: false,
             sigma_colored: None,
+            sigma_data: None,
         }
     }
 

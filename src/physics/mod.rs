@@ -4,6 +4,7 @@ pub mod aero;
 pub mod atmosphere;
 pub mod body;
 pub mod coefficient;
+pub mod effective;
 pub mod eom;
 pub mod frames;
 pub mod linear_theory;

@@ -97,54 +97,13 @@ pub const SCAN_POINTS: usize = 1800;
 /// of an angle near 1 rad).
 pub const ROOT_TOL_RAD: f64 = 1e-13;
 
-/// The weight `w_k = ⟨|sin φ|^k cos²φ⟩ / ⟨cos²φ⟩` of the term `α_t^k` in the planar effective
-/// damping (module page): `w_k = (4/π) J_k` with the recurrence of `J_k`.
-pub fn planar_weight(alpha_power: u32) -> f64 {
-    let k = alpha_power;
-    let mut j = if k.is_multiple_of(2) {
-        std::f64::consts::FRAC_PI_4
-    } else {
-        1.0 / 3.0
-    };
-    let mut n = if k.is_multiple_of(2) { 0 } else { 1 };
-    while n < k {
-        n += 2;
-        j *= f64::from(n - 1) / f64::from(n + 2);
-    }
-    4.0 / std::f64::consts::PI * j
-}
+pub use crate::physics::effective::{
+    planar_table_weights, planar_weight, QUADRATURE_POINTS as PLANAR_QUADRATURE_POINTS,
+};
 
-/// Phases of the midpoint rule of a table's planar weights ([`planar_table_weights`]) over a
-/// quarter cycle: the integrand is smooth but for the interpolant's kinks (a linear table's
-/// knots), where the midpoint rule's error is O(h²): (π/2 / 256)² ≈ 4e-5 relative, below the
-/// printed digits of any damping.
-pub const PLANAR_QUADRATURE_POINTS: usize = 256;
 /// Amplitude step of `∂W/∂A` of a table's planar weights, rad (0.01°: the central difference's
 /// O(h²) error ~1e-8 of the curvature scale of a table with knots degrees apart).
 pub const TABLE_DA_STEP_RAD: f64 = 0.01 * std::f64::consts::PI / 180.0;
-
-/// The planar effective weights `W_k(A, M) = ⟨w_k(A|sin φ|, M) cos²φ⟩/⟨cos²φ⟩` of a table's knots
-/// (module page), `⟨·⟩` over a quarter cycle by the midpoint rule.
-pub fn planar_table_weights(
-    grid: &crate::physics::table::TableGrid,
-    amplitude_rad: f64,
-    mach: f64,
-) -> Vec<f64> {
-    let n = PLANAR_QUADRATURE_POINTS;
-    let mut out = vec![0.0; grid.n_knots()];
-    let mut norm = 0.0;
-    for i in 0..n {
-        let phi = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
-        let c2 = phi.cos().powi(2);
-        norm += c2;
-        let w = grid.weights((amplitude_rad * phi.sin()).to_degrees(), mach);
-        for (o, wk) in out.iter_mut().zip(w) {
-            *o += wk * c2;
-        }
-    }
-    out.iter_mut().for_each(|o| *o /= norm);
-    out
-}
 
 /// The knot weights one evaluation of ξ (or ∂ξ/∂A) needs: the tables of `C_A` (at 0°), `C_N`
 /// (slope at 0°) and `C_mqs` (planar effective weights, or their derivative in A).

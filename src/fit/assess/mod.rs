@@ -2,6 +2,7 @@
 //! correlation, terms at a bound, near-singular directions, the flags with their remedies, and the
 //! per-station residuals. Split from [`crate::fit::single`], which runs the stages of a fit.
 
+pub mod priors;
 pub mod stability;
 pub mod trim;
 
@@ -69,6 +70,8 @@ fn base_result(shot: &Shot, mach_ref: f64, ctx: &FlightContext, start: StartInfo
         selection: None,
         monte_carlo: None,
         trim: vec![],
+        priors: vec![],
+        prior_test: None,
     }
 }
 
@@ -124,50 +127,59 @@ pub(crate) struct Solved {
     lin: Linearisation,
     bound: Vec<bool>,
     cov: CovSource,
+    /// With priors: the information of the scaled covariance and that of the data alone
+    /// ([`priors`]).
+    priors: Option<Box<PriorSources>>,
 }
 
-impl Solved {
-    /// Linearise `problem` exactly (the accurate Jacobian) at `p` and prepare the covariance;
-    /// `None` when the model cannot be simulated there.
-    pub(crate) fn new(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let lin = problem.clone().exact().linearise(p).ok()?;
-        let bound = bound_flags(problem, p);
+/// The two more information matrices of a fit with priors. The scaled covariance is
+/// `(H_d/s² + H_p)⁻¹ = s²(H_d + s² H_p)⁻¹`: the data's σ's are scaled by their misfit, the priors'
+/// are taken as stated (without priors it is `s² H_d⁻¹`, as always).
+#[derive(Debug, Clone)]
+struct PriorSources {
+    /// `H_d + s² H_p`.
+    scaled: CovSource,
+    /// `H_d`.
+    data: CovSource,
+}
+
+/// The scale `s²` of the covariance: the reduced χ² over all residuals (the priors' too), or 1
+/// when there is no degree of freedom.
+pub(crate) fn covariance_scale(lin: &Linearisation, n_params: usize) -> f64 {
+    let dof = lin.r.len().saturating_sub(n_params);
+    let s2 = lin.chi2() / dof as f64;
+    if dof > 0 && s2.is_finite() {
+        s2
+    } else {
+        1.0
+    }
+}
+
+impl CovSource {
+    /// The information matrix of `lin` in the form the problem allows.
+    fn of(problem: &FitProblem, lin: &Linearisation, bound: &[bool]) -> CovSource {
         let arrow = if problem.blocks.len() > 1 {
-            Arrowhead::new(problem, &lin)
+            Arrowhead::new(problem, lin)
         } else {
             None
         };
-        let cov = match arrow {
+        match arrow {
             Some(a) => {
                 let keep: Vec<usize> = a.shared.iter().copied().filter(|&i| !bound[i]).collect();
                 let c = a.covariance(&keep);
                 CovSource::Arrow(Box::new((a, c)))
             }
             None => CovSource::Dense(lin.normal_equations(problem.n_params()).0),
-        };
-        Some(Solved { lin, bound, cov })
-    }
-
-    /// [`Solved::new`] with the dense information matrix whatever the structure (the assembly
-    /// before the Schur path; for tests).
-    #[cfg(test)]
-    pub(crate) fn new_dense(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
-        let lin = problem.clone().exact().linearise(p).ok()?;
-        let h = lin.normal_equations(problem.n_params()).0;
-        Some(Solved {
-            bound: bound_flags(problem, p),
-            lin,
-            cov: CovSource::Dense(h),
-        })
+        }
     }
 
     /// Covariance over the free parameters not at a bound that block `block`'s result uses
     /// (dense: all of them; arrowhead: the shared terms and the block's own states), scaled by
     /// `s2`.
-    fn member(&self, block: usize, s2: f64) -> Covariance {
-        match &self.cov {
+    fn member(&self, bound: &[bool], block: usize, s2: f64) -> Covariance {
+        match self {
             CovSource::Dense(h) => {
-                let index: Vec<usize> = (0..h.nrows()).filter(|i| !self.bound[*i]).collect();
+                let index: Vec<usize> = (0..h.nrows()).filter(|i| !bound[*i]).collect();
                 covariance(h, &index, s2)
             }
             CovSource::Arrow(ac) => ac.1.member(block, s2),
@@ -175,9 +187,9 @@ impl Solved {
     }
 
     /// Covariance of the parameters `0..k` (the shared terms, bound ones included) from the whole
-    /// information matrix, scaled by `s2`, for the group's shared-term correlation.
-    pub(crate) fn leading(&self, k: usize, s2: f64) -> Covariance {
-        match &self.cov {
+    /// information matrix, scaled by `s2`.
+    fn leading(&self, k: usize, s2: f64) -> Covariance {
+        match self {
             CovSource::Dense(h) => {
                 let all: Vec<usize> = (0..h.nrows()).collect();
                 let c = covariance(h, &all, s2);
@@ -219,6 +231,76 @@ impl Solved {
                     ..sb
                 }
             }
+        }
+    }
+}
+
+impl Solved {
+    /// Linearise `problem` exactly (the accurate Jacobian) at `p` and prepare the covariance;
+    /// `None` when the model cannot be simulated there.
+    pub(crate) fn new(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
+        let lin = problem.clone().exact().linearise(p).ok()?;
+        let bound = bound_flags(problem, p);
+        let cov = CovSource::of(problem, &lin, &bound);
+        let priors = (lin.n_prior > 0).then(|| {
+            let s2 = covariance_scale(&lin, problem.n_params());
+            Box::new(PriorSources {
+                scaled: CovSource::of(problem, &lin.priors_weighted(s2.sqrt()), &bound),
+                data: CovSource::of(problem, &lin.data_only(), &bound),
+            })
+        });
+        Some(Solved {
+            lin,
+            bound,
+            cov,
+            priors,
+        })
+    }
+
+    /// [`Solved::new`] with the dense information matrix whatever the structure (the assembly
+    /// before the Schur path; for tests).
+    #[cfg(test)]
+    pub(crate) fn new_dense(problem: &FitProblem, p: &[f64]) -> Option<Solved> {
+        let lin = problem.clone().exact().linearise(p).ok()?;
+        let h = lin.normal_equations(problem.n_params()).0;
+        Some(Solved {
+            bound: bound_flags(problem, p),
+            lin,
+            cov: CovSource::Dense(h),
+            priors: None,
+        })
+    }
+
+    /// The covariance of block `block`'s result, scaled by `s2` ([`CovSource::member`]; with
+    /// priors the scaled part is [`PriorSources::scaled`]'s).
+    fn member(&self, block: usize, s2: f64) -> Covariance {
+        let base = self.cov.member(&self.bound, block, s2);
+        match &self.priors {
+            None => base,
+            Some(ps) => Covariance {
+                crb: base.crb,
+                ..ps.scaled.member(&self.bound, block, s2)
+            },
+        }
+    }
+
+    /// The covariance of the data alone for block `block`, scaled by `s2`; `None` without priors.
+    fn data_member(&self, block: usize, s2: f64) -> Option<Covariance> {
+        self.priors
+            .as_ref()
+            .map(|ps| ps.data.member(&self.bound, block, s2))
+    }
+
+    /// Covariance of the parameters `0..k` (the shared terms, bound ones included) from the whole
+    /// information matrix, scaled by `s2`, for the group's shared-term correlation.
+    pub(crate) fn leading(&self, k: usize, s2: f64) -> Covariance {
+        let base = self.cov.leading(k, s2);
+        match &self.priors {
+            None => base,
+            Some(ps) => Covariance {
+                crb: base.crb,
+                ..ps.scaled.leading(k, s2)
+            },
         }
     }
 }
@@ -341,15 +423,14 @@ pub(crate) fn assemble_member(
         f64::NAN
     };
     let bound = &solved.bound;
-    let cov = solved.member(
-        block,
-        if r.reduced_chi2.is_finite() {
-            r.reduced_chi2
-        } else {
-            1.0
-        },
-    );
+    let s2 = if r.reduced_chi2.is_finite() {
+        r.reduced_chi2
+    } else {
+        1.0
+    };
+    let cov = solved.member(block, s2);
     fill_coefficients(&mut r, problem, p, bound, &cov);
+    priors::fill_priors(&mut r, problem, p, solved, &cov, block, s2);
     fill_state(&mut r, problem, p, block, &cov);
     fill_correlation(
         &mut r,
@@ -422,6 +503,7 @@ fn fill_coefficients(
             fixed,
             at_bound: atb,
             sigma_colored: None,
+            sigma_data: None,
         });
         if atb {
             r.flags.push(Flag {

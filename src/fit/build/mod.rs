@@ -3,6 +3,7 @@
 //! ([`at_solution`]).
 
 pub mod at_solution;
+pub mod priors;
 pub mod tables;
 
 use crate::fit::config::{FitConfig, StateParam, TermKey, STATE_NAMES};
@@ -187,6 +188,7 @@ impl ProblemSpec<'_> {
             params,
             blocks,
             constraints,
+            priors: vec![],
             tables: config.tables.iter().map(|t| t.grid.clone()).collect(),
             integrator: IntegratorSettings {
                 tolerance: config.settings.integrator_tolerance,
@@ -198,7 +200,8 @@ impl ProblemSpec<'_> {
             jacobian_tolerance: None,
             cost: None,
         };
-        let problem = with_jacobian_tolerance(problem);
+        let mut problem = with_jacobian_tolerance(problem);
+        problem.priors = priors::prior_rows(&config.priors, &problem);
         Built { problem, p0 }
     }
 }

@@ -118,6 +118,39 @@ pub struct ShotBlock {
     pub state_param: [Option<usize>; 12],
 }
 
+/// A prior as a pseudo-observation: `value ± sigma` of the linear functional
+/// `offset + Σ w_j p_j` of the free aerodynamic parameters (the model is linear in its terms, so a
+/// coefficient at a point, an effective damping or a term itself is such a functional; `offset`
+/// is the held terms' part). Its residual `(value − functional)/σ` follows the data's
+/// (Tarantola, *Inverse Problem Theory*, SIAM 2005, §3.2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PriorRow {
+    /// The prior's name (`Cm.a1`, `Cmqs,eff(A 5°, M 2)`).
+    pub label: String,
+    /// Where it was written (`[priors]`, `prior[0]`, `cfd.csv line 4`).
+    pub source: String,
+    /// `(parameter index, w_j)`, ascending indices.
+    pub weights: Vec<(usize, f64)>,
+    /// The held terms' part of the functional.
+    pub offset: f64,
+    /// Prior value.
+    pub value: f64,
+    /// Its 1σ.
+    pub sigma: f64,
+}
+
+impl PriorRow {
+    /// The functional at `p`.
+    pub fn functional(&self, p: &[f64]) -> f64 {
+        self.offset + self.weights.iter().map(|&(j, w)| w * p[j]).sum::<f64>()
+    }
+
+    /// The weighted residual at `p`.
+    pub fn residual(&self, p: &[f64]) -> f64 {
+        (self.value - self.functional(p)) / self.sigma
+    }
+}
+
 /// The whole problem.
 #[derive(Debug, Clone)]
 pub struct FitProblem {
@@ -131,6 +164,9 @@ pub struct FitProblem {
     pub blocks: Vec<ShotBlock>,
     /// Linear constraints `Σ w_j p_j ≤ le` over parameter indices.
     pub constraints: Vec<(Vec<(usize, f64)>, f64)>,
+    /// Priors, whose residuals follow the data's (one more Jacobian block, the last, over the
+    /// free aerodynamic parameters).
+    pub priors: Vec<PriorRow>,
     /// The grids of the coefficient tables; their knots are among `aero_terms`.
     pub tables: Vec<Arc<TableGrid>>,
     /// Integrator settings.
@@ -164,11 +200,14 @@ impl Evaluation {
 /// Residuals and Jacobian of the problem at a point.
 #[derive(Debug, Clone)]
 pub struct Linearisation {
-    /// Weighted residuals, all blocks stacked.
+    /// Weighted residuals, all blocks stacked (the priors' last).
     pub r: Vec<f64>,
     /// Per block: the parameter indices of the block's Jacobian columns and the dense block
-    /// (rows = the block's residuals). The full Jacobian is block-sparse.
+    /// (rows = the block's residuals). The full Jacobian is block-sparse. With priors, the last
+    /// block is theirs ([`Linearisation::n_prior`] rows over the free aerodynamic parameters).
     pub blocks: Vec<(Vec<usize>, DMatrix<f64>)>,
+    /// Rows of the priors' block (0: no priors, no such block).
+    pub n_prior: usize,
     /// The accurate simulation's step record of each block at this point (the mesh on which
     /// trial points near it are evaluated, [`FitProblem::evaluate_on`]).
     pub records: Vec<StepRecord>,
@@ -200,6 +239,35 @@ impl Linearisation {
             row0 += j.nrows();
         }
         (h, g)
+    }
+
+    /// The linearisation of the data alone: the priors' block and rows left out.
+    pub fn data_only(&self) -> Linearisation {
+        if self.n_prior == 0 {
+            return self.clone();
+        }
+        let m = self.r.len() - self.n_prior;
+        Linearisation {
+            r: self.r[..m].to_vec(),
+            blocks: self.blocks[..self.blocks.len() - 1].to_vec(),
+            n_prior: 0,
+            records: self.records.clone(),
+        }
+    }
+
+    /// The linearisation with the priors' rows (residuals and Jacobian) multiplied by `w`: their
+    /// information `w² H_p` (the scaled covariance's, [`crate::fit::assess`]).
+    pub fn priors_weighted(&self, w: f64) -> Linearisation {
+        let mut out = self.clone();
+        if self.n_prior == 0 {
+            return out;
+        }
+        let m = self.r.len() - self.n_prior;
+        out.r[m..].iter_mut().for_each(|v| *v *= w);
+        if let Some(last) = out.blocks.last_mut() {
+            last.1 *= w;
+        }
+        out
     }
 
     /// The dense Jacobian (rows = all residuals).
@@ -289,9 +357,33 @@ impl FitProblem {
         self.params.len()
     }
 
-    /// Number of residuals.
+    /// Number of residuals: the measured cells' and the priors'.
     pub fn n_residuals(&self) -> usize {
+        self.n_data_residuals() + self.priors.len()
+    }
+
+    /// Number of the measured cells' residuals.
+    pub fn n_data_residuals(&self) -> usize {
         self.blocks.iter().map(|b| b.cells.len()).sum()
+    }
+
+    /// The priors' residuals at `p`, appended to `r`.
+    fn prior_residuals(&self, p: &[f64], r: &mut Vec<f64>) {
+        r.extend(self.priors.iter().map(|q| q.residual(p)));
+    }
+
+    /// The priors' Jacobian block: columns the free aerodynamic parameters, `∂r/∂p_j = −w_j/σ`.
+    fn prior_block(&self) -> (Vec<usize>, DMatrix<f64>) {
+        let cols: Vec<usize> = self.aero_terms.iter().filter_map(|a| a.param).collect();
+        let mut j = DMatrix::zeros(self.priors.len(), cols.len());
+        for (i, q) in self.priors.iter().enumerate() {
+            for &(c, w) in &q.weights {
+                if let Some(k) = cols.iter().position(|&x| x == c) {
+                    j[(i, k)] = -w / q.sigma;
+                }
+            }
+        }
+        (cols, j)
     }
 
     /// The aerodynamic model at parameters `p` (any scalar type).
@@ -427,6 +519,7 @@ impl FitProblem {
             r.extend(rb);
             records.push(record);
         }
+        self.prior_residuals(p, &mut r);
         Ok(Evaluation { r, records })
     }
 
@@ -460,6 +553,7 @@ impl FitProblem {
         for blk in per_block {
             r.extend(blk?);
         }
+        self.prior_residuals(p, &mut r);
         Ok(Evaluation {
             r,
             records: records.to_vec(),
@@ -490,10 +584,14 @@ impl FitProblem {
             .enumerate()
             .map(|(b, accurate)| self.linearise_block(b, p, accurate.clone()))
             .collect();
-        let blocks = per_block.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let mut blocks = per_block.into_iter().collect::<Result<Vec<_>, _>>()?;
+        if !self.priors.is_empty() {
+            blocks.push(self.prior_block());
+        }
         Ok(Linearisation {
             r: e.r,
             blocks,
+            n_prior: self.priors.len(),
             records: e.records,
         })
     }

@@ -90,6 +90,7 @@ impl GroupFitResult {
                         t.value + Z_95 * t.sigma_total,
                     ]),
                     sigma_colored: None,
+                    sigma_data: None,
                     ..c.clone()
                 },
                 None => c.clone(),

@@ -1,6 +1,7 @@
 //! The result of a fit, as written to `<id>.fit.json` (schema: `docs/fit-result.md`).
 
 pub mod group;
+pub mod prior;
 pub mod studies;
 pub mod summary;
 
@@ -100,6 +101,10 @@ pub struct CoefficientEstimate {
     /// [`crate::fit::studies::whiteness`]); absent in results written before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_colored: Option<f64>,
+    /// 1-σ from the data alone, in a fit with priors ([`crate::fit::assess::priors`]); absent
+    /// without priors or when the data alone do not determine the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_data: Option<f64>,
 }
 
 impl CoefficientEstimate {
@@ -280,6 +285,8 @@ pub enum FlagKind {
     /// The body flies about a trim far from nose-first: the start was made about it
     /// ([`crate::fit::start::trim`]), and the default terms are the full-circle set.
     Trimmed,
+    /// Priors that the data contradict ([`crate::fit::assess::priors`]).
+    PriorConflict,
     /// A kind this version does not know (read from a newer file).
     #[serde(other)]
     Other,
@@ -301,6 +308,7 @@ impl FlagKind {
             FlagKind::MachTrend => "mach_trend",
             FlagKind::NotIdentified => "not_identified",
             FlagKind::Trimmed => "trimmed",
+            FlagKind::PriorConflict => "prior_conflict",
             FlagKind::Other => "other",
         }
     }
@@ -551,6 +559,13 @@ pub struct FitResult {
     /// ([`crate::fit::assess::trim`]); absent for a body whose only trim is α_t = 0.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trim: Vec<Trim>,
+    /// The priors and what the fit made of them ([`crate::fit::assess::priors`]); absent without
+    /// priors.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub priors: Vec<prior::PriorEstimate>,
+    /// The prior–data conflict test; absent without priors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior_test: Option<prior::PriorTest>,
 }
 
 /// A trim of the fitted model: a zero of `C_m(α_t)` at the shot's mean Mach number, with its

@@ -85,6 +85,7 @@ pub fn summary_text(f: &FitResult) -> String {
             c.sigma_crb.map(fmt_sig).unwrap_or_else(|| "—".into())
         );
     }
+    prior_text(&mut s, f);
     let _ = writeln!(s, "\n  initial state at t = {:.6} s", f.initial_state.t_s);
     for v in &f.initial_state.values {
         let _ = writeln!(
@@ -119,6 +120,61 @@ pub fn summary_text(f: &FitResult) -> String {
         }
     }
     s
+}
+
+/// The priors and what the fit made of them (nothing without priors): per term the σ of the data
+/// alone beside the posterior's, per prior its value, the fit's, the data's share and its
+/// normalised residual, then the conflict test.
+pub fn prior_text(s: &mut String, f: &FitResult) {
+    let Some(test) = &f.prior_test else {
+        return;
+    };
+    let dash = |v: Option<f64>| v.map(fmt_sig).unwrap_or_else(|| "—".into());
+    let _ = writeln!(
+        s,
+        "\n  what the data give beside the priors: σ of the data alone, σ with the priors"
+    );
+    for c in f.coefficients.iter().filter(|c| c.sigma.is_some()) {
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>12} {:>12}",
+            c.key,
+            dash(c.sigma_data),
+            dash(c.sigma)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n  {:<26} {:<22} {:>22} {:>22} {:>11} {:>6} {:>6}",
+        "prior", "source", "prior ± σ", "fit ± σ", "σ data", "share", "z"
+    );
+    for q in &f.priors {
+        let _ = writeln!(
+            s,
+            "  {:<26} {:<22} {:>22} {:>22} {:>11} {:>6} {:>6}",
+            q.name,
+            q.source,
+            format!("{} ± {}", fmt_sig(q.value), fmt_sig(q.sigma)),
+            format!("{} ± {}", fmt_sig(q.posterior), dash(q.sigma_posterior)),
+            dash(q.sigma_data),
+            q.data_share.map_or("—".into(), |v| format!("{v:.2}")),
+            q.z.map_or("—".into(), |v| format!("{v:+.2}")),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  prior–data conflict test: χ² = {:.2} on {} direction{}, p = {:.3} ({} below {})",
+        test.chi2,
+        test.dof,
+        if test.dof == 1 { "" } else { "s" },
+        test.p_value,
+        if test.p_value < test.threshold {
+            "CONFLICT:"
+        } else {
+            "consistent; flagged"
+        },
+        test.threshold
+    );
 }
 
 fn vs(v: &Option<ValueSigma>) -> String {

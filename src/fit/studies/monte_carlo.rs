@@ -110,6 +110,36 @@ pub fn replica(shot: &Shot, fit: &FitResult, seed: u64, k: u64) -> Option<Shot> 
     Some(out)
 }
 
+/// Offset of the seed of the priors' draws from the cells' (a stream of its own, so that a fit
+/// without priors draws what it always did).
+const PRIOR_SEED_OFFSET: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The configuration of replica `k` of a fit with priors: each prior's value drawn about the
+/// fitted model's value of it with the prior's σ (the priors are data of the fit, and the
+/// bootstrap redraws all its data: without it `sigma_mc` would leave out the priors' part). Drawn
+/// from `ChaCha8Rng::seed_from_u64(seed + PRIOR_SEED_OFFSET)` on stream `k`, in prior order. A prior
+/// the fit does not list (a stage held all its terms) keeps its value.
+pub fn replica_config(config: &FitConfig, fit: &FitResult, seed: u64, k: u64) -> FitConfig {
+    let mut out = config.clone();
+    if out.priors.is_empty() {
+        return out;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(PRIOR_SEED_OFFSET));
+    rng.set_stream(k);
+    for q in &mut out.priors {
+        let draw: f64 = StandardNormal.sample(&mut rng);
+        let label = q.label();
+        if let Some(e) = fit
+            .priors
+            .iter()
+            .find(|e| e.name == label && e.source == q.source)
+        {
+            q.value = e.posterior + q.sigma * draw;
+        }
+    }
+    out
+}
+
 /// Factor from the median absolute deviation to the σ of a Gaussian, `1/Φ⁻¹(3/4)`.
 const MAD_TO_SIGMA: f64 = 1.4826;
 
@@ -154,7 +184,7 @@ pub fn monte_carlo(
         .collect();
     let run = |k: usize| -> Option<Result<Vec<f64>, RefitFailure>> {
         let rep = replica(shot, fit, settings.seed, k as u64)?;
-        let r = fit_shot(&rep, &cfg);
+        let r = fit_shot(&rep, &replica_config(&cfg, fit, settings.seed, k as u64));
         tick();
         let failure = |status, message: String, start: String, reduced_chi2| RefitFailure {
             replica: k,

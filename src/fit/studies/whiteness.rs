@@ -71,7 +71,7 @@ fn null_statistics(
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
     let blk = &sol.problem.blocks[0];
-    let m = sol.lin.r.len();
+    let m = sol.problem.n_data_residuals();
     let full = sol.lin.dense_jacobian(sol.problem.n_params());
     let j = DMatrix::from_fn(m, index.len(), |r, c| full[(r, index[c])]);
     let rows: Vec<Vec<usize>> = tested
@@ -123,84 +123,7 @@ pub fn ljung_box(e: &[f64], h: usize) -> (f64, f64) {
     (q, rho(1))
 }
 
-/// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; relative error < 1e-13: Press et al., *Numerical
-/// Recipes*, 3rd ed., §6.1).
-fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + 7.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// Regularised upper incomplete gamma `Q(a, x)`: series for `x < a + 1`, else Lentz's continued
-/// fraction (Numerical Recipes, 3rd ed., §6.2). Relative accuracy 1e-14.
-pub fn gamma_q(a: f64, x: f64) -> f64 {
-    const EPS: f64 = 1e-15;
-    const TINY: f64 = 1e-300;
-    if x <= 0.0 {
-        return 1.0;
-    }
-    let gln = ln_gamma(a);
-    if x < a + 1.0 {
-        let (mut ap, mut sum, mut del) = (a, 1.0 / a, 1.0 / a);
-        for _ in 0..1000 {
-            ap += 1.0;
-            del *= x / ap;
-            sum += del;
-            if del.abs() < sum.abs() * EPS {
-                break;
-            }
-        }
-        1.0 - sum * (-x + a * x.ln() - gln).exp()
-    } else {
-        let mut b = x + 1.0 - a;
-        let mut c = 1.0 / TINY;
-        let mut d = 1.0 / b;
-        let mut h = d;
-        for i in 1..1000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            if d.abs() < TINY {
-                d = TINY;
-            }
-            c = b + an / c;
-            if c.abs() < TINY {
-                c = TINY;
-            }
-            d = 1.0 / d;
-            let del = d * c;
-            h *= del;
-            if (del - 1.0).abs() < EPS {
-                break;
-            }
-        }
-        (-x + a * x.ln() - gln).exp() * h
-    }
-}
-
-/// Upper tail of χ²(k): `P(χ² ≥ x)`.
-pub fn chi2_sf(x: f64, k: usize) -> f64 {
-    gamma_q(k as f64 / 2.0, x / 2.0)
-}
+pub use crate::numeric::{chi2_sf, gamma_q};
 
 /// Test the residuals of a solution and compute the corrected σ of every free parameter
 /// (indexed like `sol.problem.params`; `None` for parameters at a bound or undetermined).
@@ -208,7 +131,7 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
     let blk = &sol.problem.blocks[0];
     let n_st = blk.times_s.len();
     let n = sol.problem.n_params();
-    let m = sol.lin.r.len();
+    let m = sol.problem.n_data_residuals();
     // Per channel: the residual sequence along the stations.
     let mut seqs: Vec<Vec<f64>> = vec![vec![]; 6];
     for (row, c) in blk.cells.iter().enumerate() {
@@ -258,6 +181,11 @@ pub fn assess(sol: &AtSolution) -> (Whiteness, Vec<Option<f64>>) {
         }
     }
     let (h, _) = sol.lin.normal_equations(n);
+    if sol.lin.n_prior > 0 {
+        // The priors' information is white (stated σ's, one row each): it enters the middle as
+        // it is, `M⁻¹(Jᵀ R̂ J + H_p)M⁻¹`.
+        middle += &h - sol.lin.data_only().normal_equations(n).0;
+    }
     let index: Vec<usize> = (0..n)
         .filter(|&i| !sol.problem.params[i].at_bound(sol.p[i]))
         .collect();

@@ -81,12 +81,26 @@ impl Arrowhead {
         let mut ga = DVector::zeros(na);
         let (mut own_all, mut hab, mut hbb, mut gb) = (vec![], vec![], vec![], vec![]);
         let mut row0 = 0;
+        let prior_block = (lin.n_prior > 0).then(|| lin.blocks.len() - 1);
         for (b, (cols, j)) in lin.blocks.iter().enumerate() {
             let m = j.nrows();
             let rb = DVector::from_column_slice(lin.r.get(row0..row0 + m)?);
             row0 += m;
             let jtj = j.tr_mul(j);
             let jtr = j.tr_mul(&rb);
+            if prior_block == Some(b) {
+                // The priors' rows bear on the shared terms alone: they add to the shared block.
+                for (x, &i) in cols.iter().enumerate() {
+                    if apos[i] == NONE {
+                        return None;
+                    }
+                    ga[apos[i]] += jtr[x];
+                    for (y, &k) in cols.iter().enumerate() {
+                        haa[(apos[i], apos[k])] += jtj[(x, y)];
+                    }
+                }
+                continue;
+            }
             let mut sh: Vec<(usize, usize)> = vec![];
             let mut own: Vec<(usize, usize)> = vec![];
             for (c, &i) in cols.iter().enumerate() {

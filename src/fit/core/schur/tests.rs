@@ -45,6 +45,7 @@ mod tests_support {
         let mut lin = Linearisation {
             r: vec![],
             blocks: vec![],
+            n_prior: 0,
             records: vec![],
         };
         for b in 0..blocks {

@@ -24,6 +24,10 @@
 //! max_iterations = 200
 //! ```
 
+pub mod prior;
+
+pub use prior::{PointPriorFile, Prior, PriorAt, PriorTableFile, TermPriorFile};
+
 use crate::physics::aero::{form_key, parse_form_key};
 pub use crate::physics::table::TableFile;
 use crate::physics::table::{milli, milli_text, TableGrid};
@@ -291,6 +295,15 @@ pub struct FitConfigFile {
     /// Solver settings.
     #[serde(default)]
     pub settings: FitSettings,
+    /// Priors on terms (`[priors]`).
+    #[serde(default)]
+    pub priors: BTreeMap<String, TermPriorFile>,
+    /// Priors on a coefficient at a point (`[[prior]]`).
+    #[serde(default)]
+    pub prior: Vec<PointPriorFile>,
+    /// Priors from a table's rows (`[[prior_table]]`).
+    #[serde(default)]
+    pub prior_table: Vec<PriorTableFile>,
 }
 
 /// A resolved table of a fit configuration: its grid and optional starts.
@@ -544,6 +557,9 @@ pub struct FitConfig {
     pub tables: Vec<TableSpec>,
     /// Settings.
     pub settings: FitSettings,
+    /// Priors ([`prior`]): `[priors]` in key order, then `[[prior]]`, then each
+    /// `[[prior_table]]`'s rows in file order.
+    pub priors: Vec<Prior>,
 }
 
 /// Error in a fit configuration; names the file and field.
@@ -611,6 +627,7 @@ impl Default for FitConfig {
             twist_calibres: None,
             tables: vec![],
             settings: FitSettings::default(),
+            priors: vec![],
         }
     }
 }
@@ -727,6 +744,7 @@ impl FitConfig {
                 "initial.{TWIST_KEY}: give the twist or p_rad_s, not both"
             )));
         }
+        cfg.priors = cfg.resolve_priors(&f, path).map_err(err)?;
         f.settings.validate().map_err(err)?;
         cfg.settings = f.settings;
         if let Some(why) = cfg.duplicate_constant() {
@@ -885,6 +903,52 @@ impl FitConfig {
             key.coefficient,
             self.knot_list(key.coefficient)
         )
+    }
+
+    /// The priors of `f` (module [`prior`]), each on a term the model fits or on a coefficient
+    /// with a free term; table files are found relative to `path`'s folder.
+    fn resolve_priors(&self, f: &FitConfigFile, path: &Path) -> Result<Vec<Prior>, String> {
+        let mut out = vec![];
+        for (k, v) in &f.priors {
+            let field = format!("priors.\"{k}\"");
+            let key = TermKey::parse(k)
+                .filter(|key| key.form_error().is_none())
+                .ok_or_else(|| {
+                    format!(
+                        "{field}: '{k}' is not a term key (e.g. 'Cm.a1', 'Cmqs.a2', 'Cmqs@a10')"
+                    )
+                })?;
+            if !self.free.contains(&key) {
+                let held = self.fixed.iter().any(|(f, _)| *f == key);
+                return Err(format!(
+                    "{field}: '{k}' is {} the model's free terms; a prior bears on a fitted term{}",
+                    if held {
+                        "held in [fixed], not among"
+                    } else {
+                        "not among"
+                    },
+                    self.knot_hint(&key)
+                ));
+            }
+            out.push(prior::term_prior(k, key, v)?);
+        }
+        for (i, p) in f.prior.iter().enumerate() {
+            out.push(prior::point_prior(i, p)?);
+        }
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for (i, t) in f.prior_table.iter().enumerate() {
+            out.extend(prior::table_priors(i, t, dir)?);
+        }
+        for p in &out {
+            let c = p.coefficient();
+            if !self.free.iter().any(|k| k.coefficient == c) {
+                return Err(format!(
+                    "{}: the model fits no term of {c}; a prior on it would change nothing",
+                    p.source
+                ));
+            }
+        }
+        Ok(out)
     }
 
     /// Read and resolve a configuration file.
