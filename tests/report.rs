@@ -257,6 +257,8 @@ fn truth_fit(shot: &Shot) -> FitResult {
         selection: None,
         monte_carlo: None,
         trim: vec![],
+        priors: vec![],
+        prior_test: None,
     }
 }
 

@@ -53,7 +53,11 @@ fn print(p: &Prediction) {
             t.sigma_predicted
                 .map(|s| format!("{s:.3e}"))
                 .unwrap_or_else(|| "—".into()),
-            if t.identified { "" } else { "  NOT identified" }
+            match (t.identified, t.sigma_shots_alone) {
+                (true, None) => String::new(),
+                (true, Some(a)) => format!("  (shots alone ± {a:.3e})"),
+                (false, _) => "  NOT identified".into(),
+            }
         );
     }
     if let Some(a) = &p.limit_cycles {

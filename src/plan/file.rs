@@ -33,7 +33,7 @@
 //! ```
 
 use super::Plan;
-use crate::fit::config::{FitConfig, FitConfigFile};
+use crate::fit::config::{FitConfig, FitConfigFile, PointPriorFile, PriorTableFile, TermPriorFile};
 use crate::input::error::read_text;
 use crate::input::facility::is_facility_path;
 use crate::input::{find_facility, load_facility_at, FacilityLocation, InputError};
@@ -119,6 +119,15 @@ pub struct PlanFile {
     /// Simulation time limit, s (default 5).
     #[serde(default)]
     pub t_max_s: Option<f64>,
+    /// Priors on terms, as in a fit configuration (`[priors]`).
+    #[serde(default)]
+    pub priors: BTreeMap<String, TermPriorFile>,
+    /// Priors at a point (`[[prior]]`).
+    #[serde(default)]
+    pub prior: Vec<PointPriorFile>,
+    /// Priors from a table (`[[prior_table]]`, relative to the plan file).
+    #[serde(default)]
+    pub prior_table: Vec<PriorTableFile>,
 }
 
 /// Read and resolve a plan file.
@@ -188,6 +197,9 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         terms: Some(f.terms.clone()),
         fixed: f.fixed.clone(),
         tables: f.tables.clone(),
+        priors: f.priors.clone(),
+        prior: f.prior.clone(),
+        prior_table: f.prior_table.clone(),
         ..FitConfigFile::default()
     };
     // The configuration's messages start with their field (`terms.Cm: …`, `fixed."Clp.a0": …`,

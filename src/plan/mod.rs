@@ -67,8 +67,14 @@ pub struct PredictedTerm {
     pub key: String,
     /// Expected value.
     pub value: f64,
-    /// Predicted 1-σ (Cramér–Rao at the stated σ's); `None` when undetermined.
+    /// Predicted 1-σ (Cramér–Rao at the stated σ's); `None` when undetermined. With priors, the
+    /// σ of the planned shots and the priors together.
     pub sigma_predicted: Option<f64>,
+    /// With priors: the predicted σ of the planned shots alone (what the shots add to the prior
+    /// database is the step from the prior's σ to `sigma_predicted`); absent without priors or
+    /// when the shots alone do not determine the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_shots_alone: Option<f64>,
     /// Whether the term is expected to be identified.
     pub identified: bool,
 }
@@ -272,6 +278,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             key: k.key(),
             value: truth(k),
             sigma_predicted: None,
+            sigma_shots_alone: None,
             identified: false,
         })
         .collect();
@@ -283,6 +290,12 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             let n = problem.n_params();
             let (h, _) = lin.normal_equations(n);
             let cov = covariance(&h, &(0..n).collect::<Vec<_>>(), 1.0);
+            let alone = (lin.n_prior > 0)
+                .then(|| {
+                    let h = lin.data_only().normal_equations(n).0;
+                    covariance(&h, &(0..n).collect::<Vec<_>>(), 1.0)
+                })
+                .filter(|c| !c.near_singular());
             condition = cov.condition;
             let aero: Vec<(usize, TermKey)> = problem
                 .params
@@ -317,6 +330,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                         .take(3)
                         .any(|w| w.0 == i && w.1.abs() > 0.2);
                     t.sigma_predicted = (s > 0.0).then_some(s);
+                    t.sigma_shots_alone = alone.as_ref().map(|c| c.crb[(i, i)].max(0.0).sqrt());
                     t.identified = s > 0.0 && s <= t.value.abs() && !(singular && weak);
                     if !t.identified {
                         flags.push(format!(

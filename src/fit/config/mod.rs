@@ -723,27 +723,7 @@ impl FitConfig {
             }
             cfg.constraints.push((row, c.le));
         }
-        for (k, v) in &f.initial {
-            if k == TWIST_KEY {
-                cfg.twist_calibres = Some(check_twist(*v).map_err(&err)?);
-                continue;
-            }
-            let Some(param) = StateParam::from_name(k) else {
-                return Err(err(format!(
-                    "initial.{k}: unknown state parameter (expected one of {})",
-                    STATE_NAMES.join(", ")
-                )));
-            };
-            if !v.is_finite() {
-                return Err(err(format!("initial.{k}: must be finite")));
-            }
-            cfg.initial.insert(param, *v);
-        }
-        if cfg.twist_calibres.is_some() && cfg.initial.contains_key(&StateParam::P) {
-            return Err(err(format!(
-                "initial.{TWIST_KEY}: give the twist or p_rad_s, not both"
-            )));
-        }
+        cfg.resolve_initial(&f.initial).map_err(err)?;
         cfg.priors = cfg.resolve_priors(&f, path).map_err(err)?;
         f.settings.validate().map_err(err)?;
         cfg.settings = f.settings;
@@ -903,6 +883,32 @@ impl FitConfig {
             key.coefficient,
             self.knot_list(key.coefficient)
         )
+    }
+
+    /// Resolve `[initial]`: state values (file units) and the twist, not beside `p_rad_s`.
+    fn resolve_initial(&mut self, initial: &BTreeMap<String, f64>) -> Result<(), String> {
+        for (k, v) in initial {
+            if k == TWIST_KEY {
+                self.twist_calibres = Some(check_twist(*v)?);
+                continue;
+            }
+            let Some(param) = StateParam::from_name(k) else {
+                return Err(format!(
+                    "initial.{k}: unknown state parameter (expected one of {})",
+                    STATE_NAMES.join(", ")
+                ));
+            };
+            if !v.is_finite() {
+                return Err(format!("initial.{k}: must be finite"));
+            }
+            self.initial.insert(param, *v);
+        }
+        if self.twist_calibres.is_some() && self.initial.contains_key(&StateParam::P) {
+            return Err(format!(
+                "initial.{TWIST_KEY}: give the twist or p_rad_s, not both"
+            ));
+        }
+        Ok(())
     }
 
     /// The priors of `f` (module [`prior`]), each on a term the model fits or on a coefficient
