@@ -14,6 +14,7 @@
 
 pub mod coefficients;
 pub mod envelope;
+pub mod slender;
 pub mod stability;
 
 use crate::input::{Channel, Observation};

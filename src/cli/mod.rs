@@ -20,6 +20,7 @@ macro_rules! errln {
 
 pub mod campaign;
 pub mod check;
+pub mod estimate;
 pub mod fit;
 pub mod flight;
 pub mod plan;
@@ -57,6 +58,9 @@ pub enum Command {
     /// Fly the full-scale vehicle through its entry with the range's aerodynamics: the oscillation
     /// amplitude along the flight and at the stop, with its distribution (JSON, CSV, figures, PDF).
     Flight(flight::FlightArgs),
+    /// The slender-body estimate of a body of revolution (C_Nα, C_mα, C_mq, C_mα̇) from its radius
+    /// profile and CG, beside a fit or written as a [priors] block.
+    Estimate(estimate::EstimateArgs),
 }
 
 /// Run a parsed command line; the exit code says whether everything succeeded.
@@ -70,6 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Command::Stability(a) => stability::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Flight(a) => flight::run(a),
+        Command::Estimate(a) => estimate::run(a),
     }
 }
 
