@@ -307,6 +307,20 @@ class FitResult:
         return self._d()["start"].get("spin")
 
     @property
+    def priors(self) -> List[Dict[str, Any]]:
+        """The fit's priors and what it made of them (``priors`` of the fit JSON: ``name``,
+        ``source``, ``value``, ``sigma``, ``posterior``, ``sigma_posterior``, ``sigma_data``,
+        ``data_share``, ``z``); empty for a fit without priors. Each term's data-only σ is
+        ``sigma_data`` in ``coefficients``."""
+        return list(self._d().get("priors", []))
+
+    @property
+    def prior_test(self) -> Optional[Dict[str, Any]]:
+        """The prior–data conflict test (``chi2``, ``dof``, ``p_value``, ``threshold``); None
+        without priors. A conflict is also the flag ``prior_conflict``."""
+        return self._d().get("prior_test")
+
+    @property
     def parameter_names(self) -> List[str]:
         """Names of the rows of ``correlation`` and ``covariance`` (aero terms, then states)."""
         return list(self._d()["correlation"]["names"])

@@ -296,6 +296,27 @@ def test_spin_from_the_motion(in_root):
     assert abs(p["value"] - p_launch) < 4 * p["sigma"] + 1e-3 * p_launch
 
 
+def test_priors(in_root, tmp_path):
+    # The terms of the reference capsule with a prior on its nonlinear damping: the result says
+    # what the prior and the data each gave (the same numbers as the CLI's fit JSON).
+    cfg = tmp_path / "fit.toml"
+    cfg.write_text(
+        Path("tests/data/ref-cap-01.fit.toml").read_text()
+        + '\n[priors]\n"Cmqs.a2" = { value = -8.0, sigma = 2.7 }\n'
+    )
+    fit = rangefit.fit("tests/data/reference/REF-CAP-01.toml", cfg)
+    assert fit.converged
+    (q,) = fit.priors
+    assert q["name"] == "Cmqs.a2" and q["source"] == "[priors]"
+    assert 0.0 < q["data_share"] < 1.0
+    assert q["sigma_posterior"] < min(q["sigma"], q["sigma_data"])
+    assert fit.prior_test["dof"] == 1
+    (c,) = [c for c in fit.to_dict()["coefficients"] if c["key"] == "Cmqs.a2"]
+    assert c["sigma_data"] > c["sigma"]
+    plain = rangefit.fit("tests/data/reference/REF-CAP-01.toml", "tests/data/ref-cap-01.fit.toml")
+    assert plain.priors == [] and plain.prior_test is None
+
+
 def test_plan(in_root, tmp_path):
     p = rangefit.plan("tests/data/ref-cap-01.plan.toml")
     assert "combined" in p and p["combined"]["terms"]

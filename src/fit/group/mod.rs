@@ -170,6 +170,13 @@ pub fn fit_group(
     let (correlation, mut flags) =
         group.flags(&lay.problem, solved.as_ref(), &members, consistency);
     flags.extend(tables::not_identified_flag(&unreached, &flows));
+    flags.extend(
+        first
+            .flags
+            .iter()
+            .filter(|f| f.kind == crate::fit::FlagKind::PriorConflict)
+            .cloned(),
+    );
     let repeatability = group.repeatability(&first, &correlation);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members
@@ -201,6 +208,8 @@ pub fn fit_group(
         members,
         consistency,
         repeatability,
+        priors: first.priors.clone(),
+        prior_test: first.prior_test.clone(),
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
 }

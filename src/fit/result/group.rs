@@ -54,6 +54,13 @@ pub struct GroupFitResult {
     /// results written before it existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub repeatability: Option<Repeatability>,
+    /// The priors on the shared terms and what the multiple fit made of them (as a single fit's
+    /// `priors`); absent without priors.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub priors: Vec<crate::fit::result::prior::PriorEstimate>,
+    /// The prior–data conflict test of the multiple fit; absent without priors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior_test: Option<crate::fit::result::prior::PriorTest>,
     /// Wall time, s.
     pub elapsed_s: f64,
 }
