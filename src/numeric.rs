@@ -43,28 +43,6 @@ pub fn polyval(c: &[f64], t: f64) -> f64 {
     c.iter().rev().fold(0.0, |acc, &v| acc * t + v)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn recovers_a_cubic() {
-        let t: Vec<f64> = (0..9).map(|i| 0.01 * i as f64).collect();
-        let y: Vec<f64> = t
-            .iter()
-            .map(|&t| 2.0 - 3.0 * t + 0.5 * t * t + 7.0 * t * t * t)
-            .collect();
-        let c = polyfit(&t, &y, 3).unwrap();
-        // Exact data: the fit is exact to rounding (the scaled Vandermonde system is well
-        // conditioned for 9 points of degree 3).
-        const TOL: f64 = 1e-9;
-        for (got, want) in c.iter().zip([2.0, -3.0, 0.5, 7.0]) {
-            assert!((got - want).abs() < TOL, "{got} vs {want}");
-        }
-        assert!(polyfit(&t[..3], &y[..3], 3).is_none());
-    }
-}
-
 /// ln Γ(x) for x > 0 (Lanczos, g = 7, n = 9; relative error < 1e-13: Press et al., *Numerical
 /// Recipes*, 3rd ed., §6.1).
 fn ln_gamma(x: f64) -> f64 {
@@ -142,4 +120,26 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
 /// Upper tail of χ²(k): `P(χ² ≥ x)`.
 pub fn chi2_sf(x: f64, k: usize) -> f64 {
     gamma_q(k as f64 / 2.0, x / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_a_cubic() {
+        let t: Vec<f64> = (0..9).map(|i| 0.01 * i as f64).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| 2.0 - 3.0 * t + 0.5 * t * t + 7.0 * t * t * t)
+            .collect();
+        let c = polyfit(&t, &y, 3).unwrap();
+        // Exact data: the fit is exact to rounding (the scaled Vandermonde system is well
+        // conditioned for 9 points of degree 3).
+        const TOL: f64 = 1e-9;
+        for (got, want) in c.iter().zip([2.0, -3.0, 0.5, 7.0]) {
+            assert!((got - want).abs() < TOL, "{got} vs {want}");
+        }
+        assert!(polyfit(&t[..3], &y[..3], 3).is_none());
+    }
 }

@@ -155,11 +155,11 @@ pub fn estimate(g: &GeometryFile, default_name: &str) -> Result<SlenderEstimate,
         }
     }
     let length = p[p.len() - 1][0];
-    if !(length > 0.0) {
+    if length <= 0.0 {
         return Err("profile: the body has no length (every x is 0)".into());
     }
     if let Some(l) = g.length_m {
-        if !((l - length).abs() <= LENGTH_MATCH_REL * length) {
+        if l.is_nan() || (l - length).abs() > LENGTH_MATCH_REL * length {
             return Err(format!(
                 "length_m: {l} m, but the profile ends at x = {length} m"
             ));
