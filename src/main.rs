@@ -11,7 +11,10 @@ fn main() -> ExitCode {
         Err(e) => {
             // Not `eprintln!`: it panics when standard error is closed.
             let _ = writeln!(std::io::stderr(), "error: {e:#}");
-            ExitCode::from(2)
+            match e.downcast_ref::<rangefit::cli::OutputError>() {
+                Some(_) => ExitCode::from(rangefit::cli::EXIT_OUTPUT),
+                None => ExitCode::from(2),
+            }
         }
     }
 }

@@ -7,10 +7,9 @@ use crate::fit::studies::select::{load_config, select_and_fit, Criterion};
 use crate::fit::studies::whiteness::test_fit;
 use crate::fit::{fit_shot, FitConfig};
 use crate::output::write_atomic;
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `rangefit fit`.
@@ -69,7 +68,39 @@ fn progress(n: usize, prefix: &str) -> ProgressBar {
     bar
 }
 
-/// Fit each shot; exit 0 when all converged, 1 when some did not, 2 on bad input.
+/// Where a fit's JSON and residuals go: `<id>.fit.json`, `<id>.residuals.csv` — unless the fit
+/// did not converge and the folder holds a converged result of the same shot, which is kept: the
+/// new result is then `<id>.unconverged.fit.json` (and `.residuals.csv`) beside it, and a line on
+/// standard error says so.
+fn result_paths(out: &Path, fit: &crate::fit::FitResult) -> (PathBuf, PathBuf) {
+    let json = out.join(format!("{}.fit.json", fit.shot));
+    let csv = out.join(format!("{}.residuals.csv", fit.shot));
+    if fit.status.is_success() {
+        return (json, csv);
+    }
+    let kept = std::fs::read_to_string(&json)
+        .ok()
+        .and_then(|t| serde_json::from_str::<crate::fit::FitResult>(&t).ok())
+        .filter(|old| old.status.is_success() && old.shot == fit.shot);
+    if kept.is_none() {
+        return (json, csv);
+    }
+    let alt = out.join(format!("{}.unconverged.fit.json", fit.shot));
+    errln!(
+        "{}: this fit did not converge ({}): the converged result in {} is kept, this one is written to {}",
+        fit.shot,
+        fit.status,
+        json.display(),
+        alt.display()
+    );
+    (
+        alt,
+        out.join(format!("{}.unconverged.residuals.csv", fit.shot)),
+    )
+}
+
+/// Fit each shot; exit 0 when all converged, 1 when some did not, 2 on bad input, 3 when the
+/// output folder cannot be written (checked before any fitting).
 pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
     let (mut config, mut select) = match &args.config {
         Some(p) => load_config(p)?,
@@ -92,8 +123,7 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
     if args.reject_outliers {
         config.settings.reject_outliers = true;
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::cli::check_writable(&args.out)?;
     let (mut bad_input, mut not_converged) = (0, 0);
     for path in &args.shots {
         let shot = match crate::input::load_shot(path) {
@@ -145,13 +175,20 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
             }
         }
         // The files first, then the terminal: a reader who stops reading loses nothing.
-        let json = args.out.join(format!("{}.fit.json", fit.shot));
+        let (json, csv) = result_paths(&args.out, &fit);
         write_atomic(&json, serde_json::to_string_pretty(&fit)?.as_bytes())
-            .with_context(|| format!("cannot write {}", json.display()))?;
-        let csv = args.out.join(format!("{}.residuals.csv", fit.shot));
+            .map_err(|e| crate::cli::output_error(&json, &e))?;
         write_atomic(&csv, residual_csv(&fit).as_bytes())
-            .with_context(|| format!("cannot write {}", csv.display()))?;
-        let report = if args.report {
+            .map_err(|e| crate::cli::output_error(&csv, &e))?;
+        // A kept converged result keeps its report too.
+        let kept = json.to_string_lossy().ends_with(".unconverged.fit.json");
+        if args.report && kept {
+            errln!(
+                "{}: no report written for it (the converged result's is kept)",
+                fit.shot
+            );
+        }
+        let report = if args.report && !kept {
             let files = crate::report::write_shot_report(&fit, &shot, &args.out)?;
             let hist = crate::report::monte_carlo::write_histograms(&fit, &args.out)
                 .map_err(|e| anyhow::anyhow!("Monte Carlo histogram: {e}"))?;

@@ -21,6 +21,7 @@ pub fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     atmosphere_section(doc, d);
     flight_section(doc, d);
     coefficient_section(doc, d);
+    priors_section(doc, d);
     initial_state_section(doc, d);
     statistics_section(doc, d);
     linear_theory_section(doc, d);
@@ -288,6 +289,122 @@ fn coefficient_section(doc: &mut Document, d: &ReportData) {
             .into_iter()
             .map(Cell::from)
             .collect::<Vec<Cell>>()
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+}
+
+/// Longest source text in the priors table (a table file's name and line), characters.
+const PRIOR_SOURCE_CHARS: usize = 26;
+
+/// What the range added to the priors (nothing without priors): per prior its value, the fit's,
+/// the σ of the data alone, the data's share and z; per term the data-only σ beside the
+/// posterior's; the conflict test.
+fn priors_section(doc: &mut Document, d: &ReportData) {
+    let fit = d.fit;
+    let Some(test) = &fit.prior_test else {
+        return;
+    };
+    let free: Vec<_> = fit
+        .coefficients
+        .iter()
+        .filter(|c| c.sigma.is_some())
+        .collect();
+    doc.ensure(HEADING * 2.5 + BODY * 6.0 + Document::table_height(fit.priors.len(), SMALL));
+    doc.heading("Priors and what the range added");
+    doc.paragraph(
+        &format!(
+            "Each prior is a residual (value \u{2212} fit)/\u{3c3} beside the stations'.              \u{3c3} data: the data alone; share: the data's share of the answer,              1 \u{2212} \u{3c3}_fit\u{b2}/\u{3c3}_prior\u{b2} (0: all from the prior); z: the              prior's residual at the fit over its own \u{3c3}. Conflict test: \u{3c7}\u{b2} =              {:.2} on {} direction{}, p = {:.3} ({}).",
+            test.chi2,
+            test.dof,
+            if test.dof == 1 { "" } else { "s" },
+            test.p_value,
+            if test.p_value < test.threshold {
+                format!("below {}: prior_conflict", test.threshold)
+            } else {
+                format!("consistent; flagged below {}", test.threshold)
+            }
+        ),
+        BODY,
+        true,
+    );
+    doc.space(6.0);
+    let x = |f: f64| MARGIN_X + f;
+    let cols = [
+        Column::new("prior", x(0.0), Align::Left),
+        Column::new("source", x(120.0), Align::Left),
+        Column::new("value", x(340.0), Align::Right),
+        Column::new("\u{3c3} prior", x(420.0), Align::Right),
+        Column::new("fit", x(510.0), Align::Right),
+        Column::new("\u{3c3} fit", x(590.0), Align::Right),
+        Column::new("\u{3c3} data", x(670.0), Align::Right),
+        Column::new("share", x(740.0), Align::Right),
+        Column::new("z", x(800.0), Align::Right),
+    ];
+    let dash = || "\u{2014}".to_string();
+    let rows: Vec<Vec<Cell>> = fit
+        .priors
+        .iter()
+        .map(|q| {
+            let (v, sv) = format_estimate(q.value, Some(q.sigma));
+            let (p, sp) = format_estimate(q.posterior, q.sigma_posterior);
+            let source: String = match q.source.chars().count() > PRIOR_SOURCE_CHARS {
+                true => {
+                    let tail: String = q
+                        .source
+                        .chars()
+                        .rev()
+                        .take(PRIOR_SOURCE_CHARS - 1)
+                        .collect();
+                    format!("\u{2026}{}", tail.chars().rev().collect::<String>())
+                }
+                false => q.source.clone(),
+            };
+            [
+                q.name.clone(),
+                source,
+                v,
+                sv,
+                p,
+                sp,
+                q.sigma_data
+                    .map_or_else(dash, |s| format_estimate(q.posterior, Some(s)).1),
+                q.data_share.map_or_else(dash, |s| format!("{s:.2}")),
+                q.z.map_or_else(dash, |z| format!("{z:+.2}")),
+            ]
+            .into_iter()
+            .map(Cell::from)
+            .collect()
+        })
+        .collect();
+    doc.table(&cols, &rows, SMALL);
+    doc.space(6.0);
+    doc.ensure(Document::table_height(free.len(), SMALL));
+    let cols = [
+        Column::new("term", x(0.0), Align::Left),
+        Column::new("value", x(340.0), Align::Right),
+        Column::new("\u{3c3} fit", x(460.0), Align::Right),
+        Column::new("\u{3c3} data", x(580.0), Align::Right),
+        Column::new("\u{3c3} fit / \u{3c3} data", x(720.0), Align::Right),
+    ];
+    let rows: Vec<Vec<Cell>> = free
+        .iter()
+        .map(|c| {
+            let (v, s) = format_estimate(c.value, c.sigma);
+            [
+                c.key.clone(),
+                v,
+                s,
+                c.sigma_data
+                    .map_or_else(dash, |sd| format_estimate(c.value, Some(sd)).1),
+                match (c.sigma, c.sigma_data) {
+                    (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
+                    _ => dash(),
+                },
+            ]
+            .into_iter()
+            .map(Cell::from)
+            .collect()
         })
         .collect();
     doc.table(&cols, &rows, SMALL);

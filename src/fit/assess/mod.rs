@@ -141,15 +141,47 @@ struct PriorSources {
     scaled: CovSource,
     /// `H_d`.
     data: CovSource,
+    /// The data's reduced χ² ([`data_scale`]).
+    s2: f64,
 }
 
-/// The scale `s²` of the covariance: the reduced χ² over all residuals (the priors' too), or 1
-/// when there is no degree of freedom.
-pub(crate) fn covariance_scale(lin: &Linearisation, n_params: usize) -> f64 {
-    let dof = lin.r.len().saturating_sub(n_params);
-    let s2 = lin.chi2() / dof as f64;
-    if dof > 0 && s2.is_finite() {
-        s2
+/// The data's reduced χ² of a fit with priors, the scale `s²` of its covariance:
+/// `χ²_d/(N − n + L_p)`, the stations' χ² over their effective degrees of freedom. The priors take
+/// `L_p = Σ_i a_iᵀ C a_i/σ_i²` of the n parameters (the trace of the hat matrix over their rows, C
+/// the unscaled posterior covariance: a prior the data do not inform takes a whole parameter, one
+/// the data decide none), so that the expectation of `χ²_d` is `N − n + L_p` when the model fits;
+/// the priors' own residuals are left out of it, and a prior that conflicts with the data does not
+/// inflate the data's σ's (the conflict test says it instead). 1 without degrees of freedom.
+fn data_scale(problem: &FitProblem, lin: &Linearisation, cov: &CovSource) -> f64 {
+    let k = problem
+        .aero_terms
+        .iter()
+        .filter(|a| a.param.is_some())
+        .count();
+    let c = cov.leading(k, 1.0);
+    let lever: f64 = problem
+        .priors
+        .iter()
+        .map(|q| {
+            let mut v = 0.0;
+            for &(a, wa) in &q.weights {
+                for &(b, wb) in &q.weights {
+                    if a < k && b < k {
+                        v += wa * wb * c.crb[(a, b)];
+                    }
+                }
+            }
+            v / (q.sigma * q.sigma)
+        })
+        .sum();
+    let n_data = problem.n_data_residuals() as f64;
+    let dof = n_data - problem.n_params() as f64 + lever;
+    let chi2: f64 = lin.r[..problem.n_data_residuals()]
+        .iter()
+        .map(|v| v * v)
+        .sum();
+    if dof > 0.0 && (chi2 / dof).is_finite() {
+        chi2 / dof
     } else {
         1.0
     }
@@ -243,10 +275,11 @@ impl Solved {
         let bound = bound_flags(problem, p);
         let cov = CovSource::of(problem, &lin, &bound);
         let priors = (lin.n_prior > 0).then(|| {
-            let s2 = covariance_scale(&lin, problem.n_params());
+            let s2 = data_scale(problem, &lin, &cov);
             Box::new(PriorSources {
                 scaled: CovSource::of(problem, &lin.priors_weighted(s2.sqrt()), &bound),
                 data: CovSource::of(problem, &lin.data_only(), &bound),
+                s2,
             })
         });
         Some(Solved {
@@ -417,10 +450,11 @@ pub(crate) fn assemble_member(
     r.n_residuals = m;
     r.n_free = n;
     r.dof = m.saturating_sub(n);
-    r.reduced_chi2 = if r.dof > 0 {
-        r.chi2 / r.dof as f64
-    } else {
-        f64::NAN
+    r.reduced_chi2 = match &solved.priors {
+        // With priors: the stations' χ² over their effective degrees of freedom.
+        Some(ps) => ps.s2,
+        None if r.dof > 0 => r.chi2 / r.dof as f64,
+        None => f64::NAN,
     };
     let bound = &solved.bound;
     let s2 = if r.reduced_chi2.is_finite() {

@@ -170,13 +170,6 @@ pub fn fit_group(
     let (correlation, mut flags) =
         group.flags(&lay.problem, solved.as_ref(), &members, consistency);
     flags.extend(tables::not_identified_flag(&unreached, &flows));
-    flags.extend(
-        first
-            .flags
-            .iter()
-            .filter(|f| f.kind == crate::fit::FlagKind::PriorConflict)
-            .cloned(),
-    );
     let repeatability = group.repeatability(&first, &correlation);
     let range = |f: &dyn Fn(&FitResult) -> [f64; 2]| {
         members
@@ -498,7 +491,13 @@ impl GroupFit<'_> {
         let config = self.config;
         let first = &members[0];
         let mut correlation = Correlation::default();
-        let mut flags = vec![];
+        // The priors bear on the shared terms: their conflict is the group's (each member has it).
+        let mut flags: Vec<Flag> = first
+            .flags
+            .iter()
+            .filter(|f| f.kind == FlagKind::PriorConflict)
+            .cloned()
+            .collect();
         if let Some(solved) = solved {
             let k = config.free.len();
             let cov = solved.leading(k, first.reduced_chi2.max(f64::MIN_POSITIVE));

@@ -34,11 +34,24 @@ pub fn summary_text(f: &FitResult) -> String {
         f.stations.len(),
         f.message
     );
-    let _ = writeln!(
-        s,
-        "  χ² = {:.2} for N = {} residuals, n = {} free → χ²_ν = {:.3};  M_ref = {:.2};  {:.3} s",
-        f.chi2, f.n_residuals, f.n_free, f.reduced_chi2, f.mach_ref, f.elapsed_s
-    );
+    if f.prior_test.is_some() {
+        let chi2_priors: f64 = f
+            .priors
+            .iter()
+            .map(|q| ((q.posterior - q.value) / q.sigma).powi(2))
+            .sum();
+        let _ = writeln!(
+            s,
+            "  χ² = {:.2} for N = {} residuals ({} of them priors, χ² {:.2}), n = {} free → χ²_ν of the stations = {:.3};  M_ref = {:.2};  {:.3} s",
+            f.chi2, f.n_residuals, f.priors.len(), chi2_priors, f.n_free, f.reduced_chi2, f.mach_ref, f.elapsed_s
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "  χ² = {:.2} for N = {} residuals, n = {} free → χ²_ν = {:.3};  M_ref = {:.2};  {:.3} s",
+            f.chi2, f.n_residuals, f.n_free, f.reduced_chi2, f.mach_ref, f.elapsed_s
+        );
+    }
     let _ = writeln!(
         s,
         "  Mach {:.3}–{:.3}   Re_D {:.3e}–{:.3e}   α_t {:.2}–{:.2}°",

@@ -1,0 +1,90 @@
+//! Outputs that never lose a good result (issue 37, the `fit` command): an output folder that
+//! cannot be written fails before any fitting with its own exit status and one message, and a
+//! rerun that does not converge keeps the converged result of the same shot.
+
+mod common;
+use common::cli::{code, copy_example, rangefit, stderr};
+
+#[test]
+fn an_output_folder_that_cannot_be_written_fails_before_fitting() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = copy_example(dir.path());
+    // A path under a regular file is no folder whoever runs the test (a read-only folder is
+    // writable by root, as CI runs).
+    let blocker = dir.path().join("not-a-folder");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("fits");
+    let t0 = std::time::Instant::now();
+    let o = rangefit(
+        dir.path(),
+        &[
+            "fit",
+            shot.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let elapsed = t0.elapsed().as_secs_f64();
+    let err = stderr(&o);
+    assert_eq!(code(&o), 3, "{err}");
+    assert!(
+        err.contains("cannot write") && err.contains("not-a-folder"),
+        "{err}"
+    );
+    // One message: the system's reason once, not repeated by a context chain.
+    let reason = err.trim().rsplit(": ").next().unwrap().to_string();
+    assert_eq!(err.matches(&reason).count(), 1, "{err}");
+    // Nothing was fitted: no summary on standard output.
+    assert!(common::cli::stdout(&o).is_empty());
+    assert!(elapsed < 5.0, "failed after {elapsed} s: it fitted first");
+}
+
+#[test]
+fn a_rerun_that_does_not_converge_keeps_the_converged_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = copy_example(dir.path());
+    let out = dir.path().join("fits");
+    let o = rangefit(
+        dir.path(),
+        &[
+            "fit",
+            shot.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let json = out.join("EX-CAP-01.fit.json");
+    let before = std::fs::read(&json).unwrap();
+    // The same shot with an iteration limit it cannot converge in.
+    let cfg = dir.path().join("short.fit.toml");
+    std::fs::write(
+        &cfg,
+        "[settings]\nmax_iterations = 1\nstage1_iterations = 1\n",
+    )
+    .unwrap();
+    let o = rangefit(
+        dir.path(),
+        &[
+            "fit",
+            shot.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let err = stderr(&o);
+    assert_eq!(code(&o), 1, "{err}");
+    assert_eq!(
+        std::fs::read(&json).unwrap(),
+        before,
+        "the converged result was replaced"
+    );
+    let alt = out.join("EX-CAP-01.unconverged.fit.json");
+    let failed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&alt).unwrap()).unwrap();
+    assert_ne!(failed["status"], "converged");
+    assert!(out.join("EX-CAP-01.unconverged.residuals.csv").exists());
+    assert!(err.contains("is kept"), "{err}");
+}
