@@ -88,3 +88,27 @@ fn a_rerun_that_does_not_converge_keeps_the_converged_result() {
     assert!(out.join("EX-CAP-01.unconverged.residuals.csv").exists());
     assert!(err.contains("is kept"), "{err}");
 }
+
+#[test]
+fn a_campaign_into_a_folder_that_cannot_be_written_fails_before_fitting() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("not-a-folder");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("report");
+    let campaign = common::root().join("ranges/campaign/capsule.campaign.toml");
+    let o = rangefit(
+        dir.path(),
+        &[
+            "campaign",
+            campaign.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let err = stderr(&o);
+    assert_eq!(code(&o), 3, "{err}");
+    assert!(
+        err.contains("cannot write") && !err.contains("C-01"),
+        "{err}"
+    );
+}

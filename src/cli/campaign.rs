@@ -145,6 +145,8 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
         campaign.rules.len(),
         options.jobs
     );
+    // A folder that cannot be written fails now, not after the fitting (exit status 3).
+    crate::cli::check_writable(&args.out)?;
     let progress = Progress::new();
     let run = run_campaign(&campaign, options, &progress)?;
     progress.bar.finish_and_clear();
