@@ -527,6 +527,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         fit: json.clone(),
         out: Some(out.clone()),
         shot: None,
+        estimate: None,
     })
     .unwrap();
     assert_eq!(code, std::process::ExitCode::SUCCESS);
@@ -542,6 +543,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         fit: json.clone(),
         out: Some(out),
         shot: None,
+        estimate: None,
     })
     .unwrap_err()
     .to_string();

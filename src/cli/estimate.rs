@@ -27,7 +27,7 @@ pub struct EstimateArgs {
 }
 
 /// The conditions of a fit's shots that bear on the estimate's validity.
-fn conditions(fit: &FitResult, d_m: f64) -> ShotConditions {
+pub fn conditions(fit: &FitResult, d_m: f64) -> ShotConditions {
     ShotConditions {
         alpha_t_max_deg: fit.alpha_t_range_deg[1],
         mach_max: fit.mach_range[1],

@@ -9,7 +9,7 @@
 
 use super::result_file::load_fit;
 use crate::input::load_shot;
-use crate::report::write_shot_report;
+use crate::report::write_shot_report_with;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -25,6 +25,10 @@ pub struct ReportArgs {
     /// The shot file (default: the result's `shot_file`, as given, else relative to the result).
     #[arg(long)]
     pub shot: Option<PathBuf>,
+    /// A slender-body estimate (`rangefit estimate`'s `<name>.estimate.json`) to set beside the
+    /// fitted terms, with its validity checked against the fit.
+    #[arg(long)]
+    pub estimate: Option<PathBuf>,
 }
 
 /// The shot file of a result: as recorded if it exists, else relative to the result's folder.
@@ -90,7 +94,23 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
             .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     });
     let t = std::time::Instant::now();
-    let files = write_shot_report(&fit, &shot, &out)
+    let estimate = match &args.estimate {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            let mut e: crate::analysis::slender::SlenderEstimate = serde_json::from_str(&text)
+                .with_context(|| {
+                    format!("{}: not an estimate file of rangefit estimate", p.display())
+                })?;
+            e.check_against(
+                &crate::cli::estimate::conditions(&fit, e.reference_diameter_m),
+                &format!("fit {}", fit.shot),
+            );
+            Some(e)
+        }
+        None => None,
+    };
+    let files = write_shot_report_with(&fit, &shot, &out, estimate.as_ref())
         .with_context(|| format!("shot {}: cannot write the report", fit.shot))?;
     for f in &files.figures {
         outln!("  wrote {}", f.path.display());

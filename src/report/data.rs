@@ -81,6 +81,8 @@ pub struct ReportData<'a> {
     pub curves: Vec<CoefficientCurve>,
     /// α_t range covered by the shot's stations, deg.
     pub alpha_t_covered_deg: [f64; 2],
+    /// A slender-body estimate of the body to set beside the fit (`rangefit report --estimate`).
+    pub estimate: Option<crate::analysis::slender::SlenderEstimate>,
 }
 
 /// Whether a channel is named in a list of channel names (`pitch_deg`, `pitch`, `Pitch`, `x_m`…)
@@ -188,6 +190,7 @@ impl<'a> ReportData<'a> {
             mean_mach,
             curves,
             alpha_t_covered_deg,
+            estimate: None,
         })
     }
 

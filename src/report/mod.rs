@@ -85,9 +85,21 @@ pub fn write_shot_report(
     shot: &Shot,
     out_dir: &Path,
 ) -> Result<ReportFiles, ReportError> {
+    write_shot_report_with(fit, shot, out_dir, None)
+}
+
+/// [`write_shot_report`] with a slender-body estimate of the body set beside the fit on its own
+/// page section ([`crate::analysis::slender`]).
+pub fn write_shot_report_with(
+    fit: &FitResult,
+    shot: &Shot,
+    out_dir: &Path,
+    estimate: Option<&crate::analysis::slender::SlenderEstimate>,
+) -> Result<ReportFiles, ReportError> {
     use rayon::prelude::*;
     kit::create_dir(out_dir)?;
-    let d = ReportData::new(fit, shot)?;
+    let mut d = ReportData::new(fit, shot)?;
+    d.estimate = estimate.cloned();
     let made = utc_now();
     let stem = file_stem(&fit.shot);
     // Figures (PNG) and the PDF are independent: render them side by side.

@@ -22,6 +22,7 @@ pub fn front_pages(doc: &mut Document, d: &ReportData, made: [u16; 6]) {
     flight_section(doc, d);
     coefficient_section(doc, d);
     priors_section(doc, d);
+    estimate_section(doc, d);
     initial_state_section(doc, d);
     statistics_section(doc, d);
     linear_theory_section(doc, d);
@@ -305,13 +306,20 @@ fn priors_section(doc: &mut Document, d: &ReportData) {
     let Some(test) = &fit.prior_test else {
         return;
     };
-    let free: Vec<_> = fit
-        .coefficients
-        .iter()
-        .filter(|c| c.sigma.is_some())
-        .collect();
     doc.ensure(HEADING * 2.5 + BODY * 6.0 + Document::table_height(fit.priors.len(), SMALL));
     doc.heading("Priors and what the range added");
+    priors_block(doc, &fit.priors, test, &fit.coefficients);
+}
+
+/// The priors' paragraph and tables of a fit or a multiple fit (its shared terms): the shot
+/// report's and the campaign report's.
+pub fn priors_block(
+    doc: &mut Document,
+    priors: &[crate::fit::result::prior::PriorEstimate],
+    test: &crate::fit::result::prior::PriorTest,
+    coefficients: &[crate::fit::result::CoefficientEstimate],
+) {
+    let free: Vec<_> = coefficients.iter().filter(|c| c.sigma.is_some()).collect();
     doc.paragraph(
         &format!(
             "Each prior is a residual (value \u{2212} fit)/\u{3c3} beside the stations'.              \u{3c3} data: the data alone; share: the data's share of the answer,              1 \u{2212} \u{3c3}_fit\u{b2}/\u{3c3}_prior\u{b2} (0: all from the prior); z: the              prior's residual at the fit over its own \u{3c3}. Conflict test: \u{3c7}\u{b2} =              {:.2} on {} direction{}, p = {:.3} ({}).",
@@ -342,8 +350,7 @@ fn priors_section(doc: &mut Document, d: &ReportData) {
         Column::new("z", x(800.0), Align::Right),
     ];
     let dash = || "\u{2014}".to_string();
-    let rows: Vec<Vec<Cell>> = fit
-        .priors
+    let rows: Vec<Vec<Cell>> = priors
         .iter()
         .map(|q| {
             let (v, sv) = format_estimate(q.value, Some(q.sigma));
@@ -408,6 +415,49 @@ fn priors_section(doc: &mut Document, d: &ReportData) {
         })
         .collect();
     doc.table(&cols, &rows, SMALL);
+}
+
+/// A slender-body estimate beside the fitted terms (only with `rangefit report --estimate`).
+fn estimate_section(doc: &mut Document, d: &ReportData) {
+    let Some(e) = &d.estimate else {
+        return;
+    };
+    let fit = d.fit;
+    doc.ensure(HEADING * 2.5 + BODY * 1.4 * (6.0 + e.warnings.len() as f64 * 2.0));
+    doc.heading("Slender-body estimate beside the fit");
+    doc.paragraph(
+        &format!(
+            "{} (L = {} m, D = {} m, L/D = {:.2}, CG {} m aft of the nose), in this report's \
+             conventions (moments on D, rates qD/2V). Valid for {}.",
+            e.name, e.length_m, e.reference_diameter_m, e.fineness, e.xcg_m, e.validity
+        ),
+        BODY,
+        true,
+    );
+    let c = &e.coefficients;
+    let beside = |key: &str, v: f64| {
+        let fitted = fit.term(key).map_or("not in the model".to_string(), |t| {
+            let (val, s) = format_estimate(t.value, t.sigma);
+            match t.sigma {
+                Some(_) => format!("fit {key} = {val} \u{b1} {s}"),
+                None => format!("fit {key} = {val}"),
+            }
+        });
+        format!("{}   ({fitted})", significant(v, 4, "").trim_end())
+    };
+    let rows: Vec<(&str, String)> = vec![
+        ("C_N\u{3b1} (1/rad)", beside("CN.a1", c.cn_alpha)),
+        ("C_m\u{3b1} (1/rad)", beside("Cm.a1", c.cm_alpha)),
+        ("C_mq + C_m\u{3b1}\u{307}", beside("Cmqs.a0", c.cmqs)),
+        (
+            "C_mq, C_m\u{3b1}\u{307}",
+            format!("{}, {}", sig3(c.cmq), sig3(c.cm_alphadot)),
+        ),
+    ];
+    doc.key_values(&rows, VALUE_X);
+    for w in &e.warnings {
+        doc.paragraph(&format!("warning: {w}"), BODY, true);
+    }
 }
 
 /// The fitted initial state.

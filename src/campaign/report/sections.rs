@@ -392,6 +392,16 @@ fn group_terms_section(doc: &mut Document, d: &CampaignData) {
             })
             .collect();
         doc.table(&cols, &rows, SMALL);
+        if let Some(test) = &r.prior_test {
+            doc.space(6.0);
+            doc.ensure(BODY * 6.0 + Document::table_height(r.priors.len(), SMALL));
+            doc.paragraph(
+                &format!("Group {}: its priors and what the range added.", g.name),
+                BODY,
+                true,
+            );
+            crate::report::sections::priors_block(doc, &r.priors, test, &r.coefficients);
+        }
     }
 }
 
