@@ -936,7 +936,10 @@ fn seeds_load() {
         loads(s, load_plan(&write(s.file, &s.text)));
     }
     for s in result_seeds() {
-        loads(s, load_source(&write(s.file, &s.text), Uncertainty::Total));
+        loads(
+            s,
+            load_source(&write(s.file, &s.text), Uncertainty::Total, true),
+        );
     }
     for s in table_seeds() {
         loads(s, load_table(&write(s.file, &s.text)));
@@ -1189,7 +1192,7 @@ fn result_values_the_analysis_cannot_use() {
         r.reverse();
     });
     assert_has(
-        &message(load_source(&path, Uncertainty::Total)),
+        &message(load_source(&path, Uncertainty::Total, true)),
         &[
             FIT_RESULT_FILE,
             "field 'mach_range': expected [lowest, highest] with 0 ≤ lowest ≤ highest",
@@ -1197,12 +1200,12 @@ fn result_values_the_analysis_cannot_use() {
     );
     let path = edited_result(0, |v| v["alpha_t_range_deg"][0] = (-1.0).into());
     assert_has(
-        &message(load_source(&path, Uncertainty::Total)),
+        &message(load_source(&path, Uncertainty::Total, true)),
         &[FIT_RESULT_FILE, "field 'alpha_t_range_deg'", "found [-1, "],
     );
     let path = edited_result(1, |v| v["members"][0]["body"]["iyy_kg_m2"] = 0.into());
     assert_has(
-        &message(load_source(&path, Uncertainty::Total)),
+        &message(load_source(&path, Uncertainty::Total, true)),
         &[
             GROUP_RESULT_FILE,
             "field 'members[0].body.iyy_kg_m2': expected a number > 0, found 0",
@@ -1210,7 +1213,7 @@ fn result_values_the_analysis_cannot_use() {
     );
     let path = edited_result(0, |v| v["atmosphere"]["pressure_pa"] = 0.into());
     assert_has(
-        &message(load_source(&path, Uncertainty::Total)),
+        &message(load_source(&path, Uncertainty::Total, true)),
         &[FIT_RESULT_FILE, "field 'atmosphere'", "air density"],
     );
     // The analysis itself no longer panics on a reversed range.
@@ -1225,7 +1228,7 @@ fn result_enum_of_the_wrong_type_in_plain_words() {
     let path = edited_result(0, |v| {
         v["coefficients"][0]["coefficient"] = serde_json::json!([])
     });
-    let msg = message(load_source(&path, Uncertainty::Total));
+    let msg = message(load_source(&path, Uncertainty::Total, true));
     assert_has(
         &msg,
         &[
@@ -1286,7 +1289,7 @@ proptest! {
     ) {
         let s = &result_seeds()[seed];
         let path = write(s.file, &apply(&s.text, &edits, Format::Json));
-        let loaded = load_source(&path, Uncertainty::Total);
+        let loaded = load_source(&path, Uncertainty::Total, true);
         if let Ok((src, _)) = &loaded {
             // What `rangefit stability` does with a result it read: the analysis and the
             // comparison return, whatever the numbers.

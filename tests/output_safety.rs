@@ -112,3 +112,61 @@ fn a_campaign_into_a_folder_that_cannot_be_written_fails_before_fitting() {
         "{err}"
     );
 }
+
+#[test]
+fn stability_refuses_a_fit_that_did_not_converge_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = copy_example(dir.path());
+    let cfg = dir.path().join("short.fit.toml");
+    std::fs::write(
+        &cfg,
+        "[settings]\nmax_iterations = 1\nstage1_iterations = 1\n",
+    )
+    .unwrap();
+    let out = dir.path().join("fits");
+    let o = rangefit(
+        dir.path(),
+        &[
+            "fit",
+            shot.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let json = out.join("EX-CAP-01.fit.json");
+    let o = rangefit(
+        dir.path(),
+        &["stability", json.to_str().unwrap(), "--samples", "200"],
+    );
+    let err = stderr(&o);
+    assert_ne!(code(&o), 0, "{err}");
+    assert!(
+        err.contains("did not converge") && err.contains("--allow-unconverged"),
+        "{err}"
+    );
+    let o = rangefit(
+        dir.path(),
+        &[
+            "stability",
+            json.to_str().unwrap(),
+            "--samples",
+            "200",
+            "--allow-unconverged",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let st: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("EX-CAP-01.stability.json")).unwrap(),
+    )
+    .unwrap();
+    let notes = st["notes"].as_array().unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("--allow-unconverged")),
+        "{notes:?}"
+    );
+}

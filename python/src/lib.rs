@@ -593,16 +593,17 @@ fn stability_file(
         }
     };
     let settings = analysis_settings(py, mach, amplitudes, up_to, samples, seed)?;
-    let (src, _stem) = rangefit::cli::stability::load_source(&path, uncertainty).map_err(|e| {
-        raise(
-            py,
-            format!("{e:#}"),
-            Location {
-                file: Some(path.display().to_string()),
-                ..Location::default()
-            },
-        )
-    })?;
+    let (src, _stem) =
+        rangefit::cli::stability::load_source(&path, uncertainty, false).map_err(|e| {
+            raise(
+                py,
+                format!("{e:#}"),
+                Location {
+                    file: Some(path.display().to_string()),
+                    ..Location::default()
+                },
+            )
+        })?;
     let r = py.detach(|| analyse(&src, &settings));
     json(py, &r)
 }

@@ -50,22 +50,43 @@ pub struct StabilityArgs {
     /// Output folder (default: the folder of the fit result).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Analyse a fit or group result that did not converge (refused otherwise); the output's notes
+    /// record it.
+    #[arg(long)]
+    pub allow_unconverged: bool,
 }
 
 /// Read a fit or group result; a range or body value the analysis cannot use (a file edited by
 /// hand) is an error naming the file and the field.
+/// A result that did not converge is refused (its coefficients are not a result) unless
+/// `allow_unconverged`, which the source's notes then record.
 pub fn load_source(
     path: &Path,
     uncertainty: Uncertainty,
+    allow_unconverged: bool,
 ) -> anyhow::Result<(StabilitySource, String)> {
-    let (src, stem, member) = match load_result(path, Accept::FitOrGroup)? {
+    let (mut src, stem, member, status, message) = match load_result(path, Accept::FitOrGroup)? {
         ResultFile::Group(g) => {
             let src = StabilitySource::of_group(&g, uncertainty)
                 .with_context(|| format!("{}: the group has no member shots", path.display()))?;
-            (src, group_slug(&g.name), "members[0].")
+            (src, group_slug(&g.name), "members[0].", g.status, g.message)
         }
-        ResultFile::Fit(f) => (StabilitySource::of_fit(&f), file_stem(&f.shot), ""),
+        ResultFile::Fit(f) => {
+            let src = StabilitySource::of_fit(&f);
+            (src, file_stem(&f.shot), "", f.status, f.message)
+        }
     };
+    if !status.is_success() {
+        if !allow_unconverged {
+            bail!(
+                "{}: the fit did not converge ({status}: {message}): its coefficients are not a result; refit it, or pass --allow-unconverged to analyse it anyway (the output's notes record it)",
+                path.display()
+            );
+        }
+        src.notes.push(format!(
+            "analysed with --allow-unconverged: the source did not converge ({status}: {message})"
+        ));
+    }
     check_source(&src, path, member)?;
     Ok((src, stem))
 }
@@ -146,7 +167,7 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             args.samples
         );
     }
-    let (src, stem) = load_source(&args.fit, args.uncertainty)?;
+    let (src, stem) = load_source(&args.fit, args.uncertainty, args.allow_unconverged)?;
     let table = match &args.compare {
         Some(p) => load_table(p)?,
         None => vec![],
