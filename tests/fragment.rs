@@ -43,6 +43,10 @@ struct Truth {
     alpha_eq_deg: f64,
     cm_alpha: f64,
     cmqs: f64,
+    /// `C_A = ca` (a constant).
+    ca: f64,
+    /// `C_N = cn sin α`.
+    cn: f64,
 }
 
 fn spec_of(seed: u64) -> (SimulationSpec, Truth) {
@@ -111,6 +115,8 @@ r_rad_s = {r_rad_s}
             alpha_eq_deg,
             cm_alpha,
             cmqs,
+            ca,
+            cn,
         },
     )
 }
@@ -233,6 +239,104 @@ fn fragment_twin_coverage() {
     }
     check("pooled", &pooled);
     assert!(fails.is_empty(), "{}", fails.join("\n"));
+}
+
+/// Seeds of the stability check: each analysis is ~0.1 s on one Mach.
+const STABILITY_SEEDS: u64 = 60;
+/// Over 60 seeds the fraction within 2σ has a sampling σ of √(0.95·0.05/60) = 2.8 %: 86 % is 3.2 of
+/// those below 95 %, a band a correct σ leaves one time in a thousand.
+const STABILITY_COVER2_MIN: f64 = 0.86;
+
+/// `rangefit stability` on a fragment fit (issue 35): the analysis is about the stable trim the data
+/// hold — the fit's own trim and σ — the trim and ξ about it within their σ of the truth's
+/// (`ξ = C_D(α_eq) − C_Lα(α_eq) + (mD²/2I_y) C_mqs` with `C_D = C_A cos α + C_N sin α`,
+/// `C_Lα = d(C_N cos α − C_A sin α)/dα`), and no limit cycle, the truth's damping being constant.
+#[test]
+fn stability_is_about_the_fitted_trim() {
+    use rangefit::analysis::stability::answer::Answer;
+    use rangefit::analysis::stability::result::StabilitySource;
+    use rangefit::analysis::stability::{analyse, AnalysisSettings, QuestionSettings};
+    let rows: Vec<Result<(f64, f64), String>> = (1..=STABILITY_SEEDS)
+        .into_par_iter()
+        .map(|seed| {
+            let dir = tempfile::tempdir().unwrap();
+            let (written, truth) = write_seed(seed, dir.path());
+            let shot = load_shot(&written.shot).unwrap();
+            let fit = fit_shot(&shot, &FitConfig::default()).map_err(|e| format!("{seed}: {e}"))?;
+            if fit.status != FitStatus::Converged {
+                return Err(format!("{seed}: {:?}", fit.status));
+            }
+            let src = StabilitySource::of_fit(&fit);
+            let mach = src.mid_mach();
+            let r = analyse(
+                &src,
+                &AnalysisSettings {
+                    machs: vec![mach],
+                    amplitudes_deg: vec![5.0],
+                    question: QuestionSettings {
+                        samples: 400,
+                        ..QuestionSettings::default()
+                    },
+                },
+            );
+            let about = r.about.as_ref().ok_or(format!("{seed}: no `about`"))?;
+            let sigma = about.sigma_deg.ok_or(format!("{seed}: no σ of the trim"))?;
+            // The fit's own trim (its mean Mach differs from the middle of the range: compare
+            // through the trim's Mach slope, zero here: the truth has no Mach terms).
+            let t = fit
+                .trim
+                .iter()
+                .find(|t| t.stable)
+                .ok_or(format!("{seed}: no stable trim"))?;
+            if (t.alpha_eq_deg - about.alpha_eq_deg).abs() > 1e-6
+                || (t.sigma_deg.unwrap() / sigma - 1.0).abs() > 1e-6
+            {
+                return Err(format!(
+                    "{seed}: about {:.6} ± {sigma:.6}° vs the fit's trim {:.6} ± {:?}",
+                    about.alpha_eq_deg, t.alpha_eq_deg, t.sigma_deg
+                ));
+            }
+            if about.from != "data" {
+                return Err(format!("{seed}: about from {}", about.from));
+            }
+            if !r.limit_cycles.is_empty() || r.limit_cycles_answer[0].answer != Answer::None {
+                return Err(format!(
+                    "{seed}: a limit cycle of a constant damping: {:?} / {}",
+                    r.limit_cycles, r.limit_cycles_answer[0].statement
+                ));
+            }
+            let a = truth.alpha_eq_deg.to_radians();
+            let cd = truth.ca * a.cos() + truth.cn * a.sin().powi(2);
+            let cla = truth.cn * (2.0 * a).cos() - truth.ca * a.cos();
+            let xi_truth = cd - cla + r.inertia_factor * truth.cmqs;
+            let row = &r.table[0];
+            let z_trim = (about.alpha_eq_deg - truth.alpha_eq_deg) / sigma;
+            let z_xi = (row.xi - xi_truth) / row.xi_sigma.unwrap();
+            println!("{seed:>3}  z(α_eq) {z_trim:+6.2}  z(ξ) {z_xi:+6.2}");
+            Ok((z_trim, z_xi))
+        })
+        .collect();
+    let errors: Vec<&String> = rows.iter().filter_map(|r| r.as_ref().err()).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    let z: Vec<(f64, f64)> = rows.into_iter().map(Result::unwrap).collect();
+    for (name, pick) in [("α_eq", 0), ("ξ", 1)] {
+        let within = |k: f64| {
+            z.iter()
+                .filter(|p| if pick == 0 { p.0 } else { p.1 }.abs() <= k)
+                .count() as f64
+                / z.len() as f64
+        };
+        println!(
+            "{name}: |z| ≤ 1 {:.1} %, ≤ 2 {:.1} %",
+            100.0 * within(1.0),
+            100.0 * within(2.0)
+        );
+        assert!(
+            within(2.0) >= STABILITY_COVER2_MIN,
+            "{name}: {:.1} % within 2σ",
+            100.0 * within(2.0)
+        );
+    }
 }
 
 /// Rewrite a shot table: rows `i % 2 == 1` in the other Z-Y-X branch (pitch 180° − θ, yaw

@@ -49,6 +49,7 @@ fn model(terms: Vec<CoefficientEstimate>, corr: Correlation) -> StabilityModel {
             iyy_kg_m2: 1.1e-4,
         },
         density_kg_m3: 1.2,
+        about_rad: None,
     }
 }
 
@@ -346,6 +347,7 @@ impl Capsule {
                 iyy_kg_m2: self.body.iyy_kg_m2,
             },
             density_kg_m3: self.ctx().density_kg_m3,
+            about_rad: None,
         }
     }
 }

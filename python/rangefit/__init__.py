@@ -453,6 +453,7 @@ def stability(
     samples: int = 4000,
     seed: int = 0,
     uncertainty: str = "total",
+    about: Optional[float] = None,
 ) -> Dict[str, Any]:
     """Dynamic stability, as ``rangefit stability`` (its ``.stability.json`` as a dict).
 
@@ -461,17 +462,18 @@ def stability(
     ``"total"`` (its shared terms with the shot-to-shot scatter, the default) or
     ``"statistical"``. ``mach``: Mach numbers (default: 5 over the fit's span); ``amplitudes``:
     deg (default 2, 5, 10, 15); ``up_to``: the limit-cycle question's range, deg;
-    ``samples``/``seed``: its samples.
+    ``samples``/``seed``: its samples; ``about``: the trim to analyse about, deg (``--about``;
+    default the stable trim inside the measured α_t, else 0°).
     """
     machs = [float(m) for m in (mach or [])]
     amps = [float(a) for a in (amplitudes or [])]
     if isinstance(result, FitResult):
         if uncertainty != "total":
             raise TypeError("stability: `uncertainty` is for a group result file, not a FitResult")
-        text = _rangefit.stability(result._inner, machs, amps, up_to, samples, seed)
+        text = _rangefit.stability(result._inner, machs, amps, up_to, samples, seed, about)
     else:
         text = _rangefit.stability_file(
-            os.fspath(result), machs, amps, up_to, samples, seed, uncertainty
+            os.fspath(result), machs, amps, up_to, samples, seed, uncertainty, about
         )
     return json.loads(text)
 

@@ -99,6 +99,7 @@ def stability(
     up_to: Optional[float] = None,
     samples: int = 4000,
     seed: int = 0,
+    about: Optional[float] = None,
 ) -> str: ...
 def stability_file(
     path: str,
@@ -108,6 +109,7 @@ def stability_file(
     samples: int = 4000,
     seed: int = 0,
     uncertainty: str = "total",
+    about: Optional[float] = None,
 ) -> str: ...
 def campaign(
     path: str, out: Optional[str] = None, jobs: Optional[int] = None, report: bool = True

@@ -550,7 +550,8 @@ fn analysis_settings(
 /// The dynamic stability of a fit (as `rangefit stability`): returns `<id>.stability.json` as
 /// text. Empty `mach`/`amplitudes` take the CLI's defaults.
 #[pyfunction]
-#[pyo3(signature = (result, mach, amplitudes, up_to = None, samples = 4000, seed = 0))]
+#[pyo3(signature = (result, mach, amplitudes, up_to = None, samples = 4000, seed = 0, about = None))]
+#[allow(clippy::too_many_arguments)]
 fn stability(
     py: Python<'_>,
     result: &PyFitResult,
@@ -559,17 +560,41 @@ fn stability(
     up_to: Option<f64>,
     samples: usize,
     seed: u64,
+    about: Option<f64>,
 ) -> PyResult<String> {
     let settings = analysis_settings(py, mach, amplitudes, up_to, samples, seed)?;
-    let fit = Arc::clone(&result.inner);
-    let r = py.detach(|| analyse(&StabilitySource::of_fit(&fit), &settings));
+    let src = about_source(py, StabilitySource::of_fit(&result.inner), about, None)?;
+    let r = py.detach(|| analyse(&src, &settings));
     json(py, &r)
+}
+
+/// The source about the trim nearest `about` deg (`--about`), or as it is.
+fn about_source(
+    py: Python<'_>,
+    src: StabilitySource,
+    about: Option<f64>,
+    file: Option<String>,
+) -> PyResult<StabilitySource> {
+    match about {
+        None => Ok(src),
+        Some(deg) => src.about_deg(deg).map_err(|e| {
+            raise(
+                py,
+                format!("about: {e}"),
+                Location {
+                    file,
+                    field: Some("about".into()),
+                    ..Location::default()
+                },
+            )
+        }),
+    }
 }
 
 /// The dynamic stability of a result file, a fit's or a group's (as `rangefit stability FILE
 /// --uncertainty U`): returns the `.stability.json` as text.
 #[pyfunction]
-#[pyo3(signature = (path, mach, amplitudes, up_to = None, samples = 4000, seed = 0, uncertainty = "total"))]
+#[pyo3(signature = (path, mach, amplitudes, up_to = None, samples = 4000, seed = 0, uncertainty = "total", about = None))]
 #[allow(clippy::too_many_arguments)]
 fn stability_file(
     py: Python<'_>,
@@ -580,6 +605,7 @@ fn stability_file(
     samples: usize,
     seed: u64,
     uncertainty: &str,
+    about: Option<f64>,
 ) -> PyResult<String> {
     use rangefit::fit::result::group::Uncertainty;
     let uncertainty = match uncertainty {
@@ -604,6 +630,7 @@ fn stability_file(
                 },
             )
         })?;
+    let src = about_source(py, src, about, Some(path.display().to_string()))?;
     let r = py.detach(|| analyse(&src, &settings));
     json(py, &r)
 }

@@ -393,3 +393,22 @@ def test_stability_of_a_group_file_is_the_clis(in_root, tmp_path):
     with pytest.raises(rangefit.RangefitError) as e:
         rangefit.stability(tmp_path / "missing.group.json")
     assert e.value.file == str(tmp_path / "missing.group.json")
+
+
+def test_stability_of_a_fragment_is_about_its_trim(in_root, tmp_path):
+    frag = "report/fragment/FRAG-01.fit.json"
+    s = rangefit.stability(frag, mach=[0.57], amplitudes=[5], samples=200)
+    assert s["about"]["from"] == "data"
+    assert abs(s["about"]["alpha_eq_deg"] - 120.0) < 3 * s["about"]["sigma_deg"]
+    assert s["limit_cycles"] == []
+    subprocess.run(
+        [str(cli_binary()), "stability", frag, "--mach", "0.57", "--amplitudes", "5",
+         "--samples", "200", "--out", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
+    (cli,) = tmp_path.glob("*.stability.json")
+    assert s == json.loads(cli.read_text())
+    with pytest.raises(rangefit.RangefitError) as e:
+        rangefit.stability(frag, about=60.0)
+    assert "no statically stable trim" in str(e.value)

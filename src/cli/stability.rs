@@ -47,6 +47,11 @@ pub struct StabilityArgs {
     /// statistical σ (`statistical`).
     #[arg(long, default_value = "total")]
     pub uncertainty: Uncertainty,
+    /// Analyse the oscillation about the statically stable trim of C_m nearest DEG (0: about
+    /// α_t = 0). Default: the stable trim inside the measured α_t range, if the fitted C_m has
+    /// one; else α_t = 0.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub about: Option<f64>,
     /// Output folder (default: the folder of the fit result).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -119,21 +124,6 @@ fn check_source(src: &StabilitySource, path: &Path, member: &str) -> anyhow::Res
             );
         }
     }
-    // The analysis is the linear and planar-averaged theory about α_t = 0 (analysis::stability);
-    // a model over the whole circle may trim elsewhere, where those weights do not apply.
-    if let Some(t) = src
-        .model
-        .coefficients
-        .terms
-        .iter()
-        .find(|t| t.key.is_harmonic())
-    {
-        bail!(
-            "{}: term '{}': the stability analysis is about α_t = 0 and takes power terms and tables; a model with harmonic terms (a body that may trim away from 0°) is not analysed yet — its trims are in the fit result's 'trim' block",
-            path.display(),
-            t.key.key()
-        );
-    }
     let rho = src.model.density_kg_m3;
     if !(rho.is_finite() && rho > 0.0) {
         bail!(
@@ -167,7 +157,12 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
             args.samples
         );
     }
-    let (src, stem) = load_source(&args.fit, args.uncertainty, args.allow_unconverged)?;
+    let (mut src, stem) = load_source(&args.fit, args.uncertainty, args.allow_unconverged)?;
+    if let Some(deg) = args.about {
+        src = src
+            .about_deg(deg)
+            .map_err(|e| anyhow::anyhow!("--about: {}: {e}", args.fit.display()))?;
+    }
     let table = match &args.compare {
         Some(p) => load_table(p)?,
         None => vec![],
@@ -210,6 +205,15 @@ pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
     );
     if let Some(u) = result.uncertainty {
         outln!("  shared terms: {} (--uncertainty {u})", u.describe());
+    }
+    if let Some(a) = &result.about {
+        outln!(
+            "  about the trim α_eq = {:.2}°{} at M {:.3} ({}): amplitudes, ξ and limit cycles are about it",
+            a.alpha_eq_deg,
+            a.sigma_deg.map_or(String::new(), |s| format!(" ± {s:.2}°")),
+            a.mach,
+            if a.from == "user" { "--about" } else { "the stable trim the data hold" }
+        );
     }
     for n in &result.notes {
         outln!("  note: {n}");

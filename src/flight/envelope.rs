@@ -40,6 +40,7 @@ pub fn vehicle_model(aero: &FlightAero, vehicle: &Vehicle) -> StabilityModel {
             iyy_kg_m2: vehicle.iyy_kg_m2,
         },
         density_kg_m3: aero.stability.model.density_kg_m3,
+        about_rad: aero.stability.model.about_rad,
     }
 }
 

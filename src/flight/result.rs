@@ -131,11 +131,13 @@ impl FlightAero {
                     iyy_kg_m2: vehicle.iyy_kg_m2,
                 },
                 density_kg_m3: 0.0,
+                about_rad: None,
             },
             mach_range: mach_range.unwrap_or([0.0, f64::INFINITY]),
             alpha_t_range_deg: [0.0, alpha_t_max_deg],
             notes: vec![],
             uncertainty: None,
+            about: None,
         };
         FlightAero {
             source: "inline terms".into(),

@@ -429,6 +429,7 @@ fn planned_answer(
                 iyy_kg_m2: plan.body.iyy_kg_m2,
             },
             density_kg_m3: ctx.density_kg_m3,
+            about_rad: None,
         },
         mach_range: [
             machs.clone().fold(f64::INFINITY, f64::min),
@@ -437,7 +438,9 @@ fn planned_answer(
         alpha_t_range_deg,
         notes: vec![],
         uncertainty: None,
-    };
+        about: None,
+    }
+    .about_the_data();
     // The whole range: the plan asks how far up the planned shots will decide the question.
     let q = question(
         &src,

@@ -101,6 +101,10 @@ pub struct Question {
     pub seed: u64,
     /// Probability at which an answer counts as decided.
     pub decided_probability: f64,
+    /// The amplitudes are about a trim (the data's amplitude is then the largest measured
+    /// distance from it, [`StabilitySource::amplitude_covered_deg`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub about_trim: bool,
 }
 
 /// The answer at one Mach number.
@@ -166,6 +170,11 @@ impl Question {
     pub fn range_source(&self) -> String {
         if self.up_to_from == "user" {
             "as asked (--up-to)".to_string()
+        } else if self.about_trim {
+            format!(
+                "{} × the largest amplitude about the trim both sides of the data reach",
+                self.factor
+            )
         } else {
             format!("{} × the largest measured α_t", self.factor)
         }
@@ -177,7 +186,8 @@ pub fn question(src: &StabilitySource, settings: &QuestionSettings) -> Question 
     let (up_to_deg, from) = match settings.up_to_deg {
         Some(u) => (u.min(UP_TO_MAX_DEG), "user"),
         None => (
-            (src.alpha_t_range_deg[1] * DEFAULT_UP_TO_FACTOR).clamp(UP_TO_MIN_DEG, UP_TO_MAX_DEG),
+            (src.amplitude_covered_deg() * DEFAULT_UP_TO_FACTOR)
+                .clamp(UP_TO_MIN_DEG, UP_TO_MAX_DEG),
             "data",
         ),
     };
@@ -188,6 +198,7 @@ pub fn question(src: &StabilitySource, settings: &QuestionSettings) -> Question 
         samples: settings.samples,
         seed: settings.seed,
         decided_probability: DECIDED_PROBABILITY,
+        about_trim: src.about.is_some(),
     }
 }
 
@@ -275,7 +286,15 @@ pub fn answer_all(
                 .map(|a| m.xi_weights(a.to_radians(), mach))
                 .collect();
             let w = DMatrix::from_fn(grid_deg.len(), c_hat.len(), |i, j| rows[i][j]);
-            let xi_hat = &w * &c_hat;
+            // About a trim the weights are ξ's linearised sensitivity, not its terms' factors.
+            let xi_hat = if m.is_about_trim() {
+                DVector::from_iterator(
+                    grid_deg.len(),
+                    grid_deg.iter().map(|a| m.xi_value(a.to_radians(), mach)),
+                )
+            } else {
+                &w * &c_hat
+            };
             let b = &w * &l;
             let sampled: Vec<Vec<(f64, bool)>> = z
                 .par_iter()
@@ -499,11 +518,13 @@ mod tests {
                     iyy_kg_m2: 1.1e-4,
                 },
                 density_kg_m3: 1.2,
+                about_rad: None,
             },
             mach_range: [2.4, 2.6],
             alpha_t_range_deg: [1.0, alpha_max_deg],
             notes: vec![],
             uncertainty: None,
+            about: None,
         }
     }
 

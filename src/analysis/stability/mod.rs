@@ -75,6 +75,7 @@ pub mod answer;
 pub mod compare;
 pub mod result;
 pub mod source;
+pub mod trim;
 
 use super::coefficients::{monomial, Estimate, FittedCoefficients, TableWeights};
 use super::FlightSample;
@@ -158,6 +159,10 @@ pub struct StabilityModel {
     pub body: StabilityBody,
     /// Air density of the range, kg/m³.
     pub density_kg_m3: f64,
+    /// The angle the analysis is about ([`trim`]): `None` for the closed forms about α_t = 0 (a
+    /// model of α_t powers and tables), `Some(0)` for a model with harmonic terms about 0°,
+    /// `Some(α)` for the trim of `C_m` nearest α, followed in Mach.
+    pub about_rad: Option<f64>,
 }
 
 /// Which quantity a weight vector is for.
@@ -177,6 +182,9 @@ impl StabilityModel {
 
     /// Planar effective damping `C_mqs,eff(A, M)` with its 1σ.
     pub fn cmqs_planar(&self, amplitude_rad: f64, mach: f64) -> Estimate {
+        if self.is_about_trim() {
+            return self.cmqs_planar_about(amplitude_rad, mach);
+        }
         let dm = mach - self.coefficients.mach_ref;
         let tw = self.coefficients.table_weights(Coefficient::Cmqs, |g| {
             planar_table_weights(g, amplitude_rad, mach)
@@ -244,17 +252,26 @@ impl StabilityModel {
 
     /// Circular-motion (coning) damping `C_mqs(A, M)` with its 1σ.
     pub fn cmqs_circular(&self, amplitude_rad: f64, mach: f64) -> Estimate {
+        if self.is_about_trim() {
+            return self.cmqs_local_about(amplitude_rad, mach);
+        }
         self.coefficients
             .evaluate(Coefficient::Cmqs, amplitude_rad, mach)
     }
 
     /// Drag at zero incidence `C_D = C_A0(M)` with its 1σ.
     pub fn drag(&self, mach: f64) -> Estimate {
+        if self.is_about_trim() {
+            return self.drag_about(mach);
+        }
         self.coefficients.evaluate(Coefficient::CA, 0.0, mach)
     }
 
     /// Lift slope at zero incidence `C_Lα = C_Nα(M) − C_A0(M)`, 1/rad, with its 1σ.
     pub fn lift_slope(&self, mach: f64) -> Estimate {
+        if self.is_about_trim() {
+            return self.lift_slope_about(mach);
+        }
         let dm = mach - self.coefficients.mach_ref;
         let (ca, cn) = (
             self.coefficients
@@ -281,6 +298,9 @@ impl StabilityModel {
 
     /// Static slope `C_mα = ∂C_m/∂α_t` at α_t → 0, 1/rad.
     pub fn static_slope(&self, mach: f64) -> f64 {
+        if self.is_about_trim() {
+            return self.static_slope_about(mach);
+        }
         self.coefficients
             .alpha_part(Coefficient::Cm, 1, mach)
             .map_or(0.0, |e| e.value)
@@ -329,6 +349,18 @@ impl StabilityModel {
     /// The dynamic-stability indicator `ξ(A, M) = C_D − C_Lα + (m D²/2I_y) C_mqs,eff(A, M)` with
     /// its 1σ (module page).
     pub fn xi(&self, amplitude_rad: f64, mach: f64) -> Estimate {
+        if self.is_about_trim() {
+            return match self.xi_about(amplitude_rad, mach) {
+                Some((value, w)) => Estimate {
+                    value,
+                    sigma: self.coefficients.sigma_of(&w),
+                },
+                None => Estimate {
+                    value: f64::NAN,
+                    sigma: None,
+                },
+            };
+        }
         let dm = mach - self.coefficients.mach_ref;
         let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
@@ -337,7 +369,14 @@ impl StabilityModel {
 
     /// The weights `w_j(A, M)` of ξ on the terms, in term order (0 for a term ξ does not
     /// involve): `ξ = Σ_j w_j c_j`, the linear map the sampled answer ([`answer`]) draws through.
+    /// About a trim ([`trim`]) they are ξ's total sensitivity `∂ξ/∂c_j` (the trim moving with
+    /// the terms), and ξ itself is [`StabilityModel::xi_value`].
     pub fn xi_weights(&self, amplitude_rad: f64, mach: f64) -> Vec<f64> {
+        if self.is_about_trim() {
+            return self
+                .xi_about(amplitude_rad, mach)
+                .map_or_else(|| vec![0.0; self.coefficients.terms.len()], |(_, w)| w);
+        }
         let dm = mach - self.coefficients.mach_ref;
         let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
@@ -349,6 +388,9 @@ impl StabilityModel {
 
     /// The value of [`StabilityModel::xi`] alone (same bits, no σ): for scans.
     pub fn xi_value(&self, amplitude_rad: f64, mach: f64) -> f64 {
+        if self.is_about_trim() {
+            return self.xi_about_value(amplitude_rad, mach);
+        }
         let dm = mach - self.coefficients.mach_ref;
         let kw = self.knot_weights(amplitude_rad, mach, Quantity::Xi);
         self.coefficients
@@ -357,6 +399,9 @@ impl StabilityModel {
 
     /// `∂ξ/∂A` at `(A, M)`, 1/rad.
     pub fn dxi_da(&self, amplitude_rad: f64, mach: f64) -> f64 {
+        if self.is_about_trim() {
+            return self.dxi_da_about(amplitude_rad, mach);
+        }
         let dm = mach - self.coefficients.mach_ref;
         let kw = self.knot_weights(amplitude_rad, mach, Quantity::DxiDa);
         self.coefficients

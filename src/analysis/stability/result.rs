@@ -2,7 +2,7 @@
 //! `docs/stability.md`).
 
 use super::answer::{answer_all, question, LimitCycleAnswer, Question, QuestionSettings};
-pub use super::source::{FitKind, StabilitySource, GROUP_SPREAD_NOTE};
+pub use super::source::{About, FitKind, StabilitySource, GROUP_SPREAD_NOTE};
 use super::{LimitCycle, StabilityBody};
 use crate::fit::result::group::Uncertainty;
 use serde::{Deserialize, Serialize};
@@ -71,6 +71,9 @@ pub struct StabilityRow {
     pub growth_per_cycle: Option<f64>,
     /// Beyond the data (amplitude above the measured α_t, or Mach outside the stations').
     pub extrapolated: bool,
+    /// About a trim: the trim at this Mach, deg (the amplitude is about it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_eq_deg: Option<f64>,
 }
 
 /// One limit cycle.
@@ -103,6 +106,10 @@ pub struct StabilityResult {
     pub mach_range: [f64; 2],
     /// Model α_t range at the stations, deg.
     pub alpha_t_range_deg: [f64; 2],
+    /// The trim the analysis is about (absent: about α_t = 0); every amplitude, ξ and limit
+    /// cycle is then about it ([`super::trim`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub about: Option<About>,
     /// m, D, I_y.
     pub body: StabilityBody,
     /// Air density, kg/m³.
@@ -152,10 +159,28 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     } else {
         settings.amplitudes_deg.clone()
     };
+    let mut notes = src.notes.clone();
+    // About a trim, a Mach number where the trim is not followed (it vanished or moved to
+    // another root) has no analysis.
+    let (machs, lost): (Vec<f64>, Vec<f64>) = machs
+        .into_iter()
+        .partition(|&mach| src.about.is_none() || m.trim_rad(mach).is_some());
+    if !lost.is_empty() {
+        let list: Vec<String> = lost.iter().map(|m| format!("{m:.3}")).collect();
+        notes.push(format!(
+            "no statically stable trim of C_m near the one analysed at M {}: those Mach numbers are left out",
+            list.join(", ")
+        ));
+    }
     let mut table = vec![];
     let mut limit_cycles = vec![];
     let mut nominal = Vec::with_capacity(machs.len());
     for &mach in &machs {
+        let alpha_eq_deg = src
+            .about
+            .as_ref()
+            .and_then(|_| m.trim_rad(mach))
+            .map(f64::to_degrees);
         for &a_deg in &amplitudes_deg {
             let a = a_deg.to_radians();
             let eff = m.cmqs_planar(a, mach);
@@ -177,6 +202,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
                 growth_per_m_sigma: lam.sigma,
                 growth_per_cycle: m.growth_per_cycle(a, mach),
                 extrapolated: src.extrapolated(a_deg, mach),
+                alpha_eq_deg,
             });
         }
         let cycles = m.limit_cycles(mach);
@@ -185,7 +211,6 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
     }
     let q = question(src, &settings.question);
     let limit_cycles_answer = answer_all(src, &q, &nominal);
-    let mut notes = src.notes.clone();
     if m.coefficients.covariance.iter().any(|v| !v.is_finite()) {
         notes.push(
             "the terms' covariance has a non-finite entry: that term was not sampled, and the limit-cycle answer understates the uncertainty".to_string(),
@@ -203,6 +228,7 @@ pub fn analyse(src: &StabilitySource, settings: &AnalysisSettings) -> StabilityR
         mach_ref: m.coefficients.mach_ref,
         mach_range: src.mach_range,
         alpha_t_range_deg: src.alpha_t_range_deg,
+        about: src.about.clone(),
         body: m.body,
         density_kg_m3: m.density_kg_m3,
         inertia_factor: m.body.inertia_factor(),
@@ -235,8 +261,11 @@ impl StabilityResult {
     /// The table as CSV: a header and one row per `(mach, amplitude)`; empty fields for `None`.
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "mach,amplitude_deg,cmqs_eff,cmqs_eff_sigma,cmqs_circular,cmqs_circular_sigma,cd,cl_alpha,xi,xi_sigma,growth_per_m,growth_per_m_sigma,growth_per_cycle,extrapolated\n",
+            "mach,amplitude_deg,cmqs_eff,cmqs_eff_sigma,cmqs_circular,cmqs_circular_sigma,cd,cl_alpha,xi,xi_sigma,growth_per_m,growth_per_m_sigma,growth_per_cycle,extrapolated",
         );
+        // About a trim, each row's trim (a last column, so that files about 0° keep their form).
+        let about = self.about.is_some();
+        s.push_str(if about { ",alpha_eq_deg\n" } else { "\n" });
         let o = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
         for r in &self.table {
             let _ = writeln!(
@@ -257,6 +286,10 @@ impl StabilityResult {
                 o(r.growth_per_cycle),
                 r.extrapolated
             );
+            if about {
+                s.pop();
+                let _ = writeln!(s, ",{}", o(r.alpha_eq_deg));
+            }
         }
         s
     }

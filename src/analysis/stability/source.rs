@@ -47,7 +47,29 @@ pub struct StabilitySource {
     pub notes: Vec<String>,
     /// A group's: the covariance of its shared terms the analysis took (`None` for a shot).
     pub uncertainty: Option<Uncertainty>,
+    /// The trim the analysis is about and who chose it (`None`: about α_t = 0).
+    pub about: Option<About>,
 }
+
+/// The trim an analysis is about (the JSON `about`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct About {
+    /// The trim `α_eq` at `mach`, deg.
+    pub alpha_eq_deg: f64,
+    /// Its delta-method 1σ, deg.
+    pub sigma_deg: Option<f64>,
+    /// The Mach number it is given at (the middle of the stations' range; the trim is followed
+    /// in Mach, each table row gives its own).
+    pub mach: f64,
+    /// `data` (the stable trim inside the measured α_t range) or `user` (`--about`).
+    pub from: String,
+}
+
+/// Step of the scan for the stable trims of `C_m`, deg (as the fit's `trim` block,
+/// [`crate::fit::assess::trim::TRIM_SCAN_STEP_DEG`]).
+const TRIM_SCAN_STEP_DEG: f64 = 0.25;
+/// Zeros within this of 0° or 180° are the ends, not movable trims, deg (as the fit's).
+const TRIM_END_MARGIN_DEG: f64 = 0.5;
 
 /// Tolerance of the range tests: grid values written with a few digits.
 const GRID_EPS: f64 = 1e-9;
@@ -62,12 +84,15 @@ impl StabilitySource {
                 coefficients: FittedCoefficients::of_fit(fit),
                 body: body_of(fit),
                 density_kg_m3: fit.flight_context().density_kg_m3,
+                about_rad: None,
             },
             mach_range: fit.mach_range,
             alpha_t_range_deg: fit.alpha_t_range_deg,
             notes: vec![],
             uncertainty: None,
+            about: None,
         }
+        .about_the_data()
     }
 
     /// The source of a group fit: its shared terms as `uncertainty` takes them
@@ -98,31 +123,165 @@ impl StabilitySource {
                 "no shot-to-shot scatter was estimated (fewer than two members' single fits give a covariance of the shared terms): the statistical \u{3c3}'s".to_string(),
             );
         }
-        Some(StabilitySource {
-            name: g.name.clone(),
-            kind: FitKind::Group,
-            uncertainty: Some(shared.used),
-            model: StabilityModel {
-                coefficients: FittedCoefficients::new(
-                    g.mach_ref,
-                    &shared.coefficients,
-                    &shared.correlation,
-                )
-                .with_tables(&first.tables),
-                body,
-                density_kg_m3: rho,
-            },
-            mach_range: g.mach_range,
-            alpha_t_range_deg: g.alpha_t_range_deg,
-            notes,
-        })
+        Some(
+            StabilitySource {
+                name: g.name.clone(),
+                kind: FitKind::Group,
+                uncertainty: Some(shared.used),
+                model: StabilityModel {
+                    coefficients: FittedCoefficients::new(
+                        g.mach_ref,
+                        &shared.coefficients,
+                        &shared.correlation,
+                    )
+                    .with_tables(&first.tables),
+                    body,
+                    density_kg_m3: rho,
+                    about_rad: None,
+                },
+                mach_range: g.mach_range,
+                alpha_t_range_deg: g.alpha_t_range_deg,
+                notes,
+                about: None,
+            }
+            .about_the_data(),
+        )
     }
 
-    /// Whether `(A, M)` lies outside what the data covered: an amplitude above the largest
-    /// measured α_t (a planar cycle of amplitude A passes through every α_t ≤ A) or a Mach number
-    /// outside the stations' range.
+    /// Whether `(A, M)` lies outside what the data covered: an amplitude above
+    /// [`StabilitySource::amplitude_covered_deg`] or a Mach number outside the stations' range.
     pub fn extrapolated(&self, amplitude_deg: f64, mach: f64) -> bool {
-        amplitude_deg > self.alpha_t_range_deg[1] + GRID_EPS || !self.covers_mach(mach)
+        amplitude_deg > self.amplitude_covered_deg() + GRID_EPS || !self.covers_mach(mach)
+    }
+
+    /// The largest amplitude the measured α_t covers, deg: about 0° the largest measured α_t (a
+    /// planar cycle of amplitude A passes through every α_t ≤ A); about a trim the smaller of its
+    /// distances to the two ends of the measured range (a cycle about α_eq reaches α_eq ± A).
+    pub fn amplitude_covered_deg(&self) -> f64 {
+        let [lo, hi] = self.alpha_t_range_deg;
+        match &self.about {
+            Some(a) => (hi - a.alpha_eq_deg).min(a.alpha_eq_deg - lo).max(0.0),
+            None => hi,
+        }
+    }
+
+    /// The stable trims of the fitted `C_m` in (0°, 180°) at `mach`, rad, ascending: sign changes
+    /// from + to − on a [`TRIM_SCAN_STEP_DEG`] scan, refined by Newton's method.
+    pub fn stable_trims_rad(&self, mach: f64) -> Vec<f64> {
+        let n = (180.0 / TRIM_SCAN_STEP_DEG).round() as usize;
+        let probe = StabilityModel {
+            about_rad: None,
+            ..self.model.clone()
+        };
+        let mut out: Vec<f64> = vec![];
+        for i in 1..n - 1 {
+            let (a, b) = (
+                (i as f64 * TRIM_SCAN_STEP_DEG).to_radians(),
+                ((i + 1) as f64 * TRIM_SCAN_STEP_DEG).to_radians(),
+            );
+            if !(probe.cm_at(a, mach) > 0.0 && probe.cm_at(b, mach) <= 0.0) {
+                continue;
+            }
+            let m = StabilityModel {
+                about_rad: Some(0.5 * (a + b)),
+                ..probe.clone()
+            };
+            if let Some(r) = m.trim_rad(mach) {
+                let deg = r.to_degrees();
+                let inside = deg > TRIM_END_MARGIN_DEG && deg < 180.0 - TRIM_END_MARGIN_DEG;
+                if inside && out.last().is_none_or(|p| (r - p).abs() > 1e-9) {
+                    out.push(r);
+                }
+            }
+        }
+        out
+    }
+
+    /// The middle of the stations' Mach range, where [`About`] is given.
+    pub fn mid_mach(&self) -> f64 {
+        0.5 * (self.mach_range[0] + self.mach_range[1])
+    }
+
+    /// The source about the stable trim its data hold: the stable zero of `C_m` inside the
+    /// measured α_t range nearest its middle, if any; else about 0° (the general form when the
+    /// model has harmonic terms, the closed forms otherwise).
+    pub fn about_the_data(mut self) -> Self {
+        let [lo, hi] = self.alpha_t_range_deg;
+        let mid = 0.5 * (lo + hi);
+        let trim = self
+            .stable_trims_rad(self.mid_mach())
+            .into_iter()
+            .filter(|r| (lo..=hi).contains(&r.to_degrees()))
+            .min_by(|a, b| {
+                (a.to_degrees() - mid)
+                    .abs()
+                    .total_cmp(&(b.to_degrees() - mid).abs())
+            });
+        match trim {
+            Some(t) => self.set_about(t, "data"),
+            None => {
+                let harmonic = self
+                    .model
+                    .coefficients
+                    .terms
+                    .iter()
+                    .any(|t| t.key.is_harmonic());
+                self.model.about_rad = harmonic.then_some(0.0);
+                self
+            }
+        }
+    }
+
+    /// The source about the trim of `C_m` nearest `deg` (`--about`; 0 for α_t = 0), or why not.
+    pub fn about_deg(mut self, deg: f64) -> Result<Self, String> {
+        if !(deg.is_finite() && (0.0..180.0).contains(&deg)) {
+            return Err(format!(
+                "the trim asked about must be in [0, 180) deg, found {deg}"
+            ));
+        }
+        if deg == 0.0 {
+            let harmonic = self
+                .model
+                .coefficients
+                .terms
+                .iter()
+                .any(|t| t.key.is_harmonic());
+            self.model.about_rad = harmonic.then_some(0.0);
+            self.about = None;
+            return Ok(self);
+        }
+        let mach = self.mid_mach();
+        let probe = StabilityModel {
+            about_rad: Some(deg.to_radians()),
+            ..self.model.clone()
+        };
+        match probe.trim_rad(mach) {
+            Some(t) => Ok(self.set_about(t, "user")),
+            None => {
+                let trims: Vec<String> = self
+                    .stable_trims_rad(mach)
+                    .iter()
+                    .map(|r| format!("{:.2}°", r.to_degrees()))
+                    .collect();
+                Err(format!(
+                    "the fitted C_m has no statically stable trim within {:.0}° of {deg}° at M {mach:.3} (its stable trims there: {})",
+                    super::trim::TRIM_FOLLOW_MAX_RAD.to_degrees(),
+                    if trims.is_empty() { "none".to_string() } else { trims.join(", ") }
+                ))
+            }
+        }
+    }
+
+    fn set_about(mut self, trim_rad: f64, from: &str) -> Self {
+        self.model.about_rad = Some(trim_rad);
+        let e = self.model.trim_estimate(self.mid_mach());
+        self.about = Some(About {
+            alpha_eq_deg: e.map_or(trim_rad, |e| e.value).to_degrees(),
+            sigma_deg: e.and_then(|e| e.sigma).map(f64::to_degrees),
+            mach: self.mid_mach(),
+            from: from.to_string(),
+        });
+        self
     }
 
     /// Whether `mach` lies within the Mach range of the fit's stations.

@@ -73,7 +73,11 @@ where
         "",
         0.0..a_max,
         yr.clone(),
-        "oscillation amplitude A (deg)",
+        if d.result.about.is_some() {
+            "oscillation amplitude A about the trim (deg)"
+        } else {
+            "oscillation amplitude A (deg)"
+        },
         y_label,
     )?;
     for (i, (_, p)) in curves.iter().enumerate() {
@@ -94,7 +98,9 @@ where
             .collect();
         let outside: Vec<(f64, f64)> = p
             .iter()
-            .filter(|q| d.source.extrapolated(q.0, *mach) || q.0 >= d.source.alpha_t_range_deg[1])
+            .filter(|q| {
+                d.source.extrapolated(q.0, *mach) || q.0 >= d.source.amplitude_covered_deg()
+            })
             .map(|q| (q.0, q.1))
             .collect();
         if outside.len() >= 2 {

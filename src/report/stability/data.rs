@@ -67,7 +67,7 @@ impl StabilityData<'_> {
             .copied()
             .chain(self.result.limit_cycles.iter().map(|l| l.amplitude_deg))
             .chain(self.compare_drawn().map(|c| c.amplitude_deg))
-            .chain([self.source.alpha_t_range_deg[1]])
+            .chain([self.source.amplitude_covered_deg()])
             .fold(5.0, f64::max);
         (m * 1.15).min(90.0)
     }

@@ -87,7 +87,7 @@ where
     let yr = 0.0..extent(
         pts.iter()
             .map(|p| p.1 + p.2)
-            .chain([d.source.alpha_t_range_deg[1]])
+            .chain([d.source.amplitude_covered_deg()])
             .chain(answers.iter().map(|a| a.up_to_deg))
             .chain(answers.iter().flat_map(|a| a.cycles.iter().map(|c| c.p95))),
     )
@@ -103,18 +103,22 @@ where
     // The measured α_t ceiling: above it the cycles are extrapolated.
     chart.draw_series(DashedLineSeries::new(
         [
-            (xr.start, d.source.alpha_t_range_deg[1]),
-            (xr.end, d.source.alpha_t_range_deg[1]),
+            (xr.start, d.source.amplitude_covered_deg()),
+            (xr.end, d.source.amplitude_covered_deg()),
         ],
         6,
         6,
         stroke(style::MUTED, 1),
     ))?;
     chart.draw_series(std::iter::once(Text::new(
-        "largest measured \u{3b1}_t",
+        if d.result.about.is_some() {
+            "largest amplitude measured about the trim"
+        } else {
+            "largest measured \u{3b1}_t"
+        },
         (
             xr.start + 0.01 * (xr.end - xr.start),
-            d.source.alpha_t_range_deg[1],
+            d.source.amplitude_covered_deg(),
         ),
         font(style::NOTE_PX)
             .color(&style::MUTED)

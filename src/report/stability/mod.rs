@@ -67,16 +67,38 @@ impl StabilityFigure {
 
     /// Caption for a PDF page.
     pub fn caption(self, d: &StabilityData) -> String {
-        let ext = format!(
-            "Solid within the data (amplitude \u{2264} {:.1}\u{b0}, the largest measured \u{3b1}_t; \
-             Mach {:.2}\u{2013}{:.2}), dashed beyond.",
-            d.source.alpha_t_range_deg[1], d.source.mach_range[0], d.source.mach_range[1]
-        );
+        let ext = match &d.result.about {
+            Some(a) => format!(
+                "Amplitudes are about the trim \u{3b1}_eq = {:.2}\u{b0} (M {:.3}; followed in \
+                 Mach). Solid within the data (amplitude \u{2264} {:.1}\u{b0}, the largest \
+                 both sides of the trim reach in the measured \u{3b1}_t {:.1}\u{2013}{:.1}\u{b0}; \
+                 Mach {:.2}\u{2013}{:.2}), dashed beyond.",
+                a.alpha_eq_deg,
+                a.mach,
+                d.source.amplitude_covered_deg(),
+                d.source.alpha_t_range_deg[0],
+                d.source.alpha_t_range_deg[1],
+                d.source.mach_range[0],
+                d.source.mach_range[1]
+            ),
+            None => format!(
+                "Solid within the data (amplitude \u{2264} {:.1}\u{b0}, the largest measured \
+                 \u{3b1}_t; Mach {:.2}\u{2013}{:.2}), dashed beyond.",
+                d.source.amplitude_covered_deg(),
+                d.source.mach_range[0],
+                d.source.mach_range[1]
+            ),
+        };
         match self {
             StabilityFigure::Damping => format!(
-                "Planar effective damping C_mqs,eff(A, M) = \u{27e8}C_mqs(A|sin\u{3c6}|) \
+                "Planar effective damping C_mqs,eff(A, M) = \u{27e8}C_mqs({}) \
                  cos\u{b2}\u{3c6}\u{27e9}/\u{27e8}cos\u{b2}\u{3c6}\u{27e9} of {} with its \
                  delta-method 1\u{3c3} band, one curve per Mach number; {}{}",
+                if d.result.about.is_some() {
+                    "\u{3b1}_eq + A sin\u{3c6}"
+                } else {
+                    "A|sin\u{3c6}|"
+                },
                 d.source.name,
                 ext,
                 compare_caption(d)

@@ -62,8 +62,35 @@ pub fn stability_section(
 ) -> Result<usize, ReportError> {
     let r = d.result;
     doc.heading(&format!("Dynamic stability \u{2014} {}", r.source));
-    doc.paragraph(
-        "Energy method (Schoenenberger & Queen, RTO-MP-AVT-152, 2008) on linear theory in a \
+    if let Some(a) = &r.about {
+        doc.paragraph(
+            &format!(
+                "About the trim \u{3b1}_eq = {:.2}\u{b0}{} at M {:.3} ({}): the energy method \
+                 (Schoenenberger & Queen, RTO-MP-AVT-152, 2008) on the linear theory about the \
+                 trim, \u{3be}(A, M) = C_D(\u{3b1}_eq) \u{2212} C_L\u{3b1}(\u{3b1}_eq) + \
+                 (mD\u{b2}/2I_y) C_mqs,eff(A, M), C_D and C_L the wind-axis force at the trim, \
+                 C_mqs,eff the planar cycle average of the fitted damping over \u{3b1}_eq + A \
+                 sin\u{3c6}; the amplitude about the trim grows as dA/ds = \u{3bb}A, \u{3bb} = \
+                 \u{3c1}S\u{3be}/4m. The trim is followed in Mach (column \u{3b1}_eq) and its \
+                 movement with the terms is in every \u{3c3}. The trim's steady lift, spin and \
+                 gravity are neglected. * marks extrapolation beyond the amplitude both sides \
+                 of the trim reach in the measured \u{3b1}_t, or the Mach range.",
+                a.alpha_eq_deg,
+                a.sigma_deg
+                    .map_or(String::new(), |s| format!(" \u{b1} {s:.2}\u{b0}")),
+                a.mach,
+                if a.from == "user" {
+                    "as asked, --about"
+                } else {
+                    "the stable trim inside the measured \u{3b1}_t"
+                }
+            ),
+            BODY,
+            true,
+        );
+    } else {
+        doc.paragraph(
+            "Energy method (Schoenenberger & Queen, RTO-MP-AVT-152, 2008) on linear theory in a \
          constant-density range: \u{3be}(A, M) = C_D \u{2212} C_L\u{3b1} + (mD\u{b2}/2I_y) \
          C_mqs,eff(A, M), with C_D = C_A0 and C_L\u{3b1} = C_N\u{3b1} \u{2212} C_A0 at \u{3b1}_t \
          \u{2192} 0 and C_mqs,eff the planar cycle average of the fitted damping; the amplitude \
@@ -71,32 +98,41 @@ pub fn stability_section(
          grows; a zero of \u{3be} is a limit cycle (stable when \u{3be} falls through it). \
          Spin, gravity and the Mach variation of the frequency are neglected. * marks \
          extrapolation beyond the measured \u{3b1}_t or Mach range.",
-        BODY,
-        true,
-    );
-    doc.key_values::<String>(
-        &[
-            ("m D\u{b2}/2I_y".into(), format!("{:.4}", r.inertia_factor)),
-            (
-                "\u{3c1}S/4m".into(),
-                format!(
-                    "{:.4e} 1/m (\u{3c1} = {:.4} kg/m\u{b3})",
-                    r.growth_factor_per_m, r.density_kg_m3
-                ),
+            BODY,
+            true,
+        );
+    }
+    let mut kv: Vec<(String, String)> = vec![
+        ("m D\u{b2}/2I_y".into(), format!("{:.4}", r.inertia_factor)),
+        (
+            "\u{3c1}S/4m".into(),
+            format!(
+                "{:.4e} 1/m (\u{3c1} = {:.4} kg/m\u{b3})",
+                r.growth_factor_per_m, r.density_kg_m3
             ),
-            (
-                "data".into(),
-                format!(
-                    "Mach {:.3}\u{2013}{:.3}, \u{3b1}_t {:.2}\u{2013}{:.2}\u{b0}",
-                    r.mach_range[0],
-                    r.mach_range[1],
-                    r.alpha_t_range_deg[0],
-                    r.alpha_t_range_deg[1]
-                ),
+        ),
+        (
+            "data".into(),
+            format!(
+                "Mach {:.3}\u{2013}{:.3}, \u{3b1}_t {:.2}\u{2013}{:.2}\u{b0}",
+                r.mach_range[0], r.mach_range[1], r.alpha_t_range_deg[0], r.alpha_t_range_deg[1]
             ),
-        ],
-        MARGIN_X + 250.0,
-    );
+        ),
+    ];
+    if r.about.is_some() {
+        let mut seen = vec![];
+        for t in &r.table {
+            if let (Some(a), false) = (t.alpha_eq_deg, seen.iter().any(|(m, _)| *m == t.mach)) {
+                seen.push((t.mach, a));
+            }
+        }
+        let list: Vec<String> = seen
+            .iter()
+            .map(|(m, a)| format!("M {m:.3}: {a:.2}\u{b0}"))
+            .collect();
+        kv.push(("trim \u{3b1}_eq".into(), list.join(", ")));
+    }
+    doc.key_values::<String>(&kv, MARGIN_X + 250.0);
     for n in &r.notes {
         doc.paragraph(&format!("Note: {n}"), BODY, true);
     }
