@@ -340,3 +340,29 @@ fn committed_fragment_report_is_what_its_command_writes() {
         "cargo run --release -- fit ranges/fragment/FRAG-01.toml --report --out report/fragment",
     );
 }
+
+/// The fragment campaign's shots are their specs simulated again.
+#[test]
+fn bundled_fragment_campaign_shots_are_what_simulate_writes() {
+    assert_specs_reproduce(
+        &root().join("ranges/fragment/campaign/specs"),
+        &root().join("ranges/fragment/campaign/shots"),
+        "for s in ranges/fragment/campaign/specs/*.toml; do cargo run --release -- simulate \"$s\" --out ranges/fragment/campaign/shots; done",
+    );
+}
+
+/// `report/fragment-campaign/` is the fragment campaign's report, run again.
+#[test]
+fn committed_fragment_campaign_report_is_what_its_command_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = campaign_into(
+        "ranges/fragment/campaign/fragment.campaign.toml",
+        dir.path(),
+    );
+    assert_same_folder(
+        &root().join("report/fragment-campaign"),
+        &out,
+        &["timing.json"],
+        "cargo run --release -- campaign ranges/fragment/campaign/fragment.campaign.toml --out report/fragment-campaign/",
+    );
+}

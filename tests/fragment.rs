@@ -447,3 +447,102 @@ fn a_model_short_of_terms_is_a_misfit_that_names_the_model() {
         fit.message
     );
 }
+
+/// Each coefficient's z against its truth in the bundled fragment campaign must stay within this:
+/// a correct σ leaves it with p = 6e-5 per number (18 numbers: 1e-3 for the campaign).
+const CAMPAIGN_Z_MAX: f64 = 4.0;
+
+/// The bundled fragment campaign (`ranges/fragment/campaign`): every shot and the group converge,
+/// each fit's trim, `C_mα` and `C_mqs` at its mean Mach lie within [`CAMPAIGN_Z_MAX`] σ of the
+/// truth's (`C_m = (0.22 + 0.15 (M − 0.6)) sin α + 0.22 sin 2α`, `C_mqs = −5`), and the group's
+/// trim curve follows the truth's over its Mach span.
+#[test]
+fn fragment_campaign_trims_follow_the_truth_in_mach() {
+    use rangefit::campaign::database::{sources, trims, trims_csv, SourceKind};
+    use rangefit::campaign::{run_campaign, Campaign, RunOptions, Silent};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let c = Campaign::load(&root.join("ranges/fragment/campaign/fragment.campaign.toml")).unwrap();
+    let run = run_campaign(&c, RunOptions { jobs: 2 }, &Silent).unwrap();
+    assert!(run.all_succeeded(), "{:?}", run.failures());
+    let truth = |m: f64| {
+        let (a, b) = (0.22 + 0.15 * (m - 0.6), 0.22);
+        let eq = (-a / (2.0 * b)).acos();
+        (eq, a * eq.cos() + 2.0 * b * (2.0 * eq).cos())
+    };
+    let src = sources(&run);
+    let rows = trims(&src);
+    assert_eq!(rows.len(), 6, "one trim per shot and one for the group");
+    let mut worst = 0.0_f64;
+    for r in &rows {
+        let (eq, slope) = truth(r.mach);
+        let z = [
+            (r.at.alpha_eq.value - eq) / r.at.alpha_eq.sigma.unwrap(),
+            (r.at.cm_alpha.value - slope) / r.at.cm_alpha.sigma.unwrap(),
+            (r.at.cmqs.value + 5.0) / r.at.cmqs.sigma.unwrap(),
+        ];
+        println!(
+            "{:<4} M {:.3}: z {:+.2} {:+.2} {:+.2}",
+            r.name, r.mach, z[0], z[1], z[2]
+        );
+        worst = z.iter().fold(worst, |w, z| w.max(z.abs()));
+        if r.kind == SourceKind::Group {
+            assert!(
+                r.curve.len() >= 15,
+                "the group's curve: {} points",
+                r.curve.len()
+            );
+            for (m, q) in &r.curve {
+                let zc = (q.alpha_eq.value - truth(*m).0) / q.alpha_eq.sigma.unwrap();
+                assert!(zc.abs() < CAMPAIGN_Z_MAX, "group curve at M {m}: z {zc}");
+            }
+        }
+    }
+    assert!(worst < CAMPAIGN_Z_MAX, "largest |z| {worst}");
+    let csv = trims_csv(&src).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    assert!(csv.starts_with("source,source_kind,mach,alpha_eq_deg,sigma_deg,"));
+}
+
+/// The plan's predicted σ of a trim and of C_mα, C_mqs there (`ranges/fragment/plan/FRAG-01.plan.toml`,
+/// FRAG-01's body, truth and launch) is the fit's σ of the simulated shot (`ranges/fragment/FRAG-01`)
+/// without its χ²_ν scaling: both are the Cramér–Rao bound, at the truth and at the fitted values.
+/// The two points differ by the fit's error (~1σ of each term), which moves the bound by ~1e-3 of
+/// itself; 2 % is that with room.
+const PLAN_FIT_SIGMA_RATIO_TOL: f64 = 0.02;
+
+#[test]
+fn plan_predicts_the_trims_sigma_the_fit_reports() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let plan =
+        rangefit::plan::load_plan(&root.join("ranges/fragment/plan/FRAG-01.plan.toml")).unwrap();
+    let r = rangefit::plan::evaluate(&plan, &|_| {}).unwrap();
+    let shot = load_shot(&root.join("ranges/fragment/FRAG-01.toml")).unwrap();
+    let fit = fit_shot(&shot, &FitConfig::default()).unwrap();
+    assert_eq!(fit.status, FitStatus::Converged);
+    let t = fit.trim.iter().find(|t| t.stable).unwrap();
+    let p = &r.shots[0].trims;
+    assert_eq!(p.len(), 1, "one planned trim: {p:?}");
+    let p = &p[0];
+    assert!(
+        (p.alpha_eq_deg - 120.0).abs() < 1e-9,
+        "the expected trim {}",
+        p.alpha_eq_deg
+    );
+    let scale = fit.reduced_chi2.sqrt();
+    for (name, planned, fitted) in [
+        ("α_eq", p.sigma_deg, t.sigma_deg),
+        ("C_mα", p.cm_alpha_sigma, t.cm_alpha_sigma),
+        ("C_mqs", p.cmqs_sigma, t.cmqs_sigma),
+    ] {
+        let ratio = planned.unwrap() * scale / fitted.unwrap();
+        println!("{name}: planned {planned:?}, fitted {fitted:?}, ratio ×√χ²_ν {ratio:.4}");
+        assert!(
+            (ratio - 1.0).abs() < PLAN_FIT_SIGMA_RATIO_TOL,
+            "{name}: ratio {ratio}"
+        );
+    }
+    // Two shots: σ/√2.
+    let c = &r.combined.trims[0];
+    let two = c.sigma_deg.unwrap() / p.sigma_deg.unwrap();
+    assert!((two - 0.5f64.sqrt()).abs() < 1e-3, "two shots: ratio {two}");
+}

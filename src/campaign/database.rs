@@ -341,6 +341,126 @@ pub fn tables_csv(src: &[FitSource]) -> Option<String> {
     Some(out)
 }
 
+/// One stable trim of a source ([`trims`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourceTrim {
+    /// Shot id or group name.
+    pub name: String,
+    /// Single or group.
+    pub kind: SourceKind,
+    /// The source's mean Mach number, where the trim is taken.
+    pub mach: f64,
+    /// The source's Mach range over its stations.
+    pub mach_range: [f64; 2],
+    /// The trim and the model there (rad; 1/rad).
+    pub at: crate::analysis::stability::trim::TrimQuantities,
+    /// A group's: the trim followed over its Mach span, `(mach, quantities)` at
+    /// [`TRIM_CURVE_POINTS`] Mach numbers (empty for a shot, whose terms are local in Mach).
+    pub curve: Vec<(f64, crate::analysis::stability::trim::TrimQuantities)>,
+}
+
+/// Mach points of a group's trim curve over its span.
+pub const TRIM_CURVE_POINTS: usize = 21;
+
+/// The statically stable trims of every source's `C_m` inside the α_t range its data covered, at
+/// its mean Mach number: `α_eq`, `C_mα` and `C_mqs` there with their delta-method σ over the
+/// source's covariance, the trim's movement with the terms included
+/// ([`FittedCoefficients::trim_quantities`]; a shot's are its fit's `trim` block).
+pub fn trims(src: &[FitSource]) -> Vec<SourceTrim> {
+    let mut out = vec![];
+    for s in src {
+        let fitted = s.fitted();
+        let [lo, hi] = s.alpha_t_range_deg;
+        for t in fitted.stable_trims_rad(s.mean_mach) {
+            if !(lo..=hi).contains(&t.to_degrees()) {
+                continue;
+            }
+            let curve = match s.kind {
+                SourceKind::Single => vec![],
+                SourceKind::Group => trim_curve(&fitted, t, s.mean_mach, s.mach_range),
+            };
+            out.push(SourceTrim {
+                name: s.name.clone(),
+                kind: s.kind,
+                mach: s.mean_mach,
+                mach_range: s.mach_range,
+                at: fitted.trim_quantities(t, s.mean_mach),
+                curve,
+            });
+        }
+    }
+    out
+}
+
+/// The trim `t` at `mach` followed over `range` (continuation from the mean Mach outwards; the
+/// curve stops where the trim is lost).
+fn trim_curve(
+    fitted: &FittedCoefficients,
+    t: f64,
+    mach: f64,
+    range: [f64; 2],
+) -> Vec<(f64, crate::analysis::stability::trim::TrimQuantities)> {
+    let n = TRIM_CURVE_POINTS;
+    let machs: Vec<f64> = (0..n)
+        .map(|i| range[0] + (range[1] - range[0]) * i as f64 / (n - 1) as f64)
+        .collect();
+    let split = machs.partition_point(|m| *m < mach);
+    let mut out = vec![];
+    for side in [&machs[..split], &machs[split..]] {
+        let up = side.first().is_some_and(|m| *m >= mach);
+        let order: Vec<f64> = if up {
+            side.to_vec()
+        } else {
+            side.iter().rev().copied().collect()
+        };
+        let mut a = t;
+        for m in order {
+            match fitted.follow_trim(a, m) {
+                Some(r) => {
+                    a = r;
+                    out.push((m, fitted.trim_quantities(r, m)));
+                }
+                None => break,
+            }
+        }
+    }
+    out.sort_by(|x, y| x.0.total_cmp(&y.0));
+    out
+}
+
+/// The trims of the sources as CSV (`database-trims.csv`; `None` when no source has a stable
+/// trim away from 0° inside its data): a row per source and trim, `source, source_kind, mach,
+/// alpha_eq_deg, sigma_deg, cm_alpha, cm_alpha_sigma, cmqs, cmqs_sigma`.
+pub fn trims_csv(src: &[FitSource]) -> Option<String> {
+    let rows = trims(src);
+    if rows.is_empty() {
+        return None;
+    }
+    let o = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
+    let mut out = String::from(
+        "source,source_kind,mach,alpha_eq_deg,sigma_deg,cm_alpha,cm_alpha_sigma,cmqs,cmqs_sigma\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{}",
+            csv_field(&r.name),
+            match r.kind {
+                SourceKind::Group => "group",
+                SourceKind::Single => "shot",
+            },
+            r.mach,
+            r.at.alpha_eq.value.to_degrees(),
+            o(r.at.alpha_eq.sigma.map(f64::to_degrees)),
+            r.at.cm_alpha.value,
+            o(r.at.cm_alpha.sigma),
+            r.at.cmqs.value,
+            o(r.at.cmqs.sigma)
+        );
+    }
+    Some(out)
+}
+
 /// Quote a CSV field when it needs it.
 pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {

@@ -8,11 +8,12 @@
 //! | `<id>.fit.json`, `<id>.residuals.csv` | one shot's fit (serde of [`crate::fit::FitResult`]) and residuals |
 //! | `database.csv` | the aerodynamic database ([`super::database`]) |
 //! | `database-tables.csv` | the fits' coefficient tables on their own grids, when there are any ([`super::database::tables_csv`]) |
+//! | `database-trims.csv` | each fit's stable trims away from 0° inside its data, with C_mα and C_mqs there, when there are any ([`super::database::trims_csv`]) |
 //! | `timing.json` | wall times (the only file that depends on the machine and `--jobs`) |
 //!
 //! The summaries hold no wall times, so they are byte-identical whatever the number of jobs.
 
-use super::database::{csv_field, sources, tables_csv, AeroDatabase};
+use super::database::{csv_field, sources, tables_csv, trims_csv, AeroDatabase};
 use super::run::{CampaignRun, GroupOrigin, Outcome};
 use crate::fit::result::summary::residual_csv;
 use crate::fit::result::{CoefficientEstimate, ResidualRms};
@@ -423,6 +424,9 @@ pub fn write_outputs(
     put("database.csv".into(), db.to_csv().into_bytes())?;
     if let Some(t) = tables_csv(&sources(run)) {
         put("database-tables.csv".into(), t.into_bytes())?;
+    }
+    if let Some(t) = trims_csv(&sources(run)) {
+        put("database-trims.csv".into(), t.into_bytes())?;
     }
     put("timing.json".into(), json(&run.timing))?;
     Ok(written)

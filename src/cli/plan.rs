@@ -60,6 +60,19 @@ fn print(p: &Prediction) {
             }
         );
     }
+    for t in &p.trims {
+        let o = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |v| format!("{v:.d$e}"));
+        outln!(
+            "  trim at Mach {:.2}: α_eq {:.2}° ± {}°, C_mα {:.4} ± {} /rad, C_mqs {:.3} ± {}",
+            t.mach,
+            t.alpha_eq_deg,
+            o(t.sigma_deg, 2),
+            t.cm_alpha,
+            o(t.cm_alpha_sigma, 2),
+            t.cmqs,
+            o(t.cmqs_sigma, 2)
+        );
+    }
     if let Some(a) = &p.limit_cycles {
         outln!(
             "  limit cycles at Mach {:.2}: the question decided up to {:.1}°; expected answer: {}",

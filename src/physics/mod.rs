@@ -10,6 +10,7 @@ pub mod frames;
 pub mod linear_theory;
 pub mod scalar;
 pub mod table;
+pub mod trim;
 
 pub use aero::{AeroModel, AlphaForm, Coefficient, Term};
 pub use atmosphere::{AirProperties, Atmosphere, Gas};

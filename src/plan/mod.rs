@@ -100,6 +100,31 @@ pub struct Prediction {
     /// Only for a model with a free `Cmqs` term.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limit_cycles: Option<LimitCycleAnswer>,
+    /// The statically stable trims of the expected `C_m` away from 0° inside the planned α_t
+    /// range, with the σ these shots would give them (empty for a body about 0°).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trims: Vec<PlannedTrim>,
+}
+
+/// A trim as the planned shots would determine it: the expected `α_eq`, `C_mα` and `C_mqs` there,
+/// with their predicted σ by the delta method over the predicted covariance, the trim's movement
+/// with the terms included ([`crate::analysis::coefficients::FittedCoefficients::trim_quantities`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannedTrim {
+    /// Mach number (the middle of the planned shots' launch Mach numbers).
+    pub mach: f64,
+    /// The trim, deg.
+    pub alpha_eq_deg: f64,
+    /// Its predicted σ, deg.
+    pub sigma_deg: Option<f64>,
+    /// `C_mα` at the trim, 1/rad.
+    pub cm_alpha: f64,
+    /// Its predicted σ.
+    pub cm_alpha_sigma: Option<f64>,
+    /// `C_mqs` at the trim.
+    pub cmqs: f64,
+    /// Its predicted σ.
+    pub cmqs_sigma: Option<f64>,
 }
 
 /// One planned flight, simulated.
@@ -353,8 +378,17 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
             )
         });
     let mach = flights.first().map(|f| f.mach).unwrap_or(f64::NAN);
-    let limit_cycles = aero_cov
-        .and_then(|(keys, cov)| planned_answer(plan, flights, &keys, &cov, [lo, hi], mach, label));
+    let with_cmqs = aero_cov.as_ref().is_some_and(|(keys, _)| {
+        keys.iter()
+            .any(|k| k.coefficient == crate::physics::Coefficient::Cmqs)
+    });
+    let src =
+        aero_cov.map(|(keys, cov)| planned_source(plan, flights, &keys, &cov, [lo, hi], label));
+    let limit_cycles = src
+        .as_ref()
+        .filter(|_| with_cmqs)
+        .and_then(|s| planned_answer(s, mach));
+    let trims = src.as_ref().map_or_else(Vec::new, planned_trims);
     Prediction {
         label: label.to_string(),
         mach,
@@ -363,26 +397,44 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
         terms,
         flags,
         limit_cycles,
+        trims,
     }
 }
 
-/// The limit-cycle answer the planned shots would give at `mach`: the expected terms `keys` with
-/// their predicted covariance `cov` (and the held terms at their values) through the stability
-/// analysis' sampled answer, the question asked up to 90° (its `decided_up_to_deg` is the answer
-/// the plan wants).
-fn planned_answer(
+/// The stable trims of the expected model inside the planned α_t range, at the middle of the
+/// planned Mach numbers, with their predicted σ's.
+fn planned_trims(src: &StabilitySource) -> Vec<PlannedTrim> {
+    let fc = &src.model.coefficients;
+    let mach = src.mid_mach();
+    let [lo, hi] = src.alpha_t_range_deg;
+    fc.stable_trims_rad(mach)
+        .into_iter()
+        .filter(|t| (lo..=hi).contains(&t.to_degrees()))
+        .map(|t| {
+            let q = fc.trim_quantities(t, mach);
+            PlannedTrim {
+                mach,
+                alpha_eq_deg: q.alpha_eq.value.to_degrees(),
+                sigma_deg: q.alpha_eq.sigma.map(f64::to_degrees),
+                cm_alpha: q.cm_alpha.value,
+                cm_alpha_sigma: q.cm_alpha.sigma,
+                cmqs: q.cmqs.value,
+                cmqs_sigma: q.cmqs.sigma,
+            }
+        })
+        .collect()
+}
+
+/// The stability source of the planned shots: the expected terms `keys` with their predicted
+/// covariance `cov` (and the held terms at their values), about the trim the planned α_t holds.
+fn planned_source(
     plan: &Plan,
     flights: &[&PlannedFlight],
     keys: &[TermKey],
     cov: &DMatrix<f64>,
     alpha_t_range_deg: [f64; 2],
-    mach: f64,
     label: &str,
-) -> Option<LimitCycleAnswer> {
-    use crate::physics::Coefficient;
-    if !keys.iter().any(|k| k.coefficient == Coefficient::Cmqs) || !mach.is_finite() {
-        return None;
-    }
+) -> StabilitySource {
     let truth = |k: &TermKey| crate::fit::build::tables::value_of(&plan.aero, k);
     let n_free = keys.len();
     let mut terms: Vec<TermValue> = keys
@@ -409,7 +461,7 @@ fn planned_answer(
     });
     let ctx = FlightContext::new(&plan.body, &plan.atmosphere, plan.facility.gravity_m_s2);
     let machs = flights.iter().map(|f| f.mach);
-    let src = StabilitySource {
+    StabilitySource {
         name: label.to_string(),
         kind: if flights.len() > 1 {
             FitKind::Group
@@ -440,17 +492,26 @@ fn planned_answer(
         uncertainty: None,
         about: None,
     }
-    .about_the_data();
+    .about_the_data()
+}
+
+/// The limit-cycle answer the planned shots would give at `mach` ([`planned_source`]), the
+/// question asked up to 90° (its `decided_up_to_deg` is the answer the plan wants); only for a
+/// model with a free `Cmqs` term (the caller's test).
+fn planned_answer(src: &StabilitySource, mach: f64) -> Option<LimitCycleAnswer> {
+    if !mach.is_finite() {
+        return None;
+    }
     // The whole range: the plan asks how far up the planned shots will decide the question.
     let q = question(
-        &src,
+        src,
         &QuestionSettings {
             up_to_deg: Some(UP_TO_MAX_DEG),
             ..QuestionSettings::default()
         },
     );
     let cycles = src.model.limit_cycles(mach);
-    answer_all(&src, &q, &[(mach, cycles)]).pop()
+    answer_all(src, &q, &[(mach, cycles)]).pop()
 }
 
 /// A point of a sweep: the abscissa and the predicted σ of each swept term.

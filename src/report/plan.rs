@@ -220,6 +220,26 @@ fn table(doc: &mut Document, p: &Prediction) {
     for f in &p.flags {
         doc.paragraph(&format!("• {f}"), SMALL, true);
     }
+    for t in &p.trims {
+        let o = |v: Option<f64>| v.map_or("\u{2014}".to_string(), |v| format!("{v:.2e}"));
+        doc.paragraph(
+            &format!(
+                "Trim at Mach {:.2} (the expected C_m's stable zero inside the planned \u{3b1}_t): \
+                 \u{3b1}_eq {:.2}\u{b0} \u{b1} {}\u{b0}, C_m\u{3b1} {:.4} \u{b1} {} /rad, C_mqs \
+                 {:.3} \u{b1} {} there (predicted \u{3c3}'s, the trim's movement with the terms \
+                 included).",
+                t.mach,
+                t.alpha_eq_deg,
+                o(t.sigma_deg),
+                t.cm_alpha,
+                o(t.cm_alpha_sigma),
+                t.cmqs,
+                o(t.cmqs_sigma)
+            ),
+            SMALL,
+            true,
+        );
+    }
     if let Some(a) = &p.limit_cycles {
         doc.paragraph(
             &format!(

@@ -146,6 +146,76 @@ pub struct TruthFile {
     /// The population the true terms were drawn from: only for a spec with `[scatter]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<Population>,
+    /// The true trims away from 0° ([`truth_trims`]; absent for a body about 0°).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trim: Vec<TruthTrim>,
+}
+
+/// A trim of the true `C_m` (the truth file's `trim`), to compare with a fit's `trim` block.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthTrim {
+    /// Mach number: the mean over the truth rows.
+    pub mach: f64,
+    /// The trim, deg.
+    pub alpha_eq_deg: f64,
+    /// `C_mα` there, 1/rad.
+    pub cm_alpha: f64,
+    /// `C_mqs` there.
+    pub cmqs: f64,
+    /// `C_mα < 0`.
+    pub stable: bool,
+    /// Outside the α_t range of the truth rows.
+    pub extrapolated: bool,
+}
+
+/// The zeros of the true `C_m` in (0°, 180°) at the rows' mean Mach ([`crate::physics::trim`]),
+/// by the fit's rule: a moment of α_t powers alone only inside the rows' α_t range (a series about
+/// 0° is not a model beyond it), harmonics and tables over the whole circle, `extrapolated` outside
+/// the range. Empty when the spec's terms do not build or there are no rows.
+pub fn truth_trims(spec: &SimulationSpec, shot: &SyntheticShot) -> Vec<TruthTrim> {
+    use crate::physics::trim::{cm_slope, cm_zeros};
+    use crate::physics::Coefficient;
+    if shot.truth.is_empty() {
+        return vec![];
+    }
+    let Ok(mut aero) = aero_from_file(&shot.aero, spec.mach_ref) else {
+        return vec![];
+    };
+    let Ok(tables) = tables_from_file(&spec.tables) else {
+        return vec![];
+    };
+    aero.tables = tables;
+    let n = shot.truth.len() as f64;
+    let mach = shot.truth.iter().map(|r| r.mach).sum::<f64>() / n;
+    let (lo, hi) = shot
+        .truth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r.alpha_t_deg), b.max(r.alpha_t_deg))
+        });
+    let whole_circle = aero.table(Coefficient::Cm).is_some()
+        || aero
+            .terms
+            .iter()
+            .any(|t| t.coefficient == Coefficient::Cm && !t.alpha_form.is_power());
+    cm_zeros(&aero, mach)
+        .into_iter()
+        .filter_map(|a| {
+            let deg = a.to_degrees();
+            let inside = (lo..=hi).contains(&deg);
+            (whole_circle || inside).then(|| {
+                let slope = cm_slope(&aero, a, mach);
+                TruthTrim {
+                    mach,
+                    alpha_eq_deg: deg,
+                    cm_alpha: slope,
+                    cmqs: aero.coefficient(Coefficient::Cmqs, a, mach),
+                    stable: slope < 0.0,
+                    extrapolated: !inside,
+                }
+            })
+        })
+        .collect()
 }
 
 /// A simulated shot: what was measured (noisy) and what was true.

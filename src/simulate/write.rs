@@ -190,6 +190,7 @@ pub fn write_shot(
         rho: shot.rho_kg_m3,
         speed_of_sound: shot.speed_of_sound_m_s,
         population: shot.population.clone(),
+        trim: super::synth::truth_trims(spec, shot),
     };
     let mut json = serde_json::to_string_pretty(&truth).expect("a truth file always serialises");
     json.push('\n');

@@ -65,12 +65,6 @@ pub struct About {
     pub from: String,
 }
 
-/// Step of the scan for the stable trims of `C_m`, deg (as the fit's `trim` block,
-/// [`crate::fit::assess::trim::TRIM_SCAN_STEP_DEG`]).
-const TRIM_SCAN_STEP_DEG: f64 = 0.25;
-/// Zeros within this of 0° or 180° are the ends, not movable trims, deg (as the fit's).
-const TRIM_END_MARGIN_DEG: f64 = 0.5;
-
 /// Tolerance of the range tests: grid values written with a few digits.
 const GRID_EPS: f64 = 1e-9;
 
@@ -165,36 +159,10 @@ impl StabilitySource {
         }
     }
 
-    /// The stable trims of the fitted `C_m` in (0°, 180°) at `mach`, rad, ascending: sign changes
-    /// from + to − on a [`TRIM_SCAN_STEP_DEG`] scan, refined by Newton's method.
+    /// The stable trims of the fitted `C_m` in (0°, 180°) at `mach`, rad, ascending
+    /// ([`FittedCoefficients::stable_trims_rad`]).
     pub fn stable_trims_rad(&self, mach: f64) -> Vec<f64> {
-        let n = (180.0 / TRIM_SCAN_STEP_DEG).round() as usize;
-        let probe = StabilityModel {
-            about_rad: None,
-            ..self.model.clone()
-        };
-        let mut out: Vec<f64> = vec![];
-        for i in 1..n - 1 {
-            let (a, b) = (
-                (i as f64 * TRIM_SCAN_STEP_DEG).to_radians(),
-                ((i + 1) as f64 * TRIM_SCAN_STEP_DEG).to_radians(),
-            );
-            if !(probe.cm_at(a, mach) > 0.0 && probe.cm_at(b, mach) <= 0.0) {
-                continue;
-            }
-            let m = StabilityModel {
-                about_rad: Some(0.5 * (a + b)),
-                ..probe.clone()
-            };
-            if let Some(r) = m.trim_rad(mach) {
-                let deg = r.to_degrees();
-                let inside = deg > TRIM_END_MARGIN_DEG && deg < 180.0 - TRIM_END_MARGIN_DEG;
-                if inside && out.last().is_none_or(|p| (r - p).abs() > 1e-9) {
-                    out.push(r);
-                }
-            }
-        }
-        out
+        self.model.coefficients.stable_trims_rad(mach)
     }
 
     /// The middle of the stations' Mach range, where [`About`] is given.

@@ -104,7 +104,132 @@ impl FittedCoefficients {
         )
         .sigma
     }
+
+    /// `C_m(α, M)` of the point estimate.
+    pub fn cm_at(&self, alpha_rad: f64, mach: f64) -> f64 {
+        self.dot(&self.point_weights(Coefficient::Cm, alpha_rad, mach))
+    }
+
+    /// `∂C_m/∂α` at `(α, M)` by central difference ([`TRIM_SLOPE_STEP_RAD`]).
+    pub fn cm_slope_at(&self, alpha_rad: f64, mach: f64) -> f64 {
+        let h = TRIM_SLOPE_STEP_RAD;
+        (self.cm_at(alpha_rad + h, mach) - self.cm_at(alpha_rad - h, mach)) / (2.0 * h)
+    }
+
+    /// The zero of `C_m(·, M)` followed by Newton's method from `start_rad`, rad — `None` when it
+    /// does not converge, leaves (0, π), moves further than [`TRIM_FOLLOW_MAX_RAD`] or is not
+    /// statically stable there (`C_mα ≥ 0`).
+    pub fn follow_trim(&self, start_rad: f64, mach: f64) -> Option<f64> {
+        let mut a = start_rad;
+        let mut converged = false;
+        for _ in 0..TRIM_NEWTON_ITERATIONS {
+            let step = self.cm_at(a, mach) / self.cm_slope_at(a, mach);
+            if !step.is_finite() {
+                return None;
+            }
+            a -= step;
+            if step.abs() < TRIM_ROOT_TOL_RAD {
+                converged = true;
+                break;
+            }
+        }
+        let stable = self.cm_slope_at(a, mach) < 0.0;
+        let near = (a - start_rad).abs() <= TRIM_FOLLOW_MAX_RAD;
+        (converged && stable && near && a > 0.0 && a < PI).then_some(a)
+    }
+
+    /// `∂α_eq/∂c_j` in term order, `−(∂C_m/∂c_j)/C_mα` (implicit-function theorem; zeros at 0°,
+    /// where the trim is fixed by symmetry).
+    pub fn trim_gradient(&self, trim_rad: f64, mach: f64) -> Vec<f64> {
+        if trim_rad == 0.0 {
+            return vec![0.0; self.terms.len()];
+        }
+        let slope = self.cm_slope_at(trim_rad, mach);
+        self.point_weights(Coefficient::Cm, trim_rad, mach)
+            .into_iter()
+            .map(|w| -w / slope)
+            .collect()
+    }
+
+    /// The statically stable trims of `C_m` in (0°, 180°) at `mach`, rad, ascending: sign changes
+    /// from + to − on a [`TRIM_SCAN_STEP_DEG`] scan, refined by [`FittedCoefficients::follow_trim`]
+    /// (zeros within [`TRIM_END_MARGIN_DEG`] of the ends are the ends' symmetry, not trims).
+    pub fn stable_trims_rad(&self, mach: f64) -> Vec<f64> {
+        let n = (180.0 / TRIM_SCAN_STEP_DEG).round() as usize;
+        let at = |i: usize| (i as f64 * TRIM_SCAN_STEP_DEG).to_radians();
+        let mut out: Vec<f64> = vec![];
+        for i in 1..n - 1 {
+            let (a, b) = (at(i), at(i + 1));
+            if !(self.cm_at(a, mach) > 0.0 && self.cm_at(b, mach) <= 0.0) {
+                continue;
+            }
+            if let Some(r) = self.follow_trim(0.5 * (a + b), mach) {
+                let deg = r.to_degrees();
+                let inside = deg > TRIM_END_MARGIN_DEG && deg < 180.0 - TRIM_END_MARGIN_DEG;
+                if inside && out.last().is_none_or(|p| (r - p).abs() > 1e-9) {
+                    out.push(r);
+                }
+            }
+        }
+        out
+    }
+
+    /// A quantity `Σ_j w_j(α_eq) c_j` at the trim with the σ of its total sensitivity, the trim
+    /// moving with the terms: `w + (∂/∂α_eq Σ w c) ∂α_eq/∂c` (module page).
+    pub fn at_trim(&self, trim_rad: f64, mach: f64, f: impl Fn(f64) -> Vec<f64>) -> Estimate {
+        let w = f(trim_rad);
+        let value = self.dot(&w);
+        let total = if trim_rad == 0.0 {
+            w
+        } else {
+            let h = TRIM_SLOPE_STEP_RAD;
+            let d = (self.dot(&f(trim_rad + h)) - self.dot(&f(trim_rad - h))) / (2.0 * h);
+            axpby(1.0, &w, d, &self.trim_gradient(trim_rad, mach))
+        };
+        Estimate {
+            value,
+            sigma: self.sigma_of(&total),
+        }
+    }
+
+    /// The trim, `C_mα` and `C_mqs` there, each with its delta-method 1σ (the trim's movement
+    /// with the terms included).
+    pub fn trim_quantities(&self, trim_rad: f64, mach: f64) -> TrimQuantities {
+        let h = TRIM_SLOPE_STEP_RAD;
+        let slope = |a: f64| {
+            axpby(
+                0.5 / h,
+                &self.point_weights(Coefficient::Cm, a + h, mach),
+                -0.5 / h,
+                &self.point_weights(Coefficient::Cm, a - h, mach),
+            )
+        };
+        TrimQuantities {
+            alpha_eq: Estimate {
+                value: trim_rad,
+                sigma: self.sigma_of(&self.trim_gradient(trim_rad, mach)),
+            },
+            cm_alpha: self.at_trim(trim_rad, mach, slope),
+            cmqs: self.at_trim(trim_rad, mach, |a| {
+                self.point_weights(Coefficient::Cmqs, a, mach)
+            }),
+        }
+    }
 }
+
+/// A trim and the model there ([`FittedCoefficients::trim_quantities`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrimQuantities {
+    /// The trim `α_eq`, rad.
+    pub alpha_eq: Estimate,
+    /// The slope `C_mα(α_eq)`, 1/rad.
+    pub cm_alpha: Estimate,
+    /// The damping `C_mqs(α_eq)`.
+    pub cmqs: Estimate,
+}
+
+/// The scan step and end margin of the trims, as the fit's `trim` block.
+pub use crate::physics::trim::{TRIM_END_MARGIN_DEG, TRIM_SCAN_STEP_DEG};
 
 /// `(sin φ, cos²φ)` at the midpoint nodes of the half cycle φ ∈ (−π/2, π/2), `2 ×`
 /// [`PLANAR_QUADRATURE_POINTS`] of them (computed once).
@@ -133,56 +258,22 @@ impl StabilityModel {
         self.about_rad.is_some()
     }
 
-    /// `C_m(α, M)` of the point estimate.
-    pub(super) fn cm_at(&self, alpha_rad: f64, mach: f64) -> f64 {
-        let fc = &self.coefficients;
-        fc.dot(&fc.point_weights(Coefficient::Cm, alpha_rad, mach))
-    }
-
-    /// `∂C_m/∂α` at `(α, M)` by central difference ([`TRIM_SLOPE_STEP_RAD`]).
-    fn cm_slope_value(&self, alpha_rad: f64, mach: f64) -> f64 {
-        let h = TRIM_SLOPE_STEP_RAD;
-        (self.cm_at(alpha_rad + h, mach) - self.cm_at(alpha_rad - h, mach)) / (2.0 * h)
-    }
-
     /// The trim `α_eq(M)`, rad: 0 for an analysis about 0°; otherwise the zero of `C_m` followed
-    /// by Newton's method from the angle asked about — `None` when it does not converge, leaves
-    /// (0, π), moves further than [`TRIM_FOLLOW_MAX_RAD`] or is not statically stable there.
+    /// from the angle asked about ([`FittedCoefficients::follow_trim`]).
     pub fn trim_rad(&self, mach: f64) -> Option<f64> {
         let start = self.about_rad?;
         if start == 0.0 {
             return Some(0.0);
         }
-        let mut a = start;
-        let mut converged = false;
-        for _ in 0..TRIM_NEWTON_ITERATIONS {
-            let s = self.cm_slope_value(a, mach);
-            let step = self.cm_at(a, mach) / s;
-            if !step.is_finite() {
-                return None;
-            }
-            a -= step;
-            if step.abs() < TRIM_ROOT_TOL_RAD {
-                converged = true;
-                break;
-            }
-        }
-        let stable = self.cm_slope_value(a, mach) < 0.0;
-        (converged && stable && a > 0.0 && a < PI && (a - start).abs() <= TRIM_FOLLOW_MAX_RAD)
-            .then_some(a)
+        self.coefficients.follow_trim(start, mach)
     }
 
-    /// `∂α_eq/∂c_j` in term order (zeros about 0°, where the trim is fixed by symmetry).
+    fn cm_slope_value(&self, alpha_rad: f64, mach: f64) -> f64 {
+        self.coefficients.cm_slope_at(alpha_rad, mach)
+    }
+
     fn trim_gradient(&self, trim_rad: f64, mach: f64) -> Vec<f64> {
-        let fc = &self.coefficients;
-        if trim_rad == 0.0 {
-            return vec![0.0; fc.terms.len()];
-        }
-        let slope = self.cm_slope_value(trim_rad, mach);
-        fc.point_weights(Coefficient::Cm, trim_rad, mach)
-            .into_iter()
-            .map(|w| -w / slope)
-            .collect()
+        self.coefficients.trim_gradient(trim_rad, mach)
     }
 
     /// The trim at `mach` with its delta-method 1σ, rad.
@@ -300,27 +391,15 @@ impl StabilityModel {
             / (2.0 * h)
     }
 
-    /// A value and the σ of its total sensitivity `w + (∂/∂α_eq) ∂α_eq/∂c` at the trim.
+    /// A value at the trim of `mach` with the σ of its total sensitivity
+    /// ([`FittedCoefficients::at_trim`]); NaN without a trim.
     fn about_estimate(&self, mach: f64, f: impl Fn(f64) -> Vec<f64>) -> Estimate {
-        let Some(a) = self.trim_rad(mach) else {
-            return Estimate {
+        match self.trim_rad(mach) {
+            Some(a) => self.coefficients.at_trim(a, mach, f),
+            None => Estimate {
                 value: f64::NAN,
                 sigma: None,
-            };
-        };
-        let fc = &self.coefficients;
-        let w = f(a);
-        let value = fc.dot(&w);
-        let total = if a == 0.0 {
-            w
-        } else {
-            let h = TRIM_SLOPE_STEP_RAD;
-            let d = (fc.dot(&f(a + h)) - fc.dot(&f(a - h))) / (2.0 * h);
-            axpby(1.0, &w, d, &self.trim_gradient(a, mach))
-        };
-        Estimate {
-            value,
-            sigma: fc.sigma_of(&total),
+            },
         }
     }
 
@@ -505,14 +584,20 @@ mod tests {
         for a_deg in [3.0, 12.0, 30.0] {
             let a = f64::to_radians(a_deg);
             let (g, c) = (m.xi(a, 1.0), closed.xi(a, 1.0));
-            assert!((g.value - c.value).abs() < 1e-4 * c.value.abs(), "{g:?} vs {c:?}");
+            assert!(
+                (g.value - c.value).abs() < 1e-4 * c.value.abs(),
+                "{g:?} vs {c:?}"
+            );
             assert!((g.sigma.unwrap() / c.sigma.unwrap() - 1.0).abs() < 1e-4);
         }
         let (g, c) = (m.limit_cycles(1.0), closed.limit_cycles(1.0));
         assert_eq!(g.len(), c.len());
         assert!(!c.is_empty());
         for (g, c) in g.iter().zip(&c) {
-            assert!((g.amplitude_rad / c.amplitude_rad - 1.0).abs() < 1e-4, "{g:?} vs {c:?}");
+            assert!(
+                (g.amplitude_rad / c.amplitude_rad - 1.0).abs() < 1e-4,
+                "{g:?} vs {c:?}"
+            );
             assert_eq!(g.stable, c.stable);
         }
     }

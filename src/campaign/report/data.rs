@@ -29,6 +29,8 @@ pub struct CampaignData<'a> {
     /// The groups' limit cycles and the shots' predicted envelopes, as the amplitude figure draws
     /// them (computed once for the PNG and the PDF page).
     pub overlay: AmplitudeOverlay,
+    /// The sources' stable trims away from 0° inside their data ([`crate::campaign::database::trims`]).
+    pub trims: Vec<crate::campaign::database::SourceTrim>,
 }
 
 impl<'a> CampaignData<'a> {
@@ -78,6 +80,7 @@ impl<'a> CampaignData<'a> {
             .filter_map(|g| StabilitySource::of_group(g, run.campaign.uncertainty))
             .collect();
         let overlay = AmplitudeOverlay::new(&shots, &stability);
+        let trims = crate::campaign::database::trims(&sources);
         CampaignData {
             run,
             sources,
@@ -88,6 +91,7 @@ impl<'a> CampaignData<'a> {
             database,
             stability,
             overlay,
+            trims,
         }
     }
 

@@ -71,7 +71,13 @@ pub(super) fn coefficients<DB: Backend>(d: &CampaignData, area: &Area<DB>, title
     let body = frame(area, title, &keys)?;
     if d.terms.is_empty() {
         body.draw(&Text::new(
-            "no converged fit".to_string(),
+            if d.sources.is_empty() {
+                "no converged fit".to_string()
+            } else {
+                "no fit has \u{3b1}_t-power terms: the fits' terms are harmonics over the whole \
+                 circle (their trims against Mach: the trims figure)"
+                    .to_string()
+            },
             (40, 40),
             text_style(style::LABEL_PX, &style::MUTED, HPos::Left, VPos::Top),
         ))?;

@@ -3,6 +3,7 @@
 mod amplitude;
 mod coefficients;
 mod tables;
+mod trims;
 
 use super::data::CampaignData;
 // Colour and marker of the `i`-th shot.
@@ -23,14 +24,17 @@ pub enum CampaignFigure {
     Amplitude,
     /// Coefficient tables against α_t (only when a fit has one).
     Tables,
+    /// The trims away from 0° against Mach number (only when a fit has one).
+    Trims,
 }
 
 impl CampaignFigure {
     /// Every figure, in report order.
-    pub const ALL: [CampaignFigure; 3] = [
+    pub const ALL: [CampaignFigure; 4] = [
         CampaignFigure::Coefficients,
         CampaignFigure::Amplitude,
         CampaignFigure::Tables,
+        CampaignFigure::Trims,
     ];
 
     /// The figures of this report: the tables figure only when a fit has a table.
@@ -38,6 +42,7 @@ impl CampaignFigure {
         CampaignFigure::ALL
             .into_iter()
             .filter(|f| *f != CampaignFigure::Tables || !tables::tabled(d).is_empty())
+            .filter(|f| *f != CampaignFigure::Trims || !d.trims.is_empty())
             .collect()
     }
 }
@@ -49,6 +54,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
             CampaignFigure::Coefficients => "coefficients",
             CampaignFigure::Amplitude => "amplitude",
             CampaignFigure::Tables => "tables",
+            CampaignFigure::Trims => "trims",
         }
     }
 
@@ -58,6 +64,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
             CampaignFigure::Coefficients => "Aerodynamic terms against Mach number",
             CampaignFigure::Amplitude => "Amplitude growth: \u{3b1}_t against Mach number",
             CampaignFigure::Tables => "Coefficient tables against \u{3b1}_t",
+            CampaignFigure::Trims => "Trims against Mach number",
         }
     }
 
@@ -70,6 +77,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
             }
             CampaignFigure::Amplitude => (1400, 1450),
             CampaignFigure::Tables => (1400, 200 + 560 * tables::tabled(d).len().max(1) as u32),
+            CampaignFigure::Trims => (1400, 1300),
         }
     }
 
@@ -98,6 +106,16 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
                  amplitude, is the limit-cycle answer of the group's stability section.",
                 d.shots.len()
             ),
+            CampaignFigure::Trims => format!(
+                "Every converged fit's statically stable trim away from 0\u{b0} inside the \
+                 \u{3b1}_t its data covered, at the fit's mean Mach number: the zero \u{3b1}_eq of \
+                 the fitted C_m, the slope C_m\u{3b1} and the damping C_mqs there, each with its \
+                 delta-method \u{b1}1\u{3c3} over the fit's covariance, the trim's movement with \
+                 the terms included ({} trims; database-trims.csv). Blue circles: single-shot \
+                 fits; black squares: group fits at their mean Mach, the curve and band the \
+                 group's trim followed over its Mach span.",
+                d.trims.len()
+            ),
             CampaignFigure::Tables => format!(
                 "Each tabled coefficient against α_t at each fit's mean Mach number: the knots (points, \
                  ±1σ bars) and the interpolant (curve; for group fits with its delta-method ±1σ \
@@ -122,6 +140,7 @@ impl<'a> Figure<CampaignData<'a>> for CampaignFigure {
             CampaignFigure::Coefficients => coefficients::coefficients(d, area, self.title()),
             CampaignFigure::Amplitude => amplitude::amplitude(d, area, self.title()),
             CampaignFigure::Tables => tables::tables(d, area, self.title()),
+            CampaignFigure::Trims => trims::trims(d, area, self.title()),
         }
     }
 }
