@@ -546,3 +546,56 @@ fn plan_predicts_the_trims_sigma_the_fit_reports() {
     let two = c.sigma_deg.unwrap() / p.sigma_deg.unwrap();
     assert!((two - 0.5f64.sqrt()).abs() < 1e-3, "two shots: ratio {two}");
 }
+
+/// Model selection offers harmonic candidates like power ones (issue 35): on FRAG-01 (truth
+/// `CA.c0, CN.s1, Cm.s1, Cm.s2, Cmqs.c0`) BIC keeps the truth's terms against five spurious
+/// harmonics; a harmonic of the wrong kind is refused with its field; and a selection from
+/// `[terms]` that cannot follow the motion (no C_N: the fit does not converge) says so.
+#[test]
+fn selection_offers_harmonics() {
+    use rangefit::fit::result::FlagKind;
+    use rangefit::fit::studies::select::{load_config, select_and_fit};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let shot = load_shot(&root.join("ranges/fragment/FRAG-01.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let good = write(
+        "good.fit.toml",
+        "[terms]\nCA = [\"c0\"]\nCN = [\"s1\"]\nCm = [\"s1\", \"s2\"]\nCmqs = [\"c0\"]\n[select]\ncandidates = { Cm = [\"s3\"], Cmqs = [\"c1\", \"c2\"], CA = [\"c2\"], CN = [\"s2\"] }\n",
+    );
+    let (config, settings) = load_config(&good).unwrap();
+    let fit = select_and_fit(&shot, &config, &settings.unwrap()).unwrap();
+    assert_eq!(fit.status, FitStatus::Converged);
+    let chosen = &fit.selection.as_ref().unwrap().chosen;
+    assert_eq!(
+        chosen,
+        &["CA.c0", "CN.s1", "Cm.s1", "Cm.s2", "Cmqs.c0"],
+        "{chosen:?}"
+    );
+    let wrong = write(
+        "wrong.fit.toml",
+        "[terms]\nCm = [\"s1\", \"s2\"]\n[select]\ncandidates = { Cm = [\"c2\"] }\n",
+    );
+    let e = load_config(&wrong).unwrap_err().to_string();
+    assert!(
+        e.contains("select.candidates.Cm: 'c2'") && e.contains("sine"),
+        "{e}"
+    );
+    let short = write(
+        "short.fit.toml",
+        "[terms]\nCA = [\"c0\"]\nCm = [\"s1\", \"s2\"]\nCmqs = [\"c0\"]\n[select]\ncandidates = { CN = [\"s1\"] }\n",
+    );
+    let (config, settings) = load_config(&short).unwrap();
+    let fit = select_and_fit(&shot, &config, &settings.unwrap()).unwrap();
+    assert!(
+        fit.flags.iter().any(|f| f.kind == FlagKind::NotConverged
+            && f.message
+                .contains("model selection started from [terms] whose fit did not converge")),
+        "{:?}",
+        fit.flags
+    );
+}

@@ -42,7 +42,7 @@ use crate::fit::result::studies::{ModelRecord, Selection, Step};
 use crate::fit::result::FitResult;
 use crate::fit::single::{fit_shot, FitError};
 use crate::input::Shot;
-use crate::physics::aero::parse_exponent_key;
+use crate::physics::aero::parse_form_key;
 use crate::physics::table::TableFile;
 use crate::physics::{Coefficient, FlightContext};
 use serde::{Deserialize, Serialize};
@@ -125,12 +125,15 @@ pub fn settings_from_file(
             ))
         })?;
         for e in list {
-            let (a, m) = parse_exponent_key(e).ok_or_else(|| {
+            let (form, a, m) = parse_form_key(e).ok_or_else(|| {
                 err(format!(
-                    "select.candidates.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ)"
+                    "select.candidates.{coef}: '{e}' is not an exponent key (aK, mJ or aKmJ; or a harmonic over the whole circle, sK for CN, Cm, Cnp and cK for CA, Cmqs, Clp, Cl0, e.g. s3, c2)"
                 ))
             })?;
-            let k = TermKey::power(c, a, m);
+            let k = TermKey::of_form(c, form, a, m);
+            if let Some(why) = k.form_error() {
+                return Err(err(format!("select.candidates.{coef}: '{e}': {why}")));
+            }
             if config.is_some_and(|c| c.free.contains(&k) || c.fixed.iter().any(|f| f.0 == k)) {
                 return Err(err(format!(
                     "select.candidates.{coef}: '{e}' is already in [terms] or [fixed]; candidates are terms that may be added"
@@ -560,6 +563,17 @@ pub fn select_and_fit(
     let (final_cfg, chosen) = offer_tables(&mut st, settings, scorer, chosen, &flows, &mut models);
     let mut fit = fit_shot(shot, &final_cfg)?;
     fit.selection = Some(selection_block(settings, &chosen, models));
+    if !base_fit.status.is_success() {
+        // Every step is warm-started from the starting model's solution: from a wrong basin the
+        // steps compare misfits, and a spurious term can lower one of them.
+        fit.flags.push(crate::fit::result::Flag {
+            kind: crate::fit::result::FlagKind::NotConverged,
+            message: format!(
+                "model selection started from [terms] whose fit did not converge ({}, χ²_ν {:.4e}): the steps compare fits away from the minimum, so the chosen terms may hold spurious ones; put in [terms] what the motion needs (for a body about a trim: CN.s1, Cm.s1, Cm.s2) and select again",
+                base_fit.status, base_fit.reduced_chi2
+            ),
+        });
+    }
     Ok(fit)
 }
 
