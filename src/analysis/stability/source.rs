@@ -173,7 +173,7 @@ impl StabilitySource {
     /// The source about the stable trim its data hold: the stable zero of `C_m` inside the
     /// measured α_t range nearest its middle, if any; else about 0° (the general form when the
     /// model has harmonic terms, the closed forms otherwise).
-    pub fn about_the_data(mut self) -> Self {
+    pub fn about_the_data(self) -> Self {
         let [lo, hi] = self.alpha_t_range_deg;
         let mid = 0.5 * (lo + hi);
         let trim = self
@@ -187,36 +187,33 @@ impl StabilitySource {
             });
         match trim {
             Some(t) => self.set_about(t, "data"),
-            None => {
-                let harmonic = self
-                    .model
-                    .coefficients
-                    .terms
-                    .iter()
-                    .any(|t| t.key.is_harmonic());
-                self.model.about_rad = harmonic.then_some(0.0);
-                self
-            }
+            None => self.about_zero(),
         }
     }
 
+    /// The source about α_t = 0: the general form for a model with harmonic terms, the closed
+    /// forms otherwise.
+    fn about_zero(mut self) -> Self {
+        let harmonic = self
+            .model
+            .coefficients
+            .terms
+            .iter()
+            .any(|t| t.key.is_harmonic());
+        self.model.about_rad = harmonic.then_some(0.0);
+        self.about = None;
+        self
+    }
+
     /// The source about the trim of `C_m` nearest `deg` (`--about`; 0 for α_t = 0), or why not.
-    pub fn about_deg(mut self, deg: f64) -> Result<Self, String> {
+    pub fn about_deg(self, deg: f64) -> Result<Self, String> {
         if !(deg.is_finite() && (0.0..180.0).contains(&deg)) {
             return Err(format!(
                 "the trim asked about must be in [0, 180) deg, found {deg}"
             ));
         }
         if deg == 0.0 {
-            let harmonic = self
-                .model
-                .coefficients
-                .terms
-                .iter()
-                .any(|t| t.key.is_harmonic());
-            self.model.about_rad = harmonic.then_some(0.0);
-            self.about = None;
-            return Ok(self);
+            return Ok(self.about_zero());
         }
         let mach = self.mid_mach();
         let probe = StabilityModel {

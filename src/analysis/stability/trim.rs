@@ -177,19 +177,32 @@ impl FittedCoefficients {
     /// A quantity `Σ_j w_j(α_eq) c_j` at the trim with the σ of its total sensitivity, the trim
     /// moving with the terms: `w + (∂/∂α_eq Σ w c) ∂α_eq/∂c` (module page).
     pub fn at_trim(&self, trim_rad: f64, mach: f64, f: impl Fn(f64) -> Vec<f64>) -> Estimate {
-        let w = f(trim_rad);
-        let value = self.dot(&w);
-        let total = if trim_rad == 0.0 {
-            w
-        } else {
-            let h = TRIM_SLOPE_STEP_RAD;
-            let d = (self.dot(&f(trim_rad + h)) - self.dot(&f(trim_rad - h))) / (2.0 * h);
-            axpby(1.0, &w, d, &self.trim_gradient(trim_rad, mach))
-        };
+        let (value, total) = self.total_at_trim(trim_rad, mach, f);
         Estimate {
             value,
             sigma: self.sigma_of(&total),
         }
+    }
+
+    /// The value of [`FittedCoefficients::at_trim`] and its total sensitivity to the terms, in
+    /// term order (the weights the sampled answer draws through).
+    pub fn total_at_trim(
+        &self,
+        trim_rad: f64,
+        mach: f64,
+        f: impl Fn(f64) -> Vec<f64>,
+    ) -> (f64, Vec<f64>) {
+        let w = f(trim_rad);
+        let value = self.dot(&w);
+        if trim_rad == 0.0 {
+            return (value, w);
+        }
+        let h = TRIM_SLOPE_STEP_RAD;
+        let d = (self.dot(&f(trim_rad + h)) - self.dot(&f(trim_rad - h))) / (2.0 * h);
+        (
+            value,
+            axpby(1.0, &w, d, &self.trim_gradient(trim_rad, mach)),
+        )
     }
 
     /// The trim, `C_mα` and `C_mqs` there, each with its delta-method 1σ (the trim's movement
@@ -361,18 +374,10 @@ impl StabilityModel {
     /// trim at `mach`.
     pub(super) fn xi_about(&self, amplitude_rad: f64, mach: f64) -> Option<(f64, Vec<f64>)> {
         let a = self.trim_rad(mach)?;
-        let fc = &self.coefficients;
-        let w = self.xi_weights_at(a, amplitude_rad, mach);
-        let value = fc.dot(&w);
-        if a == 0.0 {
-            return Some((value, w));
-        }
-        let h = TRIM_SLOPE_STEP_RAD;
-        let d_trim = (fc.dot(&self.xi_weights_at(a + h, amplitude_rad, mach))
-            - fc.dot(&self.xi_weights_at(a - h, amplitude_rad, mach)))
-            / (2.0 * h);
-        let g = self.trim_gradient(a, mach);
-        Some((value, axpby(1.0, &w, d_trim, &g)))
+        Some(
+            self.coefficients
+                .total_at_trim(a, mach, |t| self.xi_weights_at(t, amplitude_rad, mach)),
+        )
     }
 
     /// ξ alone at a fixed trim (for scans).
