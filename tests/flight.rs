@@ -548,3 +548,119 @@ fn earth_and_a_table_atmosphere_fly_from_their_files() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The bundled fragment flight: FRAG-01's fit flown at ten times the size.
+const FRAGMENT: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/ranges/flight/fragment-descent.flight.toml"
+);
+
+/// A body trimmed at 120° descends oscillating about its trim: the amplitude is `|α_t − α_eq|`
+/// (10° at the release, as the file sets it), the energy method follows it about the trim, and a
+/// capsule's flight keeps its form.
+#[test]
+fn a_trimmed_fragment_descends_about_its_trim() {
+    let case = rangefit::cli::flight::load_case(Path::new(FRAGMENT), 0).unwrap();
+    let fit: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/report/fragment/FRAG-01.fit.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let fit_trim = fit["trim"][0]["alpha_eq_deg"].as_f64().unwrap();
+    let r = fly_all(&case, &FlightSettings::default(), &|| {}).unwrap();
+    let eq = r.alpha_eq_deg.expect("the flight is about the fitted trim");
+    // The source's trim at its mean Mach, found by the stability analysis's scan and Newton's
+    // method on the same C_m: equal to rounding (1e-9°).
+    assert!((eq - fit_trim).abs() < 1e-9, "{eq} vs {fit_trim}");
+    let first = &r.peaks[0];
+    assert!(
+        (first.about_trim_deg.unwrap() - 10.0).abs() < 0.05,
+        "{first:?}"
+    );
+    for p in &r.peaks {
+        let (a, e) = (p.about_trim_deg.unwrap(), p.alpha_eq_deg.unwrap());
+        assert!(((p.alpha_t_deg - e).abs() - a).abs() < 1e-9, "{p:?}");
+    }
+    // Both swings of the oscillation are peaks of |α_t − α_eq|: above and below the trim.
+    assert!(r.peaks.iter().any(|p| p.alpha_t_deg > eq + 1.0));
+    assert!(r.peaks.iter().any(|p| p.alpha_t_deg < eq - 1.0));
+    let s = &r.stop;
+    let (a, env) = (s.amplitude_deg.unwrap(), s.envelope_deg.unwrap());
+    eprintln!(
+        "fragment: α_eq {eq:.3}°, {} peaks, amplitude at the stop {a:.3}° (envelope {env:.3}°)",
+        r.peaks.len()
+    );
+    assert!(a < 2.0 && a > 0.0, "{a}");
+    // The energy method averages C_m's asymmetry about the trim over each cycle, and the
+    // 6-DoF's upper and lower swings differ by it (7.1° and 6.2° after the first): within 10 %.
+    assert!((env / a - 1.0).abs() < 0.10, "{env} vs {a}");
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("not planar")),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        r.statement().contains("about the trim"),
+        "{}",
+        r.statement()
+    );
+    let csv = r.to_csv();
+    assert!(csv.lines().next().unwrap().ends_with(",alpha_eq_deg"));
+    // A moment without a zero near 120° (C_m = −0.3 α_t: only α_t = 0) loses the trim: an error
+    // that says where, which the nominal flight reports as a warning.
+    let lost = r
+        .full
+        .clone()
+        .about_trim(&linear_model(0.5, 2.0, -0.3, -5.0), eq.to_radians());
+    let Err(e @ rangefit::flight::sim::FlightError::TrimLost { .. }) = lost else {
+        panic!("{lost:?}")
+    };
+    assert!(e.to_string().contains("is lost at t = 0.0 s"), "{e}");
+    // A capsule flight keeps its form: no trim anywhere in its JSON or CSV.
+    let capsule = fly_all(&example_case(), &FlightSettings::default(), &|| {}).unwrap();
+    assert!(capsule.alpha_eq_deg.is_none());
+    assert!(!serde_json::to_string(&capsule)
+        .unwrap()
+        .contains("alpha_eq"));
+    assert!(!capsule.to_csv().contains("alpha_eq"));
+}
+
+/// With the vehicle's inertia three times lighter in pitch than the range model's (mD²/2I 4.0
+/// against 1.71) the oscillation dies out fast and the stop's 6-DoF amplitude is the offset with
+/// which the body follows its flight path's turn: said, with the offset's estimate within 25 %
+/// of the 6-DoF amplitude.
+#[test]
+fn a_decayed_oscillation_is_told_from_the_turn_offset() {
+    let text = std::fs::read_to_string(FRAGMENT)
+        .unwrap()
+        .replace("iyy_kg_m2 = 21.0", "iyy_kg_m2 = 9.0")
+        .replace(
+            "../../report/",
+            &format!("{}/report/", env!("CARGO_MANIFEST_DIR")),
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("light.flight.toml");
+    std::fs::write(&path, text).unwrap();
+    let case = rangefit::cli::flight::load_case(&path, 0).unwrap();
+    let r = fly_all(&case, &FlightSettings::default(), &|| {}).unwrap();
+    let a = r.stop.amplitude_deg.unwrap();
+    let w = r
+        .warnings
+        .iter()
+        .find(|w| w.contains("quasi-steady offset"))
+        .unwrap_or_else(|| panic!("{:?}", r.warnings));
+    let delta: f64 = w
+        .split("(≈ ")
+        .nth(1)
+        .unwrap()
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    eprintln!("6-DoF {a:.4}°, offset estimate {delta:.4}°: {w}");
+    assert!((delta / a - 1.0).abs() < 0.25, "{delta} vs {a}");
+}

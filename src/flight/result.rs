@@ -7,6 +7,7 @@ use super::sim::{fly, FlightError, Trajectory, TrajectoryPoint};
 use super::similitude::{similitude, RangeShot, SimilitudeRow};
 use super::{Entry, FlightAero, Planet, Stop, Vehicle};
 use crate::analysis::coefficients::{FittedCoefficients, TermValue};
+use crate::analysis::envelope::Extremum;
 use crate::analysis::stability::answer::{draws, quantile, sampling_factor};
 use crate::analysis::stability::source::StabilitySource;
 use crate::fit::config::TermKey;
@@ -33,6 +34,11 @@ pub const BAND_POINTS: usize = 120;
 /// epicyclic arm a fifth of the larger changes the planar effective damping's weights by a few
 /// per cent; a circular motion has 1).
 pub const PLANAR_TROUGH_RATIO: f64 = 0.2;
+
+/// Ratio of the 6-DoF amplitude at the stop to the energy-method envelope above which the stop's
+/// amplitude is said not to be the free oscillation the envelope predicts (2: the envelope and the
+/// peaks agree within a few per cent while the oscillation dominates — `tests/flight.rs`).
+pub const FORCED_OFFSET_RATIO: f64 = 2.0;
 
 /// Fewest samples for a distribution (the 5 and 95 % points from at least ~5 samples beyond each).
 pub const MIN_SAMPLES: usize = 100;
@@ -146,6 +152,12 @@ impl FlightAero {
         }
     }
 
+    /// The trim the flight's amplitude is measured about, rad: the source's stable trim away from
+    /// 0° ([`StabilitySource::about_the_data`]), `None` for a body that oscillates about 0°.
+    pub fn trim_rad(&self) -> Option<f64> {
+        self.stability.model.about_rad.filter(|a| *a != 0.0)
+    }
+
     /// Whether the terms carry any covariance (the sampling needs one).
     pub fn has_covariance(&self) -> bool {
         self.stability
@@ -200,15 +212,51 @@ pub fn model_of(
     }
 }
 
-/// One α_t peak.
+/// One peak of the amplitude: of α_t, or of `|α_t − α_eq|` about a trim.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PeakRow {
     /// Time, s.
     pub t_s: f64,
     /// Mach number.
     pub mach: f64,
-    /// α_t, deg.
+    /// α_t there, deg.
     pub alpha_t_deg: f64,
+    /// The trim there, deg (a flight about a trim).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_eq_deg: Option<f64>,
+    /// The amplitude about the trim, `|α_t − α_eq|`, deg (a flight about a trim: its peaks are
+    /// the peaks of this).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub about_trim_deg: Option<f64>,
+}
+
+impl PeakRow {
+    /// The peak of `traj` at `e`.
+    fn of(traj: &Trajectory, e: &Extremum) -> Self {
+        let a = e.alpha_t_rad.to_degrees();
+        let at = traj.point_at(e.t_s);
+        match at.alpha_eq_deg {
+            Some(eq) => PeakRow {
+                t_s: e.t_s,
+                mach: e.mach,
+                alpha_t_deg: eq + a.copysign(at.alpha_t_deg - eq),
+                alpha_eq_deg: Some(eq),
+                about_trim_deg: Some(a),
+            },
+            None => PeakRow {
+                t_s: e.t_s,
+                mach: e.mach,
+                alpha_t_deg: a,
+                alpha_eq_deg: None,
+                about_trim_deg: None,
+            },
+        }
+    }
+
+    /// The amplitude this peak marks, deg: about the trim, or α_t.
+    pub fn amplitude_deg(&self) -> f64 {
+        self.about_trim_deg.unwrap_or(self.alpha_t_deg)
+    }
 }
 
 /// One point of the energy-method envelope with its delta-method band.
@@ -254,8 +302,12 @@ pub struct StopResult {
     pub mach: f64,
     /// Altitude, m.
     pub altitude_m: f64,
-    /// Amplitude at the stop: the last α_t peak before it, deg (`None` without a peak).
+    /// Amplitude at the stop: the last peak before it (of α_t, or of `|α_t − α_eq|` about a
+    /// trim), deg (`None` without a peak).
     pub amplitude_deg: Option<f64>,
+    /// The trim at the stop, deg (a flight about a trim).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_eq_deg: Option<f64>,
     /// Mach number of that peak.
     pub amplitude_mach: Option<f64>,
     /// The energy-method envelope at that peak, deg.
@@ -293,6 +345,10 @@ pub struct FlightResult {
     pub aero_mach_range: [f64; 2],
     /// Its largest measured α_t, deg.
     pub aero_alpha_t_max_deg: f64,
+    /// The stable trim the amplitude is about (the source's, at its mean Mach), deg: `None` for a
+    /// body that oscillates about α_t = 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_eq_deg: Option<f64>,
     /// The atmosphere in words.
     pub atmosphere: String,
     /// The vehicle.
@@ -305,7 +361,7 @@ pub struct FlightResult {
     pub seed: u64,
     /// The nominal flight (thinned to [`JSON_TRAJECTORY_ROWS`]; every step is in `flight.csv`).
     pub trajectory: Vec<TrajectoryPoint>,
-    /// Every local maximum of α_t.
+    /// Every peak of the amplitude (of α_t, or of `|α_t − α_eq|` about a trim).
     pub peaks: Vec<PeakRow>,
     /// Time from which the oscillation is adiabatic, s.
     pub adiabatic_from_t_s: Option<f64>,
@@ -382,9 +438,23 @@ pub fn fly_all(
     if settings.samples > 0 && !aero.has_covariance() {
         return Err(FlightRunError::NoCovariance(aero.source.clone()));
     }
-    let traj = fly(vehicle, planet, &aero.model, entry, stop)?;
+    let about = aero.trim_rad();
+    let nominal = fly(vehicle, planet, &aero.model, entry, stop)?;
+    let (traj, lost) = match about {
+        Some(a) => match nominal.clone().about_trim(&aero.model, a) {
+            Ok(t) => (t, None),
+            Err(e) => (nominal, Some(e)),
+        },
+        None => (nominal, None),
+    };
     let env = energy_envelope(&traj, aero, vehicle);
     let mut warnings = warnings_of(case, &traj, &env);
+    if let Some(e) = lost {
+        warnings.insert(
+            0,
+            format!("{e}: the amplitudes are of α_t, not about the trim"),
+        );
+    }
 
     // The sampled flights.
     let c = &aero.stability.model.coefficients;
@@ -405,7 +475,12 @@ pub fn fly_all(
             .map(|zs| {
                 let v = &c_hat + &l * DVector::from_column_slice(zs);
                 let model = model_of(c, v.as_slice(), aero.model.mach_limits);
-                let r = fly(vehicle, planet, &model, entry, stop).map(|t| {
+                let flown = fly(vehicle, planet, &model, entry, stop);
+                let r = flown.and_then(|t| match about {
+                    Some(a) if traj.is_about_trim() => t.about_trim(&model, a),
+                    _ => Ok(t),
+                });
+                let r = r.map(|t| {
                     let end = t.last_peak().map(|p| p.alpha_t_rad.to_degrees());
                     let at = grid.iter().map(|&m| peak_amplitude_at(&t, m)).collect();
                     (end, at)
@@ -459,6 +534,7 @@ pub fn fly_all(
         mach: end.mach,
         altitude_m: end.altitude_m,
         amplitude_deg: last.map(|p| p.alpha_t_rad.to_degrees()),
+        alpha_eq_deg: end.alpha_eq_deg,
         amplitude_mach: last.map(|p| p.mach),
         envelope_deg: env_at_peak.map(|e| e.amplitude_deg),
         delta_p05_deg: env_at_peak.and_then(|e| band_of(&e, -Z_95_ONE_SIDED)),
@@ -468,6 +544,7 @@ pub fn fly_all(
         p95: has_samples.then(|| quantile(&sampled_stop, 0.95)),
         samples: (settings.samples > 0).then_some(sampled_stop.len()),
     };
+    warnings.extend(offset_warning(&traj, aero, vehicle, &stop_result));
     let envelope: Vec<EnvelopeRow> = env
         .points
         .iter()
@@ -486,21 +563,17 @@ pub fn fly_all(
         aero_source: aero.source.clone(),
         aero_mach_range: aero.stability.mach_range,
         aero_alpha_t_max_deg: aero.stability.alpha_t_range_deg[1],
+        alpha_eq_deg: traj
+            .is_about_trim()
+            .then(|| about.map(f64::to_degrees))
+            .flatten(),
         atmosphere: planet.atmosphere.describe(),
         vehicle: *vehicle,
         entry: *entry,
         samples: settings.samples,
         seed: settings.seed,
         trajectory: thin(&traj.points, JSON_TRAJECTORY_ROWS),
-        peaks: traj
-            .peaks
-            .iter()
-            .map(|p| PeakRow {
-                t_s: p.t_s,
-                mach: p.mach,
-                alpha_t_deg: p.alpha_t_rad.to_degrees(),
-            })
-            .collect(),
+        peaks: traj.peaks.iter().map(|p| PeakRow::of(&traj, p)).collect(),
         adiabatic_from_t_s: env.adiabatic_from_t_s,
         envelope: thin(&envelope, JSON_TRAJECTORY_ROWS),
         sampled_band: band,
@@ -514,6 +587,42 @@ pub fn fly_all(
 
 fn entry_mach(traj: &Trajectory) -> f64 {
     traj.points.first().map_or(0.0, |p| p.mach)
+}
+
+/// Why the 6-DoF amplitude at the stop exceeds the energy-method envelope by more than
+/// [`FORCED_OFFSET_RATIO`], when it does: the oscillation has decayed to the quasi-steady offset
+/// with which the body follows its turning flight path. Balancing the moment of that offset
+/// against the damping moment of the turn rate γ̇ gives
+/// `δ ≈ |C_mqs| |γ̇| D / (2V |C_mα|)` (Murphy, BRL Report 1216, 1963, the yaw of repose; the
+/// sum `C_mqs` stands for `C_mq`, as the fit gives only the sum), with γ̇ the mean rate between
+/// the last two peaks.
+fn offset_warning(
+    traj: &Trajectory,
+    aero: &FlightAero,
+    vehicle: &Vehicle,
+    stop: &StopResult,
+) -> Option<String> {
+    let (a, e) = (stop.amplitude_deg?, stop.envelope_deg?);
+    if !(a > FORCED_OFFSET_RATIO * e && e > 0.0) {
+        return None;
+    }
+    let [prev, last] = traj.peaks.get(traj.peaks.len().checked_sub(2)?..)? else {
+        return None;
+    };
+    let (p, q) = (traj.point_at(prev.t_s), traj.point_at(last.t_s));
+    let rate = (q.flight_path_deg - p.flight_path_deg).to_radians() / (q.t_s - p.t_s);
+    let eq = q.alpha_eq_deg.unwrap_or(0.0).to_radians();
+    let m = &aero.model;
+    let cma = crate::physics::trim::cm_slope(m, eq, q.mach);
+    let cmqs = m.coefficient(crate::physics::Coefficient::Cmqs, eq, q.mach);
+    let delta = (cmqs * rate * vehicle.diameter_m / (2.0 * q.speed_m_s * cma))
+        .abs()
+        .to_degrees();
+    Some(format!(
+        "the 6-DoF amplitude at the stop ({a:.3}°) is {:.1}× the energy-method envelope ({e:.3}°): the oscillation has decayed to the size of the quasi-steady offset with which the body follows its turning flight path (≈ {delta:.3}° = |C_mqs γ̇ D / (2V C_mα)|, γ̇ = {:.2}°/s), which the energy method leaves out; the 6-DoF peaks are the prediction",
+        a / e,
+        rate.to_degrees()
+    ))
 }
 
 /// Where the flight left what the aerodynamic data covered, and what else the reader must know.
@@ -535,10 +644,18 @@ fn warnings_of(case: &FlightCase, traj: &Trajectory, env: &EnergyEnvelope) -> Ve
             first.t_s
         ));
     }
-    let a_max = src.alpha_t_range_deg[1];
+    let [a_min, a_max] = src.alpha_t_range_deg;
     if let Some(p) = traj.points.iter().find(|p| p.alpha_t_deg > a_max) {
         w.push(format!(
             "α_t exceeds the largest α_t the data measured ({a_max:.1}°) at t = {:.1} s (Mach {:.2}): the model is extrapolated there",
+            p.t_s, p.mach
+        ));
+    }
+    // About a trim the data bound α_t from below as well.
+    let below = |p: &&TrajectoryPoint| p.alpha_eq_deg.is_some() && p.alpha_t_deg < a_min;
+    if let Some(p) = traj.points.iter().find(below) {
+        w.push(format!(
+            "α_t falls below the smallest α_t the data measured ({a_min:.1}°) at t = {:.1} s (Mach {:.2}): the model is extrapolated there",
             p.t_s, p.mach
         ));
     }
@@ -570,7 +687,14 @@ fn warnings_of(case: &FlightCase, traj: &Trajectory, env: &EnergyEnvelope) -> Ve
         }
     }
     if traj.peaks.is_empty() {
-        w.push("α_t has no peak along the flight: no amplitude at the stop".into());
+        let what = if traj.is_about_trim() {
+            "|α_t − α_eq|"
+        } else {
+            "α_t"
+        };
+        w.push(format!(
+            "{what} has no peak along the flight: no amplitude at the stop"
+        ));
     }
     let fr = case.vehicle.inertia_factor();
     let rr = src.model.body.inertia_factor();
@@ -585,12 +709,15 @@ fn warnings_of(case: &FlightCase, traj: &Trajectory, env: &EnergyEnvelope) -> Ve
 impl FlightResult {
     /// Every step of the nominal flight as CSV.
     pub fn to_csv(&self) -> String {
+        // A flight about a trim adds the trim as a last column (files about 0° keep their form).
+        let about = self.full.is_about_trim();
         let mut s = String::from(
-            "t_s,altitude_m,speed_m_s,mach,dynamic_pressure_pa,alpha_t_deg,flight_path_deg,density_kg_m3,range_m\n",
+            "t_s,altitude_m,speed_m_s,mach,dynamic_pressure_pa,alpha_t_deg,flight_path_deg,density_kg_m3,range_m",
         );
+        s.push_str(if about { ",alpha_eq_deg\n" } else { "\n" });
         for p in &self.full.points {
             s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{}",
                 p.t_s,
                 p.altitude_m,
                 p.speed_m_s,
@@ -601,6 +728,10 @@ impl FlightResult {
                 p.density_kg_m3,
                 p.range_m
             ));
+            match p.alpha_eq_deg.filter(|_| about) {
+                Some(eq) => s.push_str(&format!(",{eq}\n")),
+                None => s.push('\n'),
+            }
         }
         s
     }
@@ -616,10 +747,13 @@ impl FlightResult {
         } else {
             format!("{} (altitude {:.1} km)", s.condition, s.altitude_m / 1000.0)
         };
-        let mut t = format!(
-            "amplitude at {at}: {a:.2}° (last α_t peak, Mach {:.2})",
-            s.amplitude_mach.unwrap_or(s.mach)
-        );
+        let peak_mach = s.amplitude_mach.unwrap_or(s.mach);
+        let mut t = match s.alpha_eq_deg {
+            Some(eq) => format!(
+                "amplitude about the trim (α_eq = {eq:.2}° at the stop) at {at}: {a:.2}° (last peak of |α_t − α_eq|, Mach {peak_mach:.2})"
+            ),
+            None => format!("amplitude at {at}: {a:.2}° (last α_t peak, Mach {peak_mach:.2})"),
+        };
         if let (Some(m), Some(lo), Some(hi)) = (s.median, s.p05, s.p95) {
             t.push_str(&format!(
                 "; {} sampled flights: median {m:.2}°, 5–95 % {lo:.2}–{hi:.2}°",

@@ -1,8 +1,11 @@
 //! The 6-DoF flight over the planet (module page of [`super`]): the project's non-rolling equations
 //! of motion with the air of the altitude and the point mass's gravity.
 
+use std::f64::consts::PI;
+
 use super::{Entry, Planet, Stop, Vehicle};
 use crate::analysis::envelope::{envelope, Extremum};
+use crate::analysis::stability::trim::TRIM_FOLLOW_MAX_RAD;
 use crate::analysis::FlightSample;
 use crate::physics::eom::StateVector;
 use crate::physics::eom::{
@@ -10,6 +13,7 @@ use crate::physics::eom::{
     NonRollingState, NONROLLING_STATE_LEN,
 };
 use crate::physics::frames::{dcm, mat_t_vec, normalize, quat_from_euler};
+use crate::physics::trim::{cm, cm_slope, refine};
 use crate::physics::Formulation;
 use crate::physics::{AeroModel, Scalar};
 use crate::simulate::integrator::{
@@ -64,6 +68,19 @@ pub struct TrajectoryPoint {
     /// Dynamic viscosity, Pa s.
     #[serde(skip)]
     pub viscosity_pa_s: f64,
+    /// The trim the amplitude is measured from, deg: set by [`Trajectory::about_trim`] for a
+    /// body trimmed away from nose-first, `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_eq_deg: Option<f64>,
+}
+
+impl TrajectoryPoint {
+    /// The angle the amplitude is measured by, rad: `|α_t − α_eq|` about a trim, α_t otherwise.
+    pub fn amplitude_rad(&self) -> f64 {
+        (self.alpha_t_deg - self.alpha_eq_deg.unwrap_or(0.0))
+            .abs()
+            .to_radians()
+    }
 }
 
 /// A flown entry.
@@ -71,9 +88,10 @@ pub struct TrajectoryPoint {
 pub struct Trajectory {
     /// Every accepted step, the last at the stop.
     pub points: Vec<TrajectoryPoint>,
-    /// The local maxima of α_t.
+    /// The local maxima of the amplitude angle ([`TrajectoryPoint::amplitude_rad`]: α_t, or
+    /// `|α_t − α_eq|` about a trim).
     pub peaks: Vec<Extremum>,
-    /// The local minima of α_t (near zero for a planar oscillation, near the peaks for coning).
+    /// Its local minima (near zero for a planar oscillation, near the peaks for coning).
     pub troughs: Vec<Extremum>,
 }
 
@@ -90,7 +108,68 @@ impl Trajectory {
     pub fn last_peak(&self) -> Option<&Extremum> {
         self.peaks.last()
     }
+
+    /// Whether the amplitude is about a trim ([`Trajectory::about_trim`]).
+    pub fn is_about_trim(&self) -> bool {
+        self.points
+            .first()
+            .is_some_and(|p| p.alpha_eq_deg.is_some())
+    }
+
+    /// The flight at time `t_s` (linear between the recorded points around it; the first or last
+    /// point outside them).
+    pub fn point_at(&self, t_s: f64) -> TrajectoryPoint {
+        let pts = &self.points;
+        let i = pts.partition_point(|p| p.t_s < t_s);
+        match (i.checked_sub(1).and_then(|j| pts.get(j)), pts.get(i)) {
+            (Some(a), Some(b)) if b.t_s > a.t_s => lerp(a, b, (t_s - a.t_s) / (b.t_s - a.t_s)),
+            (_, Some(b)) => *b,
+            _ => *self.end(),
+        }
+    }
+
+    /// The flight of a body trimmed away from nose-first, its amplitude measured about the trim:
+    /// `α_eq(M)`, the zero of the flown `C_m` followed from `start_rad` point by point (Newton's
+    /// method from the previous point's trim, [`refine`]), is recorded in every point, and the
+    /// peaks and troughs become those of `|α_t − α_eq|` — the amplitude the energy method
+    /// predicts about the trim (seed notes §2; [`crate::analysis::stability`]).
+    ///
+    /// Fails where the trim is lost: Newton's method does not settle, the zero leaves (0°, 180°),
+    /// is not statically stable (`C_mα ≥ 0`) or leaps further than [`TRIM_FOLLOW_MAX_RAD`] (a
+    /// different zero).
+    pub fn about_trim(mut self, aero: &AeroModel, start_rad: f64) -> Result<Self, FlightError> {
+        let mut prev = start_rad;
+        for p in &mut self.points {
+            let a = refine(aero, prev, p.mach);
+            let slope = cm_slope(aero, a, p.mach);
+            let settled = (cm(aero, a, p.mach) / slope).abs() <= TRIM_SETTLED_RAD;
+            let ok = a.is_finite()
+                && a > 0.0
+                && a < PI
+                && slope < 0.0
+                && settled
+                && (a - prev).abs() <= TRIM_FOLLOW_MAX_RAD;
+            if !ok {
+                return Err(FlightError::TrimLost {
+                    from_deg: start_rad.to_degrees(),
+                    t_s: p.t_s,
+                    mach: p.mach,
+                });
+            }
+            p.alpha_eq_deg = Some(a.to_degrees());
+            prev = a;
+        }
+        let samples: Vec<FlightSample> = self.points.iter().map(as_sample).collect();
+        let e = envelope(&samples);
+        self.peaks = e.peaks;
+        self.troughs = e.troughs;
+        Ok(self)
+    }
 }
+
+/// Largest Newton step left at a followed trim, rad: a settled root moves by rounding (~1e-13);
+/// 1e-9 rad is far below any amplitude and above that.
+const TRIM_SETTLED_RAD: f64 = 1e-9;
 
 /// The equations of the flight: the body's non-rolling equations with the air of the altitude and
 /// the point mass's gravity.
@@ -226,6 +305,16 @@ pub enum FlightError {
         /// Altitude reached, km.
         alt_km: f64,
     },
+    /// The trim followed along the flight was lost ([`Trajectory::about_trim`]).
+    #[error("the trim followed from α_eq = {from_deg:.1}° is lost at t = {t_s:.1} s (Mach {mach:.2}): C_m has no statically stable zero near it there")]
+    TrimLost {
+        /// The trim it was followed from, deg.
+        from_deg: f64,
+        /// Time, s.
+        t_s: f64,
+        /// Mach number there.
+        mach: f64,
+    },
 }
 
 /// How far past the stop a point is: negative before it, zero at it.
@@ -330,6 +419,7 @@ fn lerp(a: &TrajectoryPoint, b: &TrajectoryPoint, f: f64) -> TrajectoryPoint {
         dln_rho_dt: l(a.dln_rho_dt, b.dln_rho_dt),
         speed_of_sound_m_s: l(a.speed_of_sound_m_s, b.speed_of_sound_m_s),
         viscosity_pa_s: l(a.viscosity_pa_s, b.viscosity_pa_s),
+        alpha_eq_deg: a.alpha_eq_deg.zip(b.alpha_eq_deg).map(|(x, y)| l(x, y)),
     }
 }
 
@@ -380,10 +470,12 @@ fn point(
         dln_rho_dt: dln_rho_dh * climb,
         speed_of_sound_m_s: air.speed_of_sound_m_s,
         viscosity_pa_s: air.viscosity_pa_s,
+        alpha_eq_deg: None,
     }
 }
 
-/// A trajectory point as the envelope finder's sample (position: range and altitude).
+/// A trajectory point as the envelope finder's sample (position: range and altitude; the angle
+/// its amplitude angle).
 fn as_sample(p: &TrajectoryPoint) -> FlightSample {
     FlightSample {
         t_s: p.t_s,
@@ -391,7 +483,7 @@ fn as_sample(p: &TrajectoryPoint) -> FlightSample {
         euler_rad: (0.0, 0.0, 0.0),
         speed_m_s: p.speed_m_s,
         mach: p.mach,
-        alpha_t_rad: p.alpha_t_deg.to_radians(),
+        alpha_t_rad: p.amplitude_rad(),
         alpha_rad: 0.0,
         beta_rad: 0.0,
         alpha_fp_rad: 0.0,

@@ -57,6 +57,11 @@ const ZOOM_ABOVE: f64 = 1.4;
 /// Pixel columns the α_t trace is reduced to (its min and max in each): the full trace (every
 /// accepted step, ~10⁴ points) looks the same and the PDF page stays small.
 const TRACE_BUCKETS: usize = 1100;
+/// Fraction of the panel's width the held part (left of the data's Mach interval) needs for its
+/// label "← coefficients held at their M … values" (≈ 40 characters at the note size on the
+/// 1200-px figure); a narrower one has the label right of the data's edge.
+const HELD_LABEL_ROOM: f64 = 0.3;
+
 /// Headroom above the highest value drawn, for the labels at the top of the α_t panels.
 const HEADROOM: f64 = 1.22;
 
@@ -365,8 +370,26 @@ fn data_interval(r: &FlightResult) -> Option<[f64; 2]> {
     (a.is_finite() && b.is_finite() && a >= 0.0 && b > a).then_some([a, b])
 }
 
-/// A range shot's box: `(shot, [Mach lo, hi], [α_t lo, hi])`, finite and ordered.
+/// A range shot's box: `(shot, [Mach lo, hi], [amplitude lo, hi])`, finite and ordered.
 type ShotBox<'a> = (&'a str, [f64; 2], [f64; 2]);
+
+/// The span of the amplitude angle over a measured α_t interval, deg: the interval itself, or
+/// about a trim `α_eq` the span of `|α_t − α_eq|` over it (from 0 when it holds the trim).
+fn amplitude_span([a0, a1]: [f64; 2], about: Option<f64>) -> [f64; 2] {
+    let (lo, hi) = (a0.min(a1), a0.max(a1));
+    match about {
+        None => [lo, hi],
+        Some(eq) => {
+            let (d0, d1) = ((lo - eq).abs(), (hi - eq).abs());
+            let low = if (lo..=hi).contains(&eq) {
+                0.0
+            } else {
+                d0.min(d1)
+            };
+            [low, d0.max(d1)]
+        }
+    }
+}
 
 /// What the α_t figure draws, finite values only, in flight order.
 struct AlphaSeries<'a> {
@@ -392,6 +415,8 @@ struct AlphaSeries<'a> {
     stop_sampled: Option<[f64; 3]>,
     /// The envelope at the stop with its delta-method 5–95 %: (5 %, envelope, 95 %).
     stop_delta: Option<[f64; 3]>,
+    /// The trim the amplitudes are about, deg (every series is then of `|α_t − α_eq|`).
+    about: Option<f64>,
 }
 
 impl<'a> AlphaSeries<'a> {
@@ -408,10 +433,15 @@ impl<'a> AlphaSeries<'a> {
             trace: keep(
                 flight_points(r)
                     .iter()
-                    .map(|p| [p.mach, p.alpha_t_deg])
+                    .map(|p| [p.mach, p.amplitude_rad().to_degrees()])
                     .collect(),
             ),
-            peaks: keep(r.peaks.iter().map(|p| [p.mach, p.alpha_t_deg]).collect()),
+            peaks: keep(
+                r.peaks
+                    .iter()
+                    .map(|p| [p.mach, p.amplitude_deg()])
+                    .collect(),
+            ),
             envelope: keep(
                 r.envelope
                     .iter()
@@ -436,11 +466,10 @@ impl<'a> AlphaSeries<'a> {
                 .filter(|s| finite(&s.mach_range) && finite(&s.alpha_t_range_deg))
                 .map(|s| {
                     let [m0, m1] = s.mach_range;
-                    let [a0, a1] = s.alpha_t_range_deg;
                     (
                         s.shot.as_str(),
                         [m0.min(m1), m0.max(m1)],
-                        [a0.min(a1), a0.max(a1)],
+                        amplitude_span(s.alpha_t_range_deg, r.alpha_eq_deg),
                     )
                 })
                 .filter(|s| s.1[0] > 0.0)
@@ -454,6 +483,16 @@ impl<'a> AlphaSeries<'a> {
                 .filter(finite),
             stop_sampled: triple(s.p05, s.median, s.p95),
             stop_delta: triple(s.delta_p05_deg, s.envelope_deg, s.delta_p95_deg),
+            about: r.alpha_eq_deg.filter(|a| a.is_finite()),
+        }
+    }
+
+    /// The amplitude angle's name on the axis and in the legend.
+    fn angle(&self) -> &'static str {
+        if self.about.is_some() {
+            "|\u{3b1}_t \u{2212} \u{3b1}_eq|"
+        } else {
+            "\u{3b1}_t"
         }
     }
 
@@ -581,6 +620,11 @@ impl Figure<FlightResult> for FlightFigure {
 
     fn draw_content<DB: Backend>(&self, r: &FlightResult, area: &Area<DB>) -> Drawn {
         match self {
+            FlightFigure::Alpha if r.alpha_eq_deg.is_some() => alpha_figure(
+                r,
+                area,
+                "Amplitude about the trim along the flight vs Mach number",
+            ),
             FlightFigure::Alpha => alpha_figure(r, area, self.title()),
             FlightFigure::Path => path_figure(r, area, self.title()),
         }
@@ -599,7 +643,7 @@ fn alpha_figure<DB: Backend>(r: &FlightResult, area: &Area<DB>, title: &str) -> 
     let s = AlphaSeries::new(r);
     let mut keys = vec![];
     if !s.trace.is_empty() {
-        keys.push((Key::Line(TRACE), "6-DoF \u{3b1}_t".to_string()));
+        keys.push((Key::Line(TRACE), format!("6-DoF {}", s.angle())));
     }
     if !s.peaks.is_empty() {
         keys.push((Key::Point(style::FIT), "6-DoF peaks".to_string()));
@@ -623,7 +667,7 @@ fn alpha_figure<DB: Backend>(r: &FlightResult, area: &Area<DB>, title: &str) -> 
     if !s.shots.is_empty() {
         keys.push((
             Key::Band(SHOT_FILL),
-            "range shots (Mach \u{d7} \u{3b1}_t covered)".to_string(),
+            format!("range shots (Mach \u{d7} {} covered)", s.angle()),
         ));
     }
     if let Some(d) = s.data {
@@ -652,12 +696,17 @@ fn alpha_figure<DB: Backend>(r: &FlightResult, area: &Area<DB>, title: &str) -> 
     let y = 0.0..s.alpha_top();
     let at_stop = stop_words(r);
     let x_label = "Mach number (flight \u{2192})";
+    let whole_words = if s.about.is_some() {
+        "Whole flight"
+    } else {
+        "Whole entry"
+    };
     match zoom {
         None => {
             let caption = if whole.log {
-                format!("Whole entry (log Mach axis){at_stop}")
+                format!("{whole_words} (log Mach axis){at_stop}")
             } else {
-                format!("Whole entry{at_stop}")
+                format!("{whole_words}{at_stop}")
             };
             alpha_panel(&body, &s, r, whole, y, &caption, x_label, true)
         }
@@ -688,7 +737,10 @@ fn stop_words(r: &FlightResult) -> String {
     let Some(a) = r.stop.amplitude_deg.filter(|a| a.is_finite()) else {
         return String::new();
     };
-    let mut s = format!(": A = {a:.2}\u{b0} at the stop");
+    let mut s = match r.stop.alpha_eq_deg.filter(|e| e.is_finite()) {
+        Some(eq) => format!(": A = {a:.2}\u{b0} about \u{3b1}_eq = {eq:.1}\u{b0} at the stop"),
+        None => format!(": A = {a:.2}\u{b0} at the stop"),
+    };
     if let (Some(lo), Some(hi)) = (r.stop.p05, r.stop.p95) {
         if lo.is_finite() && hi.is_finite() {
             s.push_str(&format!(
@@ -716,7 +768,7 @@ fn alpha_panel<DB: Backend>(
         caption,
         axis,
         y.clone(),
-        (x_label, "\u{3b1}_t (deg)"),
+        (x_label, &format!("{} (deg)", s.angle())),
         s.data,
     )?;
     let (lo, hi) = (axis.lo, axis.hi);
@@ -790,14 +842,18 @@ fn alpha_panel<DB: Backend>(
             } else {
                 format!("coefficients held at their M {b:.2} values (extrapolated) \u{2192}")
             };
-            let (x, h) = if detail {
-                (axis.shifted(b, -0.008), HPos::Right)
+            // Left of the data's edge when the held part has room for the words; else right of
+            // it, under the data's label, the arrow still pointing at the held part.
+            let (x, h, row) = if !detail {
+                (axis.at(0.01), HPos::Left, row1)
+            } else if axis.frac(b) >= HELD_LABEL_ROOM {
+                (axis.shifted(b, -0.008), HPos::Right, row1)
             } else {
-                (axis.at(0.01), HPos::Left)
+                (axis.shifted(b, 0.008), HPos::Left, row2)
             };
             chart.draw_series(std::iter::once(
                 EmptyElement::at((x, y.end))
-                    + Text::new(words, (0, row1), label(style::NOTE_PX, &style::MUTED, h)),
+                    + Text::new(words, (0, row), label(style::NOTE_PX, &style::MUTED, h)),
             ))?;
         }
         if detail && b <= hi && a.max(lo) < b {
@@ -897,10 +953,18 @@ fn alpha_panel<DB: Backend>(
 fn alpha_caption(r: &FlightResult) -> String {
     let s = AlphaSeries::new(r);
     let (whole, zoom) = s.axes();
-    let mut c = String::from(
-        "\u{3b1}_t of the nominal 6-DoF flight against Mach number; the flight runs left to \
-         right (entry left, stop right)",
-    );
+    let mut c = match s.about {
+        Some(eq) => format!(
+            "The amplitude about the trim, |\u{3b1}_t \u{2212} \u{3b1}_eq|, of the nominal 6-DoF \
+             flight against Mach number, \u{3b1}_eq the zero of the flown C_m followed from the \
+             source's stable trim ({eq:.2}\u{b0}); the flight runs left to right (entry left, \
+             stop right)"
+        ),
+        None => String::from(
+            "\u{3b1}_t of the nominal 6-DoF flight against Mach number; the flight runs left to \
+             right (entry left, stop right)",
+        ),
+    };
     match zoom {
         Some(z) => c.push_str(&format!(
             ". Top: the whole entry, log Mach axis; bottom: Mach {:.1} to the stop, linear. ",
@@ -911,14 +975,15 @@ fn alpha_caption(r: &FlightResult) -> String {
     }
     if !s.trace.is_empty() {
         c.push_str(&format!(
-            "Light blue: the 6-DoF \u{3b1}_t ({} steps); ",
+            "Light blue: the 6-DoF {} ({} steps); ",
+            s.angle(),
             s.trace.len()
         ));
     }
     if !s.peaks.is_empty() {
         c.push_str(&format!("blue dots: its {} peaks; ", s.peaks.len()));
     } else {
-        c.push_str("no \u{3b1}_t peak; ");
+        c.push_str(&format!("no peak of {}; ", s.angle()));
     }
     if s.envelope.is_empty() {
         c.push_str(
@@ -1441,11 +1506,15 @@ fn pdf_pages(r: &FlightResult) -> Result<Vec<String>, super::ReportError> {
     Ok(doc.finish(&r.tool))
 }
 
-/// `s` with a capital and a full stop.
+/// `s` with a capital and a full stop; a sentence that opens with a symbol (α_t, q_∞) keeps it
+/// (`Α_t` would be another letter).
 fn sentence(s: &str) -> String {
     let mut c = s.chars();
     let mut out = match c.next() {
-        Some(f) => f.to_uppercase().chain(c).collect(),
+        Some(f) if f.is_ascii_lowercase() && !s[1..].starts_with('_') => {
+            f.to_uppercase().chain(c).collect()
+        }
+        Some(f) => std::iter::once(f).chain(c).collect(),
         None => String::new(),
     };
     if !out.ends_with('.') {
@@ -1523,13 +1592,27 @@ fn facts(r: &FlightResult) -> Vec<(&'static str, String)> {
         (
             "6-DoF",
             format!(
-                "{} steps, {} \u{3b1}_t peaks; adiabatic from {}",
+                "{} steps, {} peaks of {}; adiabatic from {}",
                 pts.len(),
                 r.peaks.len(),
+                if r.alpha_eq_deg.is_some() {
+                    "|\u{3b1}_t \u{2212} \u{3b1}_eq| (the amplitude about the trim)"
+                } else {
+                    "\u{3b1}_t"
+                },
                 num(r.adiabatic_from_t_s, |t| format!("t = {t:.1} s")).replace('\u{2014}', "never")
             ),
         ),
     ];
+    if let Some(eq) = r.alpha_eq_deg {
+        rows.push((
+            "trim",
+            format!(
+                "the source's stable trim \u{3b1}_eq = {eq:.2}\u{b0} followed along the flight ({} at the stop); amplitudes are |\u{3b1}_t \u{2212} \u{3b1}_eq|",
+                num(s.alpha_eq_deg, |a| format!("{a:.2}\u{b0}"))
+            ),
+        ));
+    }
     rows.push((
         "samples",
         if r.samples == 0 {
@@ -1860,6 +1943,7 @@ mod tests {
             dln_rho_dt: v,
             speed_of_sound_m_s: 300.0,
             viscosity_pa_s: 1e-5,
+            alpha_eq_deg: nan.then_some(f64::NAN),
         };
         let pts: Vec<TrajectoryPoint> = (0..points).map(point).collect();
         FlightResult {
@@ -1872,6 +1956,7 @@ mod tests {
                 [0.0, f64::INFINITY]
             },
             aero_alpha_t_max_deg: v,
+            alpha_eq_deg: nan.then_some(v),
             atmosphere: String::new(),
             vehicle: Vehicle {
                 mass_kg: v,
@@ -1897,6 +1982,8 @@ mod tests {
                     t_s: v,
                     mach: v,
                     alpha_t_deg: v,
+                    alpha_eq_deg: nan.then_some(v),
+                    about_trim_deg: nan.then_some(v),
                 }]
             } else {
                 vec![]
@@ -1910,6 +1997,7 @@ mod tests {
                 mach: v,
                 altitude_m: v,
                 amplitude_deg: nan.then_some(v),
+                alpha_eq_deg: nan.then_some(v),
                 amplitude_mach: nan.then_some(v),
                 envelope_deg: None,
                 delta_p05_deg: None,
