@@ -363,6 +363,15 @@ def test_flight_is_the_clis_and_the_same_on_one_and_two_threads(in_root, tmp_pat
     assert json.loads((tmp_path / "cli" / "flight.json").read_text()) == one
 
 
+def test_flight_of_a_fragment_is_about_its_trim(in_root):
+    r = rangefit.flight("ranges/flight/fragment-descent.flight.toml")
+    fit = json.loads((ROOT / "report/fragment/FRAG-01.fit.json").read_text())
+    assert abs(r["alpha_eq_deg"] - fit["trim"][0]["alpha_eq_deg"]) < 1e-9
+    assert abs(r["peaks"][0]["about_trim_deg"] - 10.0) < 0.05
+    assert 0.0 < r["stop"]["amplitude_deg"] < 2.0
+    assert "alpha_eq_deg" in r["stop"]
+
+
 def test_flight_errors_name_file_and_field(tmp_path):
     bad = tmp_path / "bad.flight.toml"
     src = (ROOT / "ranges/flight/mars-entry.flight.toml").read_text()
