@@ -10,7 +10,9 @@ use std::path::Path;
 
 fn case() -> FlightCase {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    rangefit::cli::flight::load_case(&root.join("ranges/flight/mars-entry.flight.toml"), 0).unwrap()
+    rangefit::app::flight::load_case(&root.join("ranges/flight/mars-entry.flight.toml"), 0, false)
+        .unwrap()
+        .case
 }
 
 fn bench(c: &mut Criterion) {

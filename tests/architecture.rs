@@ -25,6 +25,7 @@ const CRATE_LAYERS: &[&[&str]] = &[
     &["plan", "analysis", "flight"],
     &["report"],
     &["campaign"],
+    &["app"],
     &["cli"],
 ];
 
@@ -659,6 +660,72 @@ fn every_module_imports_only_its_layer_or_below() {
         FIT_LAYERS,
     ));
     assert!(bad.is_empty(), "layering broken:\n{}", bad.join("\n"));
+}
+
+/// The `rangefit::cli` paths a front end's code names (comments and strings aside): each a rule
+/// of the command line borrowed instead of the use case in `app`.
+fn cli_paths(code: &str) -> Vec<String> {
+    let code = strip(code);
+    // `use` trees (groups such as `rangefit::{cli::x, …}` included) …
+    let (uses, _) = named_paths(&code);
+    let mut out: Vec<String> = uses
+        .into_iter()
+        .filter(|p| p.len() > 1 && p[0] == "rangefit" && p[1] == "cli")
+        .map(|p| p.join("::"))
+        .collect();
+    // … and paths written in code.
+    let flat: String = code.split_whitespace().collect();
+    for (i, _) in flat.match_indices("rangefit::cli::") {
+        let rest = &flat[i..];
+        let end = rest
+            .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+            .unwrap_or(rest.len());
+        let p = rest[..end].trim_end_matches(':').to_string();
+        if !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// The Python package and the benchmarks are front ends beside the command line: they call the
+/// use cases in `app`, never `cli` (issue 37). The detector is checked on a deliberate import.
+#[test]
+fn front_ends_do_not_name_the_cli() {
+    assert_eq!(
+        cli_paths(
+            "use rangefit::cli::flight::load_case;
+// rangefit::cli::x
+fn f() { rangefit::cli::plan::run(); }
+"
+        ),
+        [
+            "rangefit::cli::flight::load_case",
+            "rangefit::cli::plan::run"
+        ]
+    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut bad = vec![];
+    for dir in ["python/src", "benches"] {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(root.join(dir))
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "rs"))
+            .collect();
+        files.sort();
+        assert!(!files.is_empty(), "{dir}: no Rust files");
+        for f in files {
+            for p in cli_paths(&std::fs::read_to_string(&f).unwrap()) {
+                bad.push(format!("{}: {p}", f.display()));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "front ends naming the CLI:\n{}",
+        bad.join("\n")
+    );
 }
 
 /// The reader itself: a `use` tree with groups, renames and globs, a `super::` path in code, and

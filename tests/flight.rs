@@ -183,7 +183,9 @@ fn example_case() -> FlightCase {
         panic!("the example names a source")
     };
     assert_eq!(*uncertainty, Uncertainty::Total);
-    rangefit::cli::flight::load_case(Path::new(EXAMPLE), 0).unwrap()
+    rangefit::app::flight::load_case(Path::new(EXAMPLE), 0, false)
+        .unwrap()
+        .case
 }
 
 #[test]
@@ -560,7 +562,9 @@ const FRAGMENT: &str = concat!(
 /// capsule's flight keeps its form.
 #[test]
 fn a_trimmed_fragment_descends_about_its_trim() {
-    let case = rangefit::cli::flight::load_case(Path::new(FRAGMENT), 0).unwrap();
+    let case = rangefit::app::flight::load_case(Path::new(FRAGMENT), 0, false)
+        .unwrap()
+        .case;
     let fit: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -644,7 +648,9 @@ fn a_decayed_oscillation_is_told_from_the_turn_offset() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("light.flight.toml");
     std::fs::write(&path, text).unwrap();
-    let case = rangefit::cli::flight::load_case(&path, 0).unwrap();
+    let case = rangefit::app::flight::load_case(&path, 0, false)
+        .unwrap()
+        .case;
     let r = fly_all(&case, &FlightSettings::default(), &|| {}).unwrap();
     let a = r.stop.amplitude_deg.unwrap();
     let w = r

@@ -519,7 +519,7 @@ fn report_command_finds_the_shot_beside_the_result() {
     fit.shot_file = "no/such/dir/REF-CAP-01.toml".into();
     let json = dir.path().join("REF-CAP-01.fit.json");
     std::fs::write(&json, serde_json::to_string_pretty(&fit).unwrap()).unwrap();
-    let resolved = rangefit::cli::report::resolve_shot_file(&json, &fit.shot_file).unwrap();
+    let resolved = rangefit::app::report::resolve_shot_file(&json, &fit.shot_file).unwrap();
     assert_eq!(resolved, dir.path().join("REF-CAP-01.toml"));
 
     let out = dir.path().join("out");
@@ -528,6 +528,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         out: Some(out.clone()),
         shot: None,
         estimate: None,
+        allow_unconverged: false,
     })
     .unwrap();
     assert_eq!(code, std::process::ExitCode::SUCCESS);
@@ -544,6 +545,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         out: Some(out),
         shot: None,
         estimate: None,
+        allow_unconverged: false,
     })
     .unwrap_err()
     .to_string();

@@ -425,7 +425,8 @@ def fit(
 def report(result: FitResult, out: PathLike, shot: Optional[Shot] = None) -> List[str]:
     """Write the shot report (PNG figures and the PDF) into ``out``; returns the files written.
 
-    The shot is the one fitted, else ``shot``, else the result's ``shot_file``.
+    The shot is ``shot``, else the one fitted, else the result's ``shot_file`` (as recorded, else
+    beside the result file it was read from, as ``rangefit report`` finds it).
     """
     return _rangefit.report(result._inner, os.fspath(out), None if shot is None else shot._inner)
 
@@ -454,6 +455,7 @@ def stability(
     seed: int = 0,
     uncertainty: str = "total",
     about: Optional[float] = None,
+    allow_unconverged: bool = False,
 ) -> Dict[str, Any]:
     """Dynamic stability, as ``rangefit stability`` (its ``.stability.json`` as a dict).
 
@@ -463,17 +465,21 @@ def stability(
     ``"statistical"``. ``mach``: Mach numbers (default: 5 over the fit's span); ``amplitudes``:
     deg (default 2, 5, 10, 15); ``up_to``: the limit-cycle question's range, deg;
     ``samples``/``seed``: its samples; ``about``: the trim to analyse about, deg (``--about``;
-    default the stable trim inside the measured α_t, else 0°).
+    default the stable trim inside the measured α_t, else 0°). A result that did not converge is
+    refused unless ``allow_unconverged`` (``--allow-unconverged``; the notes record it).
     """
     machs = [float(m) for m in (mach or [])]
     amps = [float(a) for a in (amplitudes or [])]
     if isinstance(result, FitResult):
         if uncertainty != "total":
             raise TypeError("stability: `uncertainty` is for a group result file, not a FitResult")
-        text = _rangefit.stability(result._inner, machs, amps, up_to, samples, seed, about)
+        text = _rangefit.stability(
+            result._inner, machs, amps, up_to, samples, seed, about, allow_unconverged
+        )
     else:
         text = _rangefit.stability_file(
-            os.fspath(result), machs, amps, up_to, samples, seed, uncertainty, about
+            os.fspath(result), machs, amps, up_to, samples, seed, uncertainty, about,
+            allow_unconverged,
         )
     return json.loads(text)
 
@@ -526,15 +532,18 @@ def flight(
     samples: int = 0,
     seed: int = 0,
     jobs: Optional[int] = None,
+    allow_unconverged: bool = False,
 ) -> Dict[str, Any]:
     """Fly a flight file as ``rangefit flight`` (docs/flight.md): its ``flight.json`` as a dict.
 
     ``samples`` (0, or at least 100) re-flies with the aerodynamic terms drawn from their
     covariance, seeded by ``seed`` (the same answer for every ``jobs``); with ``out``, writes
     ``flight.json``, ``flight.csv``, the figures and ``flight.pdf`` there. The GIL is released while
-    it flies.
+    it flies. An aerodynamic source that did not converge is refused unless ``allow_unconverged``
+    (``--allow-unconverged``; the warnings record it).
     """
     text = _rangefit.flight(
-        os.fspath(path), None if out is None else os.fspath(out), samples, seed, jobs
+        os.fspath(path), None if out is None else os.fspath(out), samples, seed, jobs,
+        allow_unconverged,
     )
     return json.loads(text)

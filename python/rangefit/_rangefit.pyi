@@ -100,6 +100,7 @@ def stability(
     samples: int = 4000,
     seed: int = 0,
     about: Optional[float] = None,
+    allow_unconverged: bool = False,
 ) -> str: ...
 def stability_file(
     path: str,
@@ -110,6 +111,7 @@ def stability_file(
     seed: int = 0,
     uncertainty: str = "total",
     about: Optional[float] = None,
+    allow_unconverged: bool = False,
 ) -> str: ...
 def campaign(
     path: str, out: Optional[str] = None, jobs: Optional[int] = None, report: bool = True
@@ -120,4 +122,5 @@ def flight(
     samples: int = 0,
     seed: int = 0,
     jobs: Optional[int] = None,
+    allow_unconverged: bool = False,
 ) -> str: ...

@@ -320,6 +320,8 @@ struct PyFitResult {
     inner: Arc<FitResult>,
     /// The shot fitted (for the report), when known.
     shot: Option<Arc<rangefit::input::Shot>>,
+    /// The result file it was read from (the report looks for its shot beside it).
+    file: Option<PathBuf>,
 }
 
 #[pymethods]
@@ -371,6 +373,7 @@ impl PyFitResult {
         Ok(PyFitResult {
             inner: Arc::new(fit),
             shot: None,
+            file: Some(path),
         })
     }
 }
@@ -398,6 +401,7 @@ fn fit(
     Ok(PyFitResult {
         inner: Arc::new(f),
         shot: Some(Arc::clone(&shot.inner)),
+        file: None,
     })
 }
 
@@ -421,7 +425,8 @@ fn _fit_times_s(py: Python<'_>, shot: &PyShot, config: &PyFitConfig, n: usize) -
 }
 
 /// Write the shot report (PNG figures and PDF) of a fit into `out`; returns the files written.
-/// The shot is the one fitted, else `shot`, else the result's `shot_file`.
+/// The shot is `shot`, else the one fitted, else the result's `shot_file` (as recorded, else
+/// beside the result file it was read from, as `rangefit report` finds it).
 #[pyfunction]
 #[pyo3(signature = (result, out, shot = None))]
 fn report(
@@ -433,25 +438,15 @@ fn report(
     let s = match (shot, &result.shot) {
         (Some(s), _) => Arc::clone(&s.inner),
         (None, Some(s)) => Arc::clone(s),
-        (None, None) => {
-            let p = PathBuf::from(&result.inner.shot_file);
-            Arc::new(
-                py.detach(|| rangefit::input::load_shot(&p))
-                    .map_err(|e| to_py(py, &e))?,
-            )
-        }
+        (None, None) => Arc::new(
+            py.detach(|| {
+                rangefit::app::report::shot_of(&result.inner, result.file.as_deref(), None)
+            })
+            .map_err(|e| plain(py, format!("{e:#}")))?,
+        ),
     };
-    if s.id != result.inner.shot {
-        return Err(plain(
-            py,
-            format!(
-                "{}: shot id is \"{}\" but the fit result is for \"{}\"",
-                s.path.display(),
-                s.id,
-                result.inner.shot
-            ),
-        ));
-    }
+    rangefit::app::report::check_shot(&s, &result.inner)
+        .map_err(|e| plain(py, format!("{e:#}")))?;
     let fit = Arc::clone(&result.inner);
     let files = py
         .detach(|| rangefit::report::write_shot_report(&fit, &s, &out))
@@ -499,14 +494,14 @@ fn plan(py: Python<'_>, path: PathBuf, out: Option<PathBuf>) -> PyResult<String>
         .map_err(|e| to_py(py, &e))?;
     let text = json(py, &result)?;
     if let Some(out) = out {
-        py.detach(|| rangefit::cli::plan::write_outputs(&result, &out))
+        py.detach(|| rangefit::app::plan::write_outputs(&result, &out))
             .map_err(|e| plain(py, format!("{e:#}")))?;
     }
     Ok(text)
 }
 
-/// The arguments of an analysis as the CLI checks them; empty `mach`/`amplitudes` take the CLI's
-/// defaults.
+/// The arguments of an analysis, checked by the library as the CLI's are; empty
+/// `mach`/`amplitudes` take the CLI's defaults.
 fn analysis_settings(
     py: Python<'_>,
     mach: Vec<f64>,
@@ -515,28 +510,7 @@ fn analysis_settings(
     samples: usize,
     seed: u64,
 ) -> PyResult<AnalysisSettings> {
-    if mach.iter().any(|m| !m.is_finite() || *m < 0.0) {
-        return Err(plain(py, "mach: each Mach number must be finite and ≥ 0"));
-    }
-    if amplitudes
-        .iter()
-        .any(|a| !(a.is_finite() && *a > 0.0 && *a < 90.0))
-    {
-        return Err(plain(
-            py,
-            "amplitudes: each amplitude must be in (0, 90) deg",
-        ));
-    }
-    if let Some(u) = up_to {
-        if !(u.is_finite() && u > 0.0 && u <= 90.0) {
-            return Err(plain(py, "up_to: must be in (0, 90] deg"));
-        }
-    }
-    let min = rangefit::cli::stability::MIN_SAMPLES;
-    if samples < min {
-        return Err(plain(py, format!("samples: at least {min} are needed")));
-    }
-    Ok(AnalysisSettings {
+    let settings = AnalysisSettings {
         machs: mach,
         amplitudes_deg: amplitudes,
         question: QuestionSettings {
@@ -544,13 +518,27 @@ fn analysis_settings(
             samples,
             seed,
         },
-    })
+    };
+    settings.validate().map_err(|e| setting(py, &e))?;
+    Ok(settings)
+}
+
+/// A setting out of its range, as a RangefitError naming the argument.
+fn setting(py: Python<'_>, e: &rangefit::input::SettingError) -> PyErr {
+    raise(
+        py,
+        e.to_string(),
+        Location {
+            field: Some(e.field.to_string()),
+            ..Location::default()
+        },
+    )
 }
 
 /// The dynamic stability of a fit (as `rangefit stability`): returns `<id>.stability.json` as
 /// text. Empty `mach`/`amplitudes` take the CLI's defaults.
 #[pyfunction]
-#[pyo3(signature = (result, mach, amplitudes, up_to = None, samples = 4000, seed = 0, about = None))]
+#[pyo3(signature = (result, mach, amplitudes, up_to = None, samples = 4000, seed = 0, about = None, allow_unconverged = false))]
 #[allow(clippy::too_many_arguments)]
 fn stability(
     py: Python<'_>,
@@ -561,9 +549,12 @@ fn stability(
     samples: usize,
     seed: u64,
     about: Option<f64>,
+    allow_unconverged: bool,
 ) -> PyResult<String> {
     let settings = analysis_settings(py, mach, amplitudes, up_to, samples, seed)?;
-    let src = about_source(py, StabilitySource::of_fit(&result.inner), about, None)?;
+    let src = rangefit::app::stability::source_of_fit(&result.inner, allow_unconverged)
+        .map_err(|e| plain(py, format!("{e:#}")))?;
+    let src = about_source(py, src, about, None)?;
     let r = py.detach(|| analyse(&src, &settings));
     json(py, &r)
 }
@@ -594,7 +585,7 @@ fn about_source(
 /// The dynamic stability of a result file, a fit's or a group's (as `rangefit stability FILE
 /// --uncertainty U`): returns the `.stability.json` as text.
 #[pyfunction]
-#[pyo3(signature = (path, mach, amplitudes, up_to = None, samples = 4000, seed = 0, uncertainty = "total", about = None))]
+#[pyo3(signature = (path, mach, amplitudes, up_to = None, samples = 4000, seed = 0, uncertainty = "total", about = None, allow_unconverged = false))]
 #[allow(clippy::too_many_arguments)]
 fn stability_file(
     py: Python<'_>,
@@ -606,21 +597,22 @@ fn stability_file(
     seed: u64,
     uncertainty: &str,
     about: Option<f64>,
+    allow_unconverged: bool,
 ) -> PyResult<String> {
-    use rangefit::fit::result::group::Uncertainty;
-    let uncertainty = match uncertainty {
-        "total" => Uncertainty::Total,
-        "statistical" => Uncertainty::Statistical,
-        other => {
-            return Err(plain(
+    let uncertainty: rangefit::fit::result::group::Uncertainty =
+        uncertainty.parse().map_err(|e: String| {
+            raise(
                 py,
-                format!("uncertainty: expected \"total\" or \"statistical\", found \"{other}\""),
-            ))
-        }
-    };
+                format!("uncertainty: {e}"),
+                Location {
+                    field: Some("uncertainty".into()),
+                    ..Location::default()
+                },
+            )
+        })?;
     let settings = analysis_settings(py, mach, amplitudes, up_to, samples, seed)?;
-    let (src, _stem) =
-        rangefit::cli::stability::load_source(&path, uncertainty, false).map_err(|e| {
+    let (src, _stem) = rangefit::app::stability::load_source(&path, uncertainty, allow_unconverged)
+        .map_err(|e| {
             raise(
                 py,
                 format!("{e:#}"),
@@ -671,7 +663,10 @@ fn campaign(
 ) -> PyResult<PyCampaignRun> {
     let c = Campaign::load(&path).map_err(|e| to_py(py, &e))?;
     let options = match jobs {
-        Some(0) => return Err(plain(py, "jobs: expected a number ≥ 1, found 0")),
+        Some(0) => {
+            let e = rangefit::input::SettingError::new("jobs", "expected a number ≥ 1, found 0");
+            return Err(setting(py, &e));
+        }
         Some(jobs) => RunOptions { jobs },
         None => RunOptions::default(),
     };
@@ -681,7 +676,7 @@ fn campaign(
     let mut files = Vec::new();
     if let Some(out) = &out {
         let (data, rep) = py
-            .detach(|| rangefit::cli::campaign::write_files(&run, &c, out, options.jobs, report))
+            .detach(|| rangefit::app::campaign::write_files(&run, &c, out, options.jobs, report))
             .map_err(|e| plain(py, format!("{e:#}")))?;
         files = data
             .iter()
@@ -695,6 +690,7 @@ fn campaign(
             let r = PyFitResult {
                 inner: Arc::new(f.clone()),
                 shot: s.shot.clone().map(Arc::new),
+                file: None,
             };
             fits.push(Py::new(py, r)?);
         }
@@ -718,7 +714,7 @@ fn campaign(
 /// Fly a flight file (as `rangefit flight`) on `jobs` threads (None: all cores) with the GIL
 /// released; returns `flight.json` as text, and writes the flight's files into `out` when given.
 #[pyfunction]
-#[pyo3(signature = (path, out = None, samples = 0, seed = 0, jobs = None))]
+#[pyo3(signature = (path, out = None, samples = 0, seed = 0, jobs = None, allow_unconverged = false))]
 fn flight(
     py: Python<'_>,
     path: PathBuf,
@@ -726,19 +722,16 @@ fn flight(
     samples: usize,
     seed: u64,
     jobs: Option<usize>,
+    allow_unconverged: bool,
 ) -> PyResult<String> {
-    use rangefit::cli::flight::{load_case, write_outputs, CaseError};
-    use rangefit::flight::result::MIN_SAMPLES;
-    if samples > 0 && samples < MIN_SAMPLES {
-        return Err(plain(
-            py,
-            format!("samples: expected 0 or at least {MIN_SAMPLES}, found {samples}"),
-        ));
-    }
+    use rangefit::app::flight::{fly, load_case, write_outputs, CaseError};
+    let settings = rangefit::flight::FlightSettings { samples, seed };
+    settings.validate().map_err(|e| setting(py, &e))?;
     if jobs == Some(0) {
-        return Err(plain(py, "jobs: expected a number ≥ 1, found 0"));
+        let e = rangefit::input::SettingError::new("jobs", "expected a number ≥ 1, found 0");
+        return Err(setting(py, &e));
     }
-    let case = load_case(&path, samples).map_err(|e| match &e {
+    let case = load_case(&path, samples, allow_unconverged).map_err(|e| match &e {
         CaseError::File(ie) => to_py(py, ie),
         CaseError::Aero { path, field, .. } => raise(
             py,
@@ -750,29 +743,20 @@ fn flight(
             },
         ),
     })?;
-    let settings = rangefit::flight::FlightSettings { samples, seed };
+    let at = |m: String| {
+        raise(
+            py,
+            m,
+            Location {
+                file: Some(path.display().to_string()),
+                ..Location::default()
+            },
+        )
+    };
     let result = py
-        .detach(|| {
-            let mut pool = rayon::ThreadPoolBuilder::new();
-            if let Some(j) = jobs {
-                pool = pool.num_threads(j);
-            }
-            let pool = pool
-                .build()
-                .map_err(|e| format!("cannot start the worker threads: {e}"))?;
-            pool.install(|| rangefit::flight::fly_all(&case, &settings, &|| {}))
-                .map_err(|e| format!("{}: {e}", path.display()))
-        })
-        .map_err(|m| {
-            raise(
-                py,
-                m,
-                Location {
-                    file: Some(path.display().to_string()),
-                    ..Location::default()
-                },
-            )
-        })?;
+        .detach(|| fly(&case, &settings, jobs, &|| {}))
+        .map_err(|e| at(format!("{e:#}")))?
+        .map_err(|e| at(format!("{}: {e}", path.display())))?;
     if let Some(out) = &out {
         py.detach(|| write_outputs(&result, out))
             .map_err(|e| plain(py, format!("{e:#}")))?;

@@ -259,6 +259,23 @@ pub struct ShotConditions {
     pub trim_deg: Option<f64>,
 }
 
+impl ShotConditions {
+    /// The conditions of a fit's shot that bear on the estimate's validity (`d_m`: the estimate's
+    /// reference diameter, for the reduced frequency).
+    pub fn of_fit(fit: &crate::fit::FitResult, d_m: f64) -> Self {
+        ShotConditions {
+            alpha_t_max_deg: fit.alpha_t_range_deg[1],
+            mach_max: fit.mach_range[1],
+            reduced_frequency: fit
+                .stability
+                .as_ref()
+                .and_then(|s| s.planar_frequency_rad_m.as_ref())
+                .map(|f| f.value * d_m / 2.0),
+            trim_deg: fit.trim.iter().find(|t| t.stable).map(|t| t.alpha_eq_deg),
+        }
+    }
+}
+
 impl SlenderEstimate {
     /// Add the warnings of the shots' conditions `c` (named `what`).
     pub fn check_against(&mut self, c: &ShotConditions, what: &str) {

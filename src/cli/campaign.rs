@@ -4,48 +4,13 @@
 //! Exit status: 0 when every shot and group converged, 1 when some did not (or a shot file is
 //! invalid; the others are still fitted and written), 2 when the campaign file itself is wrong.
 
-use crate::campaign::run::{CampaignRun, GroupRecord, ShotRecord};
-use crate::campaign::{
-    outputs, report, run_campaign, AeroDatabase, Campaign, Observer, RunOptions,
-};
-use anyhow::Context;
+use crate::campaign::run::{GroupRecord, ShotRecord};
+use crate::campaign::{run_campaign, Campaign, Observer, RunOptions};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// The data files of a run and, with `with_report`, its report, written into `out` side by side on
-/// `jobs` threads (as many as the fits had); returns (data files, report files). Shared by `run`
-/// and the Python package.
-pub fn write_files(
-    run: &CampaignRun,
-    campaign: &Campaign,
-    out: &Path,
-    jobs: usize,
-    with_report: bool,
-) -> anyhow::Result<(Vec<PathBuf>, Vec<PathBuf>)> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .thread_name(|i| format!("rangefit-report-{i}"))
-        .build()
-        .with_context(|| format!("cannot start {jobs} worker threads"))?;
-    let (files, rep) = pool.install(|| {
-        let db = AeroDatabase::build(run, &campaign.database);
-        rayon::join(
-            || outputs::write_outputs(run, &db, out),
-            || match with_report {
-                true => report::write_campaign_report(run, &db, out).map(Some),
-                false => Ok(None),
-            },
-        )
-    });
-    let files = files?;
-    let rep = rep
-        .with_context(|| format!("cannot write the campaign report into {}", out.display()))?
-        .unwrap_or_default();
-    Ok((files, rep))
-}
 
 /// Arguments of `rangefit campaign`.
 #[derive(Debug, clap::Args)]
@@ -151,7 +116,8 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
     let run = run_campaign(&campaign, options, &progress)?;
     progress.bar.finish_and_clear();
 
-    let (files, rep) = write_files(&run, &campaign, &args.out, options.jobs, true)?;
+    let (files, rep) =
+        crate::app::campaign::write_files(&run, &campaign, &args.out, options.jobs, true)?;
     // The files first, then the terminal: a reader who stops reading loses nothing.
     for w in &run.warnings {
         errln!("warning: {w}");

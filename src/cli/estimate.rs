@@ -4,7 +4,7 @@
 use crate::analysis::slender::{load_estimate, ShotConditions, SlenderEstimate};
 use crate::fit::FitResult;
 use anyhow::{bail, Context};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `rangefit estimate`.
@@ -24,20 +24,6 @@ pub struct EstimateArgs {
     /// σ = this fraction of each value (e.g. 0.3).
     #[arg(long)]
     pub prior_sigma_rel: Option<f64>,
-}
-
-/// The conditions of a fit's shots that bear on the estimate's validity.
-pub fn conditions(fit: &FitResult, d_m: f64) -> ShotConditions {
-    ShotConditions {
-        alpha_t_max_deg: fit.alpha_t_range_deg[1],
-        mach_max: fit.mach_range[1],
-        reduced_frequency: fit
-            .stability
-            .as_ref()
-            .and_then(|s| s.planar_frequency_rad_m.as_ref())
-            .map(|f| f.value * d_m / 2.0),
-        trim_deg: fit.trim.iter().find(|t| t.stable).map(|t| t.alpha_eq_deg),
-    }
 }
 
 /// One printed line: the estimate and, when the fit has it, the fitted term.
@@ -88,21 +74,19 @@ pub fn run(args: EstimateArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let fit = match &args.fit {
-        Some(p) => Some(crate::cli::result_file::load_fit(p)?),
+        Some(p) => Some(crate::app::result_file::load_fit(p)?),
         None => None,
     };
     if let Some(f) = &fit {
         e.check_against(
-            &conditions(f, e.reference_diameter_m),
+            &ShotConditions::of_fit(f, e.reference_diameter_m),
             &format!("fit {}", f.shot),
         );
     }
-    let out = args.out.clone().unwrap_or_else(|| {
-        args.geometry
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::app::folder_of(&args.geometry));
     std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
     let json = out.join(format!("{}.estimate.json", e.name));
     let text = serde_json::to_string_pretty(&e)? + "\n";

@@ -25,7 +25,6 @@ pub mod fit;
 pub mod flight;
 pub mod plan;
 pub mod report;
-pub mod result_file;
 pub mod simulate;
 pub mod stability;
 
@@ -82,34 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 /// status, distinct from 2 (bad input) and 1 (a fit that did not converge).
 pub const EXIT_OUTPUT: u8 = 3;
 
-/// An output file or folder that could not be written ([`EXIT_OUTPUT`]); one message, naming the
-/// path and the system's reason.
-#[derive(Debug, thiserror::Error)]
-#[error("cannot write {}: {message}", path.display())]
-pub struct OutputError {
-    /// The file or folder.
-    pub path: std::path::PathBuf,
-    /// The system's reason.
-    pub message: String,
-}
-
-/// The [`OutputError`] of writing `path`.
-pub fn output_error(path: &std::path::Path, e: &std::io::Error) -> anyhow::Error {
-    anyhow::Error::new(OutputError {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
-}
-
-/// Create the output folder `dir` and check that a file can be written in it, before any work
-/// is done: a read-only folder fails here, not after the fitting.
-pub fn check_writable(dir: &std::path::Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| output_error(dir, &e))?;
-    let probe = crate::output::temp_sibling(&dir.join("write-check"));
-    std::fs::write(&probe, b"").map_err(|e| output_error(dir, &e))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
-}
+pub use crate::app::{check_writable, output_error, OutputError};
 
 /// Which standard stream a line goes to.
 #[derive(Debug, Clone, Copy)]

@@ -1,10 +1,9 @@
 //! `rangefit plan PLAN.toml --out DIR`: predict the σ of every fitted term for planned shots and
 //! their multiple fit; write `plan.json`, `plan.csv`, the sweep figures and `plan.pdf`.
 
-use crate::output::write_atomic;
-use crate::plan::{evaluate, load_plan, PlanResult, Prediction};
-use anyhow::Context;
-use std::path::{Path, PathBuf};
+use crate::app::plan::write_outputs;
+use crate::plan::{evaluate, load_plan, Prediction};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `rangefit plan`.
@@ -15,25 +14,6 @@ pub struct PlanArgs {
     /// Output folder.
     #[arg(long, default_value = ".")]
     pub out: PathBuf,
-}
-
-/// The files of a plan, written into `out` (created): `plan.json`, `plan.csv`, `plan.pdf` and
-/// the figures; returns them, the figures last. Shared by `run` and the Python package.
-pub fn write_outputs(result: &PlanResult, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let json = out.join("plan.json");
-    write_atomic(&json, serde_json::to_string_pretty(result)?.as_bytes())
-        .with_context(|| format!("cannot write {}", json.display()))?;
-    let csv = out.join("plan.csv");
-    write_atomic(&csv, crate::plan::plan_csv(result).as_bytes())
-        .with_context(|| format!("cannot write {}", csv.display()))?;
-    let figs = crate::report::plan::write_figures(result, out)
-        .map_err(|e| anyhow::anyhow!("plan figure: {e}"))?;
-    let pdf = out.join("plan.pdf");
-    crate::report::plan::write_pdf(result, &pdf).map_err(|e| anyhow::anyhow!("plan PDF: {e}"))?;
-    let mut files = vec![json, csv, pdf];
-    files.extend(figs);
-    Ok(files)
 }
 
 fn print(p: &Prediction) {
@@ -93,11 +73,12 @@ pub fn run(args: PlanArgs) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(2));
         }
     };
+    crate::app::check_writable(&args.out)?;
     let result = evaluate(&plan, &|_| {})?;
+    let files = write_outputs(&result, &args.out)?;
     for p in result.shots.iter().chain(std::iter::once(&result.combined)) {
         print(p);
     }
-    let files = write_outputs(&result, &args.out)?;
     super::print_written(&files);
     Ok(if result.combined.terms.iter().all(|t| t.identified) {
         ExitCode::SUCCESS

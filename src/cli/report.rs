@@ -7,11 +7,10 @@
 //! moved together with their shots); `--shot` overrides both. The shot loaded must have the
 //! result's shot id.
 
-use super::result_file::load_fit;
-use crate::input::load_shot;
+use crate::app::report::{estimate_for, load, shot_of};
 use crate::report::write_shot_report_with;
-use anyhow::{bail, Context};
-use std::path::{Path, PathBuf};
+use anyhow::Context;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `rangefit report`.
@@ -29,85 +28,24 @@ pub struct ReportArgs {
     /// fitted terms, with its validity checked against the fit.
     #[arg(long)]
     pub estimate: Option<PathBuf>,
-}
-
-/// The shot file of a result: as recorded if it exists, else relative to the result's folder.
-/// Returns the candidates tried when neither exists.
-pub fn resolve_shot_file(fit_json: &Path, shot_file: &str) -> Result<PathBuf, Vec<PathBuf>> {
-    let as_given = PathBuf::from(shot_file);
-    let mut tried = vec![as_given.clone()];
-    if as_given.is_file() {
-        return Ok(as_given);
-    }
-    if as_given.is_relative() {
-        let dir = fit_json.parent().unwrap_or(Path::new(""));
-        let beside = dir.join(&as_given);
-        if beside.is_file() {
-            return Ok(beside);
-        }
-        // Also the file name alone beside the result (results copied next to their shots).
-        tried.push(beside);
-        if let Some(name) = as_given.file_name() {
-            let by_name = dir.join(name);
-            if by_name.is_file() {
-                return Ok(by_name);
-            }
-            tried.push(by_name);
-        }
-    }
-    tried.dedup();
-    Err(tried)
+    /// Report a fit that did not converge (refused otherwise; the report's summary gives its
+    /// status).
+    #[arg(long)]
+    pub allow_unconverged: bool,
 }
 
 /// Load the result and its shot, write the report, print what was written.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
-    let fit = load_fit(&args.fit)?;
-    let shot_path = match &args.shot {
-        Some(p) => p.clone(),
-        None => resolve_shot_file(&args.fit, &fit.shot_file).map_err(|tried| {
-            anyhow::anyhow!(
-                "{}: shot file \"{}\" not found (tried {}); give it with --shot",
-                args.fit.display(),
-                fit.shot_file,
-                tried
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })?,
-    };
-    let shot = load_shot(&shot_path)?;
-    if shot.id != fit.shot {
-        bail!(
-            "{}: shot id is \"{}\" but the fit result {} is for \"{}\"",
-            shot_path.display(),
-            shot.id,
-            args.fit.display(),
-            fit.shot
-        );
-    }
-    let out = args.out.clone().unwrap_or_else(|| {
-        args.fit
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-    });
+    let fit = load(&args.fit, args.allow_unconverged)?;
+    let shot = shot_of(&fit, Some(&args.fit), args.shot.as_deref())?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::app::folder_of(&args.fit));
+    crate::app::check_writable(&out)?;
     let t = std::time::Instant::now();
     let estimate = match &args.estimate {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read {}", p.display()))?;
-            let mut e: crate::analysis::slender::SlenderEstimate = serde_json::from_str(&text)
-                .with_context(|| {
-                    format!("{}: not an estimate file of rangefit estimate", p.display())
-                })?;
-            e.check_against(
-                &crate::cli::estimate::conditions(&fit, e.reference_diameter_m),
-                &format!("fit {}", fit.shot),
-            );
-            Some(e)
-        }
+        Some(p) => Some(estimate_for(p, &fit)?),
         None => None,
     };
     let files = write_shot_report_with(&fit, &shot, &out, estimate.as_ref())

@@ -32,6 +32,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         spec.seed = seed;
     }
     let facility = resolve_facility(&spec)?;
+    crate::app::check_writable(&args.out)?;
     let shot = simulate_shot(&spec, &facility)?;
     let written = write_shot(&shot, &spec, &facility, &args.out)?;
 

@@ -3,19 +3,11 @@
 //! stability of a fit (effective damping, ξ, growth, and the limit-cycle answer with its
 //! probability) as `<id>.stability.json`, `<id>.stability.csv` and three figures.
 
-use super::result_file::{load_result, Accept, ResultFile};
-use crate::analysis::stability::compare::{compare, load_table};
-use crate::analysis::stability::result::StabilitySource;
-use crate::analysis::stability::{analyse, AnalysisSettings, QuestionSettings};
-
-/// Fewest `--samples`: 100 put 5 samples beyond each of the 5 and 95 % points.
-pub const MIN_SAMPLES: usize = 100;
-use crate::campaign::outputs::group_slug;
+use crate::analysis::stability::{AnalysisSettings, QuestionSettings};
+use crate::app::stability::{about, load_source, run as analyse, write};
 use crate::fit::result::group::Uncertainty;
-use crate::report::file_stem;
-use crate::report::stability::{write_stability, StabilityData};
-use anyhow::{bail, Context};
-use std::path::{Path, PathBuf};
+use crate::input::SettingError;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `rangefit stability`.
@@ -61,141 +53,30 @@ pub struct StabilityArgs {
     pub allow_unconverged: bool,
 }
 
-/// Read a fit or group result; a range or body value the analysis cannot use (a file edited by
-/// hand) is an error naming the file and the field.
-/// A result that did not converge is refused (its coefficients are not a result) unless
-/// `allow_unconverged`, which the source's notes then record.
-pub fn load_source(
-    path: &Path,
-    uncertainty: Uncertainty,
-    allow_unconverged: bool,
-) -> anyhow::Result<(StabilitySource, String)> {
-    let (mut src, stem, member, status, message) = match load_result(path, Accept::FitOrGroup)? {
-        ResultFile::Group(g) => {
-            let src = StabilitySource::of_group(&g, uncertainty)
-                .with_context(|| format!("{}: the group has no member shots", path.display()))?;
-            (src, group_slug(&g.name), "members[0].", g.status, g.message)
-        }
-        ResultFile::Fit(f) => {
-            let src = StabilitySource::of_fit(&f);
-            (src, file_stem(&f.shot), "", f.status, f.message)
-        }
-    };
-    if !status.is_success() {
-        if !allow_unconverged {
-            bail!(
-                "{}: the fit did not converge ({status}: {message}): its coefficients are not a result; refit it, or pass --allow-unconverged to analyse it anyway (the output's notes record it)",
-                path.display()
-            );
-        }
-        src.notes.push(format!(
-            "analysed with --allow-unconverged: the source did not converge ({status}: {message})"
-        ));
-    }
-    check_source(&src, path, member)?;
-    Ok((src, stem))
-}
-
-/// The numbers the analysis spans or divides by: the Mach and α_t ranges finite and ordered, the
-/// body's m, D, I_y and the air density finite and > 0. `member` prefixes the fields of the body
-/// and the air (a group's are those of its first member).
-fn check_source(src: &StabilitySource, path: &Path, member: &str) -> anyhow::Result<()> {
-    for (name, [lo, hi]) in [
-        ("mach_range", src.mach_range),
-        ("alpha_t_range_deg", src.alpha_t_range_deg),
-    ] {
-        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
-            bail!(
-                "{}: field '{name}': expected [lowest, highest] with 0 ≤ lowest ≤ highest, found [{lo}, {hi}]",
-                path.display()
-            );
-        }
-    }
-    let b = &src.model.body;
-    for (name, v) in [
-        ("mass_kg", b.mass_kg),
-        ("diameter_m", b.diameter_m),
-        ("iyy_kg_m2", b.iyy_kg_m2),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            bail!(
-                "{}: field '{member}body.{name}': expected a number > 0, found {v}",
-                path.display()
-            );
-        }
-    }
-    let rho = src.model.density_kg_m3;
-    if !(rho.is_finite() && rho > 0.0) {
-        bail!(
-            "{}: field '{member}atmosphere': the air density it gives is {rho} kg/m³, expected a number > 0",
-            path.display()
-        );
-    }
-    Ok(())
-}
-
 /// Run the analysis and write its files.
 pub fn run(args: StabilityArgs) -> anyhow::Result<ExitCode> {
-    for m in &args.mach {
-        if !m.is_finite() || *m < 0.0 {
-            bail!("--mach: each Mach number must be finite and ≥ 0, found {m}");
-        }
-    }
-    for a in &args.amplitudes {
-        if !(a.is_finite() && *a > 0.0 && *a < 90.0) {
-            bail!("--amplitudes: each amplitude must be in (0, 90) deg, found {a}");
-        }
-    }
-    if let Some(u) = args.up_to {
-        if !(u.is_finite() && u > 0.0 && u <= 90.0) {
-            bail!("--up-to: the amplitude range must be in (0, 90] deg, found {u}");
-        }
-    }
-    if args.samples < MIN_SAMPLES {
-        bail!(
-            "--samples: at least {MIN_SAMPLES} samples are needed for a 5 % point, found {}",
-            args.samples
-        );
-    }
-    let (mut src, stem) = load_source(&args.fit, args.uncertainty, args.allow_unconverged)?;
-    if let Some(deg) = args.about {
-        src = src
-            .about_deg(deg)
-            .map_err(|e| anyhow::anyhow!("--about: {}: {e}", args.fit.display()))?;
-    }
-    let table = match &args.compare {
-        Some(p) => load_table(p)?,
-        None => vec![],
+    let settings = AnalysisSettings {
+        machs: args.mach.clone(),
+        amplitudes_deg: args.amplitudes.clone(),
+        question: QuestionSettings {
+            up_to_deg: args.up_to,
+            samples: args.samples,
+            seed: args.seed,
+        },
     };
-    let mut result = analyse(
-        &src,
-        &AnalysisSettings {
-            machs: args.mach.clone(),
-            amplitudes_deg: args.amplitudes.clone(),
-            question: QuestionSettings {
-                up_to_deg: args.up_to,
-                samples: args.samples,
-                seed: args.seed,
-            },
-        },
-    );
-    result.comparison = compare(&src, &table);
-    let out = args.out.clone().unwrap_or_else(|| {
-        args.fit
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-    });
-    let files = write_stability(
-        &StabilityData {
-            source: &src,
-            result: &result,
-            compare: &table,
-        },
-        &stem,
-        &out,
-    )
-    .with_context(|| format!("{}: cannot write the stability files", src.name))?;
+    settings
+        .validate()
+        .map_err(|e: SettingError| anyhow::anyhow!("{}: {}", e.option(), e.message))?;
+    let (src, stem) = load_source(&args.fit, args.uncertainty, args.allow_unconverged)?;
+    let src = about(src, args.about)
+        .map_err(|e| anyhow::anyhow!("--about: {}: {e}", args.fit.display()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::app::folder_of(&args.fit));
+    crate::app::check_writable(&out)?;
+    let (result, table) = analyse(&src, &settings, args.compare.as_deref())?;
+    let files = write(&src, &result, &table, &stem, &out)?;
     outln!(
         "{} ({}): m D²/2I_y = {:.3}, ρS/4m = {:.4e} /m",
         src.name,

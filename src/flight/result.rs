@@ -13,6 +13,7 @@ use crate::analysis::stability::source::StabilitySource;
 use crate::fit::config::TermKey;
 use crate::fit::result::group::{GroupFitResult, Uncertainty};
 use crate::fit::FitResult;
+use crate::input::SettingError;
 use crate::physics::table::Table;
 use crate::physics::{AeroModel, Term};
 use nalgebra::DVector;
@@ -50,6 +51,22 @@ pub struct FlightSettings {
     pub samples: usize,
     /// Seed of the draws (sample `s` uses stream `s`, whatever the thread count).
     pub seed: u64,
+}
+
+impl FlightSettings {
+    /// `samples` is 0 (the nominal flight only) or at least [`MIN_SAMPLES`].
+    pub fn validate(&self) -> Result<(), SettingError> {
+        if self.samples > 0 && self.samples < MIN_SAMPLES {
+            return Err(SettingError::new(
+                "samples",
+                format!(
+                    "expected 0 or at least {MIN_SAMPLES} (the 5 and 95 % points need them), found {}",
+                    self.samples
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A flight to fly: everything resolved.

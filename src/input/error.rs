@@ -277,3 +277,29 @@ mod tests {
         assert_eq!(line_column(text.as_bytes(), 1000), (2, 7));
     }
 }
+
+/// A setting out of its range, named as the caller's field (`samples`, `up_to`, `jobs`): each
+/// front end names it its own way (`--up-to` on the command line, `up_to=` in Python).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct SettingError {
+    /// The setting, as a Rust field (snake case).
+    pub field: &'static str,
+    /// What is wrong, with the value found.
+    pub message: String,
+}
+
+impl SettingError {
+    /// The error of `field`.
+    pub fn new(field: &'static str, message: impl Into<String>) -> Self {
+        SettingError {
+            field,
+            message: message.into(),
+        }
+    }
+
+    /// The setting as a command-line option (`--up-to`).
+    pub fn option(&self) -> String {
+        format!("--{}", self.field.replace('_', "-"))
+    }
+}

@@ -11,7 +11,7 @@ pub mod shot;
 pub mod summary;
 pub mod table;
 
-pub use error::InputError;
+pub use error::{InputError, SettingError};
 pub use facility::{find_facility, load_facility, load_facility_at, FacilityLocation};
 pub use shot::load_shot;
 

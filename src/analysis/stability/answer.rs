@@ -55,6 +55,8 @@ pub const UP_TO_MIN_DEG: f64 = 1.0;
 /// Default number of coefficient samples (the binomial σ of a probability near the 0.05 threshold
 /// is √(0.05·0.95/4000) ≈ 0.0034, and the 5 % point of an amplitude rests on 200 samples).
 pub const DEFAULT_SAMPLES: usize = 4000;
+/// Fewest coefficient samples: 100 put 5 samples beyond each of the 5 and 95 % points.
+pub const MIN_SAMPLES: usize = 100;
 /// Amplitude step of the sampled scan, deg (0.05°, as [`super::SCAN_POINTS`]; a zero is placed by
 /// linear interpolation inside a step, far finer than any amplitude's spread).
 pub const ANSWER_STEP_DEG: f64 = 0.05;

@@ -1,10 +1,13 @@
 //! The stability analysis of one fit as written to `<id>.stability.json` / `.csv` (schema in
 //! `docs/stability.md`).
 
-use super::answer::{answer_all, question, LimitCycleAnswer, Question, QuestionSettings};
+use super::answer::{
+    answer_all, question, LimitCycleAnswer, Question, QuestionSettings, MIN_SAMPLES, UP_TO_MAX_DEG,
+};
 pub use super::source::{About, FitKind, StabilitySource, GROUP_SPREAD_NOTE};
 use super::{LimitCycle, StabilityBody};
 use crate::fit::result::group::Uncertainty;
+use crate::input::SettingError;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -22,6 +25,48 @@ pub struct AnalysisSettings {
     pub amplitudes_deg: Vec<f64>,
     /// The limit-cycle question ([`super::answer`]).
     pub question: QuestionSettings,
+}
+
+impl AnalysisSettings {
+    /// The settings' ranges: Mach numbers finite and ≥ 0, amplitudes in (0, 90) deg, the
+    /// question's range in (0, [`UP_TO_MAX_DEG`]], at least [`MIN_SAMPLES`] samples.
+    pub fn validate(&self) -> Result<(), SettingError> {
+        if let Some(m) = self.machs.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
+            return Err(SettingError::new(
+                "mach",
+                format!("each Mach number must be finite and ≥ 0, found {m}"),
+            ));
+        }
+        if let Some(a) = self
+            .amplitudes_deg
+            .iter()
+            .find(|a| !(a.is_finite() && **a > 0.0 && **a < 90.0))
+        {
+            return Err(SettingError::new(
+                "amplitudes",
+                format!("each amplitude must be in (0, 90) deg, found {a}"),
+            ));
+        }
+        let q = &self.question;
+        if let Some(u) = q.up_to_deg {
+            if !(u.is_finite() && u > 0.0 && u <= UP_TO_MAX_DEG) {
+                return Err(SettingError::new(
+                    "up_to",
+                    format!("the amplitude range must be in (0, {UP_TO_MAX_DEG}] deg, found {u}"),
+                ));
+            }
+        }
+        if q.samples < MIN_SAMPLES {
+            return Err(SettingError::new(
+                "samples",
+                format!(
+                    "at least {MIN_SAMPLES} samples are needed for a 5 % point, found {}",
+                    q.samples
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The default Mach grid: `n` points evenly from the low to the high end of `range`, rounded to

@@ -1,4 +1,4 @@
-//! The result files `stability` and `report` read (`<id>.fit.json`, `<group>.group.json`), and what
+//! The result files `stability`, `flight` and `report` read (`<id>.fit.json`, `<group>.group.json`), and what
 //! to say when a user passes another of rangefit's files instead: each file the tool reads or
 //! writes is recognised by its content and named, with the file to pass in its place.
 
@@ -189,4 +189,27 @@ fn beside(dir: Option<&Path>, suffix: &str) -> String {
         n if n <= 4 => format!(" (here: {})", names.join(", ")),
         n => format!(" (here: {}, … {n} in all)", names[..3].join(", ")),
     }
+}
+
+/// The source's convergence as a command takes it (`name`: the file, or the fit in memory): a result that did not converge is refused
+/// (its coefficients are not a result) unless `allow_unconverged`, when the note to record in the
+/// output is returned. `verb` and `done` name the command's use of it ("analyse", "analysed").
+pub fn check_converged(
+    name: &str,
+    status: crate::fit::FitStatus,
+    message: &str,
+    allow_unconverged: bool,
+    [verb, done]: [&str; 2],
+) -> anyhow::Result<Option<String>> {
+    if status.is_success() {
+        return Ok(None);
+    }
+    if !allow_unconverged {
+        anyhow::bail!(
+            "{name}: the fit did not converge ({status}: {message}): its coefficients are not a result; refit it, or pass --allow-unconverged to {verb} it anyway (the output's notes record it)"
+        );
+    }
+    Ok(Some(format!(
+        "{done} with --allow-unconverged: the source did not converge ({status}: {message})"
+    )))
 }
