@@ -314,3 +314,44 @@ fn campaign_whiteness_is_opt_in() {
         }
     }
 }
+
+/// `--quiet` as in `fit`: a status line per shot and the verdict on standard output, no opening
+/// line on standard error, no list of the files (which are all written).
+#[test]
+fn quiet_prints_a_line_per_shot_and_the_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    make_shots(dir.path(), &["C-03"]);
+    let path = write_campaign(
+        dir.path(),
+        r#"
+name = "quiet"
+shots = ["shots/*.toml"]
+config = "fit.toml"
+"#,
+    );
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_rangefit"))
+        .args([
+            "campaign",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 2, "{stdout}");
+    assert!(
+        lines[0].starts_with("C-03") && lines[0].contains("converged"),
+        "{stdout}"
+    );
+    assert!(lines[1].starts_with("all 1 shots"), "{stdout}");
+    assert!(!stderr.contains("campaign 'quiet'"), "{stderr}");
+    assert!(out.join("C-03.fit.json").is_file() && out.join("campaign-report.pdf").is_file());
+}

@@ -528,6 +528,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         out: Some(out.clone()),
         shot: None,
         estimate: None,
+        up_to: None,
         allow_unconverged: false,
     })
     .unwrap();
@@ -545,6 +546,7 @@ fn report_command_finds_the_shot_beside_the_result() {
         out: Some(out),
         shot: None,
         estimate: None,
+        up_to: None,
         allow_unconverged: false,
     })
     .unwrap_err()
@@ -787,5 +789,42 @@ fn typed_kinds_keep_the_file_names() {
         assert_eq!(StateParam::from_name(p.name()), Some(p));
         assert_eq!(p.in_degrees(), p.name().ends_with("_deg"));
         assert!((p.from_si(p.to_si(12.5)) - 12.5).abs() < 1e-12);
+    }
+}
+
+/// `rangefit report --up-to` asks the stability pages the question `rangefit stability --up-to`
+/// asks: the same range, said as asked, and the same answer as the analysis with that range.
+#[test]
+fn the_reports_stability_pages_ask_the_question_given() {
+    use rangefit::analysis::stability::result::StabilitySource;
+    use rangefit::analysis::stability::{analyse, AnalysisSettings, QuestionSettings};
+    let shot = reference_shot();
+    let fit = truth_fit(&shot);
+    let mut d = ReportData::new(&fit, &shot).unwrap();
+    let default = rangefit::report::report_pages(&d, [2024, 1, 2, 3, 4, 5])
+        .unwrap()
+        .concat();
+    d.up_to_deg = Some(35.0);
+    let asked = rangefit::report::report_pages(&d, [2024, 1, 2, 3, 4, 5])
+        .unwrap()
+        .concat();
+    assert!(asked.contains("as asked (--up-to)"));
+    assert!(!default.contains("as asked (--up-to)"));
+    let r = analyse(
+        &StabilitySource::of_fit(&fit),
+        &AnalysisSettings {
+            question: QuestionSettings {
+                up_to_deg: Some(35.0),
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+    );
+    let q = r.limit_cycle_question.as_ref().unwrap();
+    assert_eq!(q.up_to_deg, 35.0);
+    for a in &r.limit_cycles_answer {
+        // The statement's opening (the figures' text is split at its line breaks).
+        let opening: String = a.statement.chars().take(30).collect();
+        assert!(asked.contains(&opening), "{opening}");
     }
 }

@@ -7,8 +7,6 @@ use crate::flight::result::{FlightCase, FlightResult, FlightRunError};
 use crate::flight::similitude::RangeShot;
 use crate::flight::{fly_all, FlightAero, FlightSettings, Vehicle};
 use crate::input::InputError;
-use crate::output::write_atomic;
-use anyhow::Context;
 use std::path::{Path, PathBuf};
 
 /// The aerodynamics a flight file names, with the range shots behind them and the note of a
@@ -138,19 +136,19 @@ pub fn fly(
 /// The files of a flight, written into `out` (created): `flight.json`, `flight.csv`, the
 /// figures and `flight.pdf`; returns them, the figures last.
 pub fn write_outputs(result: &FlightResult, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let json = out.join("flight.json");
-    write_atomic(&json, serde_json::to_string_pretty(result)?.as_bytes())
-        .with_context(|| format!("cannot write {}", json.display()))?;
-    let csv = out.join("flight.csv");
-    write_atomic(&csv, result.to_csv().as_bytes())
-        .with_context(|| format!("cannot write {}", csv.display()))?;
-    let figs = crate::report::flight::write_figures(result, out)
-        .map_err(|e| anyhow::anyhow!("flight figure: {e}"))?;
-    let pdf = out.join("flight.pdf");
-    crate::report::flight::write_pdf(result, &pdf)
-        .map_err(|e| anyhow::anyhow!("flight PDF: {e}"))?;
-    let mut files = vec![json, csv, pdf];
-    files.extend(figs);
-    Ok(files)
+    let data = [
+        (
+            "flight.json",
+            serde_json::to_string_pretty(result)?.into_bytes(),
+        ),
+        ("flight.csv", result.to_csv().into_bytes()),
+    ];
+    super::write_products(
+        out,
+        "flight",
+        &data,
+        |dir| crate::report::flight::write_figures(result, dir),
+        "flight.pdf",
+        |pdf| crate::report::flight::write_pdf(result, pdf),
+    )
 }

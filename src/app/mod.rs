@@ -27,6 +27,39 @@ pub fn thread_pool(jobs: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
         .map_err(|e| anyhow::anyhow!("cannot start the worker threads: {e}"))
 }
 
+/// A command's products written into `out` (created): its data files (`(name, bytes)`, each
+/// written atomically), then its figures and its PDF `pdf_name` by their writers (errors named
+/// `what figure`, `what PDF`); returns the data files, the PDF, then the figures. Used by
+/// `plan` and `flight`.
+pub fn write_products<F, P>(
+    out: &Path,
+    what: &str,
+    data: &[(&str, Vec<u8>)],
+    figures: F,
+    pdf_name: &str,
+    pdf: P,
+) -> anyhow::Result<Vec<PathBuf>>
+where
+    F: FnOnce(&Path) -> Result<Vec<PathBuf>, String>,
+    P: FnOnce(&Path) -> Result<(), String>,
+{
+    use anyhow::Context as _;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut files = Vec::with_capacity(data.len() + 1);
+    for (name, bytes) in data {
+        let path = out.join(name);
+        crate::output::write_atomic(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        files.push(path);
+    }
+    let figs = figures(out).map_err(|e| anyhow::anyhow!("{what} figure: {e}"))?;
+    let pdf_path = out.join(pdf_name);
+    pdf(&pdf_path).map_err(|e| anyhow::anyhow!("{what} PDF: {e}"))?;
+    files.push(pdf_path);
+    files.extend(figs);
+    Ok(files)
+}
+
 /// The folder a command writes beside its input result when no output folder is given.
 pub fn folder_of(path: &Path) -> PathBuf {
     path.parent()

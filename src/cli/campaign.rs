@@ -23,6 +23,11 @@ pub struct CampaignArgs {
     /// Worker threads (default: the number of cores). Results do not depend on it.
     #[arg(long, short, allow_negative_numbers = true, value_parser = super::count)]
     pub jobs: Option<usize>,
+    /// Print only a status line per shot and group and the closing verdict (no opening line, no
+    /// progress bar, no list of files); warnings and failures still go to standard error, as
+    /// with `fit --quiet`.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// A progress bar over the fits: done / failed / ETA; hidden when stderr is not a terminal.
@@ -35,8 +40,9 @@ struct Progress {
 }
 
 impl Progress {
-    fn new() -> Self {
-        let bar = if std::io::stderr().is_terminal() {
+    /// The bar on a terminal's standard error, unless `quiet`.
+    fn new(quiet: bool) -> Self {
+        let bar = if !quiet && std::io::stderr().is_terminal() {
             ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr())
         } else {
             ProgressBar::hidden()
@@ -102,17 +108,19 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
         Some(jobs) => RunOptions { jobs },
         None => RunOptions::default(),
     };
-    errln!(
-        "campaign '{}': {} shot files, {} explicit groups, {} group rules, {} jobs",
-        campaign.name,
-        campaign.shots.len(),
-        campaign.groups.len(),
-        campaign.rules.len(),
-        options.jobs
-    );
+    if !args.quiet {
+        errln!(
+            "campaign '{}': {} shot files, {} explicit groups, {} group rules, {} jobs",
+            campaign.name,
+            campaign.shots.len(),
+            campaign.groups.len(),
+            campaign.rules.len(),
+            options.jobs
+        );
+    }
     // A folder that cannot be written fails now, not after the fitting (exit status 3).
     crate::cli::check_writable(&args.out)?;
-    let progress = Progress::new();
+    let progress = Progress::new(args.quiet);
     let run = run_campaign(&campaign, options, &progress)?;
     progress.bar.finish_and_clear();
 
@@ -157,14 +165,16 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<ExitCode> {
         }
     }
 
-    outln!(
-        "wrote {} data files and {} report files into {} ({:.1} s, {} jobs)",
-        files.len(),
-        rep.len(),
-        args.out.display(),
-        run.timing.total_s,
-        run.timing.jobs
-    );
+    if !args.quiet {
+        outln!(
+            "wrote {} data files and {} report files into {} ({:.1} s, {} jobs)",
+            files.len(),
+            rep.len(),
+            args.out.display(),
+            run.timing.total_s,
+            run.timing.jobs
+        );
+    }
     let failures = run.failures();
     if failures.is_empty() {
         outln!(

@@ -28,6 +28,10 @@ pub struct ReportArgs {
     /// fitted terms, with its validity checked against the fit.
     #[arg(long)]
     pub estimate: Option<PathBuf>,
+    /// The stability pages' limit-cycle question range (0, DEG] (as `rangefit stability --up-to`;
+    /// default: the largest measured α_t × 1.5, at most 90).
+    #[arg(long = "up-to", value_name = "DEG", allow_negative_numbers = true)]
+    pub up_to: Option<f64>,
     /// Report a fit that did not converge (refused otherwise; the report's summary gives its
     /// status).
     #[arg(long)]
@@ -36,6 +40,18 @@ pub struct ReportArgs {
 
 /// Load the result and its shot, write the report, print what was written.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
+    if let Some(u) = args.up_to {
+        let question = crate::analysis::stability::AnalysisSettings {
+            question: crate::analysis::stability::QuestionSettings {
+                up_to_deg: Some(u),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        question
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{}: {}", e.option(), e.message))?;
+    }
     let fit = load(&args.fit, args.allow_unconverged)?;
     let shot = shot_of(&fit, Some(&args.fit), args.shot.as_deref())?;
     let out = args
@@ -48,7 +64,11 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
         Some(p) => Some(estimate_for(p, &fit)?),
         None => None,
     };
-    let files = write_shot_report_with(&fit, &shot, &out, estimate.as_ref())
+    let options = crate::report::ShotReportOptions {
+        estimate,
+        up_to_deg: args.up_to,
+    };
+    let files = write_shot_report_with(&fit, &shot, &out, &options)
         .with_context(|| format!("shot {}: cannot write the report", fit.shot))?;
     for f in &files.figures {
         outln!("  wrote {}", f.path.display());

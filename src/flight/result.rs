@@ -437,6 +437,112 @@ fn peak_amplitude_at(traj: &Trajectory, mach: f64) -> Option<f64> {
     })
 }
 
+/// The nominal flight of `case`, about the source's trim when it has one; the error of a trim
+/// lost along the way (the flight is then measured about α_t = 0).
+fn nominal_flight(case: &FlightCase) -> Result<(Trajectory, Option<FlightError>), FlightError> {
+    let aero = &case.aero;
+    let nominal = fly(
+        &case.vehicle,
+        &case.planet,
+        &aero.model,
+        &case.entry,
+        &case.stop,
+    )?;
+    Ok(match aero.trim_rad() {
+        Some(a) => match nominal.clone().about_trim(&aero.model, a) {
+            Ok(t) => (t, None),
+            Err(e) => (nominal, Some(e)),
+        },
+        None => (nominal, None),
+    })
+}
+
+/// What the sampled flights give.
+#[derive(Default)]
+struct Sampled {
+    /// The band of the peak amplitude along Mach.
+    band: Vec<BandRow>,
+    /// Each sampled flight's amplitude at the stop, ascending, deg.
+    at_stop: Vec<f64>,
+    /// How many did not reach the stop, when some did not.
+    warning: Option<String>,
+}
+
+/// The flights of `settings.samples` draws of the terms from their covariance (in parallel, each
+/// from its own stream of the seed, collected in sample order), each measured as the nominal
+/// flight `traj` is (about its own drawn trim when `traj` is about a trim).
+fn sampled_flights(
+    case: &FlightCase,
+    settings: &FlightSettings,
+    traj: &Trajectory,
+    env: &EnergyEnvelope,
+    progress: &(dyn Fn() + Sync),
+) -> Sampled {
+    if settings.samples == 0 {
+        return Sampled::default();
+    }
+    let aero = &case.aero;
+    let about = aero.trim_rad().filter(|_| traj.is_about_trim());
+    let c = &aero.stability.model.coefficients;
+    let l = sampling_factor(&c.covariance);
+    let c_hat = DVector::from_vec(c.values());
+    let z = draws(settings.seed, settings.samples, l.ncols());
+    let env_start = env.points.first().map_or(entry_mach(traj), |p| p.mach);
+    // Even in ln M: as dense near the stop, where the data are, as at entry.
+    let (l0, l1) = (env_start.ln(), traj.end().mach.ln());
+    let grid: Vec<f64> = (0..BAND_POINTS)
+        .map(|i| (l0 + (l1 - l0) * i as f64 / (BAND_POINTS - 1) as f64).exp())
+        .collect();
+    let flown: Vec<Result<SampledFlight, FlightError>> = z
+        .par_iter()
+        .map(|zs| {
+            let v = &c_hat + &l * DVector::from_column_slice(zs);
+            let model = model_of(c, v.as_slice(), aero.model.mach_limits);
+            let flown = fly(&case.vehicle, &case.planet, &model, &case.entry, &case.stop);
+            let r = flown.and_then(|t| match about {
+                Some(a) => t.about_trim(&model, a),
+                None => Ok(t),
+            });
+            let r = r.map(|t| {
+                let end = t.last_peak().map(|p| p.alpha_t_rad.to_degrees());
+                let at = grid.iter().map(|&m| peak_amplitude_at(&t, m)).collect();
+                (end, at)
+            });
+            progress();
+            r
+        })
+        .collect();
+    let failed = flown.iter().filter(|r| r.is_err()).count();
+    let warning = flown.iter().find_map(|r| r.as_ref().err()).map(|first| {
+        format!(
+            "{failed} of {} sampled flights did not reach the stop (the first: {first}); the distribution is of the others",
+            settings.samples
+        )
+    });
+    let ok: Vec<&SampledFlight> = flown.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let mut at_stop: Vec<f64> = ok.iter().filter_map(|r| r.0).collect();
+    at_stop.sort_by(f64::total_cmp);
+    let mut band = vec![];
+    for (i, &m) in grid.iter().enumerate() {
+        let mut a: Vec<f64> = ok.iter().filter_map(|r| r.1[i]).collect();
+        if a.len() * 2 < ok.len() || a.is_empty() {
+            continue;
+        }
+        a.sort_by(f64::total_cmp);
+        band.push(BandRow {
+            mach: m,
+            p05_deg: quantile(&a, 0.05),
+            median_deg: quantile(&a, 0.5),
+            p95_deg: quantile(&a, 0.95),
+        });
+    }
+    Sampled {
+        band,
+        at_stop,
+        warning,
+    }
+}
+
 /// Fly `case`: the nominal flight, its envelope, and with `settings.samples` the sampled flights
 /// (in parallel, each from its own stream of the seed, collected in sample order).
 pub fn fly_all(
@@ -455,15 +561,7 @@ pub fn fly_all(
     if settings.samples > 0 && !aero.has_covariance() {
         return Err(FlightRunError::NoCovariance(aero.source.clone()));
     }
-    let about = aero.trim_rad();
-    let nominal = fly(vehicle, planet, &aero.model, entry, stop)?;
-    let (traj, lost) = match about {
-        Some(a) => match nominal.clone().about_trim(&aero.model, a) {
-            Ok(t) => (t, None),
-            Err(e) => (nominal, Some(e)),
-        },
-        None => (nominal, None),
-    };
+    let (traj, lost) = nominal_flight(case)?;
     let env = energy_envelope(&traj, aero, vehicle);
     let mut warnings = warnings_of(case, &traj, &env);
     if let Some(e) = lost {
@@ -472,65 +570,9 @@ pub fn fly_all(
             format!("{e}: the amplitudes are of α_t, not about the trim"),
         );
     }
-
-    // The sampled flights.
-    let c = &aero.stability.model.coefficients;
-    let mut band = vec![];
-    let mut sampled_stop: Vec<f64> = vec![];
-    if settings.samples > 0 {
-        let l = sampling_factor(&c.covariance);
-        let c_hat = DVector::from_vec(c.values());
-        let z = draws(settings.seed, settings.samples, l.ncols());
-        let env_start = env.points.first().map_or(entry_mach(&traj), |p| p.mach);
-        // Even in ln M: as dense near the stop, where the data are, as at entry.
-        let (l0, l1) = (env_start.ln(), traj.end().mach.ln());
-        let grid: Vec<f64> = (0..BAND_POINTS)
-            .map(|i| (l0 + (l1 - l0) * i as f64 / (BAND_POINTS - 1) as f64).exp())
-            .collect();
-        let flown: Vec<Result<SampledFlight, FlightError>> = z
-            .par_iter()
-            .map(|zs| {
-                let v = &c_hat + &l * DVector::from_column_slice(zs);
-                let model = model_of(c, v.as_slice(), aero.model.mach_limits);
-                let flown = fly(vehicle, planet, &model, entry, stop);
-                let r = flown.and_then(|t| match about {
-                    Some(a) if traj.is_about_trim() => t.about_trim(&model, a),
-                    _ => Ok(t),
-                });
-                let r = r.map(|t| {
-                    let end = t.last_peak().map(|p| p.alpha_t_rad.to_degrees());
-                    let at = grid.iter().map(|&m| peak_amplitude_at(&t, m)).collect();
-                    (end, at)
-                });
-                progress();
-                r
-            })
-            .collect();
-        let failed = flown.iter().filter(|r| r.is_err()).count();
-        if failed > 0 {
-            let first = flown.iter().find_map(|r| r.as_ref().err()).expect("failed");
-            warnings.push(format!(
-                "{failed} of {} sampled flights did not reach the stop (the first: {first}); the distribution is of the others",
-                settings.samples
-            ));
-        }
-        let ok: Vec<&SampledFlight> = flown.iter().filter_map(|r| r.as_ref().ok()).collect();
-        sampled_stop = ok.iter().filter_map(|r| r.0).collect();
-        sampled_stop.sort_by(f64::total_cmp);
-        for (i, &m) in grid.iter().enumerate() {
-            let mut a: Vec<f64> = ok.iter().filter_map(|r| r.1[i]).collect();
-            if a.len() * 2 < ok.len() || a.is_empty() {
-                continue;
-            }
-            a.sort_by(f64::total_cmp);
-            band.push(BandRow {
-                mach: m,
-                p05_deg: quantile(&a, 0.05),
-                median_deg: quantile(&a, 0.5),
-                p95_deg: quantile(&a, 0.95),
-            });
-        }
-    }
+    let sampled = sampled_flights(case, settings, &traj, &env, progress);
+    warnings.extend(sampled.warning);
+    let (band, sampled_stop) = (sampled.band, sampled.at_stop);
 
     let end = *traj.end();
     let last = traj.last_peak().copied();
@@ -582,7 +624,7 @@ pub fn fly_all(
         aero_alpha_t_max_deg: aero.stability.alpha_t_range_deg[1],
         alpha_eq_deg: traj
             .is_about_trim()
-            .then(|| about.map(f64::to_degrees))
+            .then(|| aero.trim_rad().map(f64::to_degrees))
             .flatten(),
         atmosphere: planet.atmosphere.describe(),
         vehicle: *vehicle,

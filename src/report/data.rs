@@ -83,6 +83,10 @@ pub struct ReportData<'a> {
     pub alpha_t_covered_deg: [f64; 2],
     /// A slender-body estimate of the body to set beside the fit (`rangefit report --estimate`).
     pub estimate: Option<crate::analysis::slender::SlenderEstimate>,
+    /// The limit-cycle question's amplitude range of the stability pages, deg (`rangefit report
+    /// --up-to`, as `rangefit stability --up-to`; `None`: the default, 1.5× the largest measured
+    /// α_t).
+    pub up_to_deg: Option<f64>,
 }
 
 /// Whether a channel is named in a list of channel names (`pitch_deg`, `pitch`, `Pitch`, `x_m`…)
@@ -191,6 +195,7 @@ impl<'a> ReportData<'a> {
             curves,
             alpha_t_covered_deg,
             estimate: None,
+            up_to_deg: None,
         })
     }
 

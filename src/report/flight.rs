@@ -62,6 +62,9 @@ const TRACE_BUCKETS: usize = 1100;
 /// 1200-px figure); a narrower one has the label right of the data's edge.
 const HELD_LABEL_ROOM: f64 = 0.3;
 
+/// The α_t figure's x label.
+const X_LABEL: &str = "Mach number (flight \u{2192})";
+
 /// Headroom above the highest value drawn, for the labels at the top of the α_t panels.
 const HEADROOM: f64 = 1.22;
 
@@ -695,7 +698,6 @@ fn alpha_figure<DB: Backend>(r: &FlightResult, area: &Area<DB>, title: &str) -> 
     let (whole, zoom) = s.axes();
     let y = 0.0..s.alpha_top();
     let at_stop = stop_words(r);
-    let x_label = "Mach number (flight \u{2192})";
     let whole_words = if s.about.is_some() {
         "Whole flight"
     } else {
@@ -708,26 +710,38 @@ fn alpha_figure<DB: Backend>(r: &FlightResult, area: &Area<DB>, title: &str) -> 
             } else {
                 format!("{whole_words}{at_stop}")
             };
-            alpha_panel(&body, &s, r, whole, y, &caption, x_label, true)
+            AlphaPanel {
+                s: &s,
+                r,
+                axis: whole,
+                y,
+                detail: true,
+            }
+            .draw(&body, &caption)
         }
         Some(z) => {
             let (_, h) = body.dim_in_pixel();
             let (top, bottom) = body.split_vertically((f64::from(h) * 0.45) as i32);
-            alpha_panel(
-                &top,
-                &s,
+            AlphaPanel {
+                s: &s,
                 r,
-                whole,
-                y.clone(),
-                "Whole entry (log Mach axis)",
-                x_label,
-                false,
-            )?;
+                axis: whole,
+                y: y.clone(),
+                detail: false,
+            }
+            .draw(&top, "Whole entry (log Mach axis)")?;
             let caption = format!(
                 "From M {:.1} into the range data to the stop{at_stop}",
                 z.hi
             );
-            alpha_panel(&bottom, &s, r, z, y, &caption, x_label, true)
+            AlphaPanel {
+                s: &s,
+                r,
+                axis: z,
+                y,
+                detail: true,
+            }
+            .draw(&bottom, &caption)
         }
     }
 }
@@ -751,203 +765,236 @@ fn stop_words(r: &FlightResult) -> String {
     s
 }
 
+/// Rows of the labels in an α_t panel's headroom, px below the top.
+const LABEL_ROWS: (i32, i32) = (6, 28);
+
 /// One α_t panel over `axis`; `detail`: the zoom (shot names, data label, the stop's bars).
-#[allow(clippy::too_many_arguments)]
-fn alpha_panel<DB: Backend>(
-    area: &Area<DB>,
-    s: &AlphaSeries,
-    r: &FlightResult,
+struct AlphaPanel<'a> {
+    s: &'a AlphaSeries<'a>,
+    r: &'a FlightResult,
     axis: Reversed,
     y: Range<f64>,
-    caption: &str,
-    x_label: &str,
     detail: bool,
-) -> Drawn {
-    let mut chart = reversed_panel(
-        area,
-        caption,
-        axis,
-        y.clone(),
-        (x_label, &format!("{} (deg)", s.angle())),
-        s.data,
-    )?;
-    let (lo, hi) = (axis.lo, axis.hi);
-    // The range shots: boxes of the Mach and α_t each covered (the data the terms came from).
-    for (_, [m0, m1], [a0, a1]) in &s.shots {
-        let (m0, m1) = (m0.max(lo), m1.min(hi));
-        if m0 < m1 {
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(m1, *a1), (m0, *a0)],
-                fill(SHOT_FILL),
-            )))?;
+}
+
+impl AlphaPanel<'_> {
+    /// The panel in `area` under `caption`.
+    fn draw<DB: Backend>(&self, area: &Area<DB>, caption: &str) -> Drawn {
+        let mut chart = reversed_panel(
+            area,
+            caption,
+            self.axis,
+            self.y.clone(),
+            (X_LABEL, &format!("{} (deg)", self.s.angle())),
+            self.s.data,
+        )?;
+        self.data(&mut chart)?;
+        self.labels(&mut chart)?;
+        self.stop(&mut chart)?;
+        self.missing(&mut chart)
+    }
+
+    /// The range shots' boxes, the delta-method band, the trace, the sampled band, the envelope and the peaks.
+    fn data<DB: Backend>(&self, chart: &mut RChart<'_, DB>) -> Drawn {
+        let (s, axis) = (self.s, self.axis);
+        let (lo, hi) = (axis.lo, axis.hi);
+        // The range shots: boxes of the Mach and α_t each covered (the data the terms came from).
+        for (_, [m0, m1], [a0, a1]) in &s.shots {
+            let (m0, m1) = (m0.max(lo), m1.min(hi));
+            if m0 < m1 {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(m1, *a1), (m0, *a0)],
+                    fill(SHOT_FILL),
+                )))?;
+            }
         }
-    }
-    for (_, [m0, m1], [a0, a1]) in &s.shots {
-        let (m0, m1) = (m0.max(lo), m1.min(hi));
-        if m0 < m1 {
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(m1, *a1), (m0, *a0)],
-                stroke(style::MUTED, 1),
-            )))?;
+        for (_, [m0, m1], [a0, a1]) in &s.shots {
+            let (m0, m1) = (m0.max(lo), m1.min(hi));
+            if m0 < m1 {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(m1, *a1), (m0, *a0)],
+                    stroke(style::MUTED, 1),
+                )))?;
+            }
         }
-    }
-    // The delta-method band, then the trace over it, then the curves.
-    for run in clip_x(&s.delta, lo, hi) {
-        let mut poly: Vec<(f64, f64)> = run.iter().map(|p| (p[0], p[2])).collect();
-        poly.extend(run.iter().rev().map(|p| (p[0], p[1])));
-        chart.draw_series(std::iter::once(Polygon::new(poly, fill(DELTA_BAND))))?;
-    }
-    for run in clip_x(&s.trace, lo, hi) {
-        chart.draw_series(LineSeries::new(
-            decimate(&run, &axis, TRACE_BUCKETS)
-                .into_iter()
-                .map(|p| (p[0], p[1])),
-            stroke(TRACE, 1),
-        ))?;
-    }
-    for run in clip_x(&s.sampled, lo, hi) {
-        for k in [1, 3] {
-            chart.draw_series(DashedLineSeries::new(
-                run.iter().map(|p| (p[0], p[k])).collect::<Vec<_>>(),
-                9,
-                6,
+        // The delta-method band, then the trace over it, then the curves.
+        for run in clip_x(&s.delta, lo, hi) {
+            let mut poly: Vec<(f64, f64)> = run.iter().map(|p| (p[0], p[2])).collect();
+            poly.extend(run.iter().rev().map(|p| (p[0], p[1])));
+            chart.draw_series(std::iter::once(Polygon::new(poly, fill(DELTA_BAND))))?;
+        }
+        for run in clip_x(&s.trace, lo, hi) {
+            chart.draw_series(LineSeries::new(
+                decimate(&run, &axis, TRACE_BUCKETS)
+                    .into_iter()
+                    .map(|p| (p[0], p[1])),
+                stroke(TRACE, 1),
+            ))?;
+        }
+        for run in clip_x(&s.sampled, lo, hi) {
+            for k in [1, 3] {
+                chart.draw_series(DashedLineSeries::new(
+                    run.iter().map(|p| (p[0], p[k])).collect::<Vec<_>>(),
+                    9,
+                    6,
+                    stroke(SAMPLED, style::CURVE_W),
+                ))?;
+            }
+            chart.draw_series(LineSeries::new(
+                run.iter().map(|p| (p[0], p[2])),
                 stroke(SAMPLED, style::CURVE_W),
             ))?;
         }
-        chart.draw_series(LineSeries::new(
-            run.iter().map(|p| (p[0], p[2])),
-            stroke(SAMPLED, style::CURVE_W),
-        ))?;
-    }
-    for run in clip_x(&s.envelope, lo, hi) {
-        chart.draw_series(LineSeries::new(
-            run.iter().map(|p| (p[0], p[1])),
-            stroke(style::ENVELOPE, style::CURVE_W + 1),
-        ))?;
-    }
-    chart.draw_series(
-        s.peaks
-            .iter()
-            .filter(|p| axis.contains(p[0]))
-            .map(|p| Circle::new((p[0], p[1]), 3, fill(style::FIT))),
-    )?;
-    let label = |px: f64, c: &'static RGBColor, h: HPos| text_style(px, c, h, VPos::Top);
-    // Row 1 and 2 of the labels in the headroom, px below the top.
-    let (row1, row2) = (6, 28);
-    // Where the coefficients are held (above the data's interval: the whole entry, usually).
-    if let Some([a, b]) = s.data {
-        if b < hi {
-            let words = if detail {
-                format!("\u{2190} coefficients held at their M {b:.2} values")
-            } else {
-                format!("coefficients held at their M {b:.2} values (extrapolated) \u{2192}")
-            };
-            // Left of the data's edge when the held part has room for the words; else right of
-            // it, under the data's label, the arrow still pointing at the held part.
-            let (x, h, row) = if !detail {
-                (axis.at(0.01), HPos::Left, row1)
-            } else if axis.frac(b) >= HELD_LABEL_ROOM {
-                (axis.shifted(b, -0.008), HPos::Right, row1)
-            } else {
-                (axis.shifted(b, 0.008), HPos::Left, row2)
-            };
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((x, y.end))
-                    + Text::new(words, (0, row), label(style::NOTE_PX, &style::MUTED, h)),
+        for run in clip_x(&s.envelope, lo, hi) {
+            chart.draw_series(LineSeries::new(
+                run.iter().map(|p| (p[0], p[1])),
+                stroke(style::ENVELOPE, style::CURVE_W + 1),
             ))?;
         }
-        if detail && b <= hi && a.max(lo) < b {
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((axis.shifted(b.min(hi), 0.008), y.end))
-                    + Text::new(
-                        format!("range data {}", mach_words([a, b])),
-                        (0, row1),
-                        label(style::NOTE_PX, &style::MUTED, HPos::Left),
-                    ),
-            ))?;
-        }
+        chart.draw_series(
+            s.peaks
+                .iter()
+                .filter(|p| axis.contains(p[0]))
+                .map(|p| Circle::new((p[0], p[1]), 3, fill(style::FIT))),
+        )?;
+        Ok(())
     }
-    if detail {
-        for (name, [m0, m1], [_, a1]) in &s.shots {
-            let x = m1.min(hi);
-            if x > lo && *m0 < hi {
+
+    /// Where the coefficients are held, the data's interval and (in the zoom) the shots' names.
+    fn labels<DB: Backend>(&self, chart: &mut RChart<'_, DB>) -> Drawn {
+        let (s, axis, y, detail) = (self.s, self.axis, self.y.clone(), self.detail);
+        let (lo, hi) = (axis.lo, axis.hi);
+        let label = |px: f64, c: &'static RGBColor, h: HPos| text_style(px, c, h, VPos::Top);
+        let (row1, row2) = LABEL_ROWS;
+        // Where the coefficients are held (above the data's interval: the whole entry, usually).
+        if let Some([a, b]) = s.data {
+            if b < hi {
+                let words = if detail {
+                    format!("\u{2190} coefficients held at their M {b:.2} values")
+                } else {
+                    format!("coefficients held at their M {b:.2} values (extrapolated) \u{2192}")
+                };
+                // Left of the data's edge when the held part has room for the words; else right of
+                // it, under the data's label, the arrow still pointing at the held part.
+                let (x, h, row) = if !detail {
+                    (axis.at(0.01), HPos::Left, row1)
+                } else if axis.frac(b) >= HELD_LABEL_ROOM {
+                    (axis.shifted(b, -0.008), HPos::Right, row1)
+                } else {
+                    (axis.shifted(b, 0.008), HPos::Left, row2)
+                };
                 chart.draw_series(std::iter::once(
-                    EmptyElement::at((axis.shifted(x, 0.004), *a1))
+                    EmptyElement::at((x, y.end))
+                        + Text::new(words, (0, row), label(style::NOTE_PX, &style::MUTED, h)),
+                ))?;
+            }
+            if detail && b <= hi && a.max(lo) < b {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((axis.shifted(b.min(hi), 0.008), y.end))
                         + Text::new(
-                            name.to_string(),
-                            (0, -2),
-                            text_style(style::NOTE_PX, &style::MUTED, HPos::Left, VPos::Bottom),
+                            format!("range data {}", mach_words([a, b])),
+                            (0, row1),
+                            label(style::NOTE_PX, &style::MUTED, HPos::Left),
                         ),
                 ))?;
             }
         }
-    }
-    // The stop, its amplitude (the last peak, ringed) and its spreads.
-    if let Some(m) = s.stop.filter(|m| axis.contains(*m)) {
-        chart.draw_series(DashedLineSeries::new(
-            [(m, y.start), (m, y.end)],
-            6,
-            5,
-            stroke(style::INK, 1),
-        ))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((axis.shifted(m, -0.006), y.end))
-                + Text::new(
-                    format!("stop: {}", r.stop.condition),
-                    (0, row2),
-                    label(style::NOTE_PX, &style::INK, HPos::Right),
-                ),
-        ))?;
-        if let Some(p) = s.last_peak.filter(|p| axis.contains(p[0])) {
-            chart.draw_series(std::iter::once(Circle::new(
-                (p[0], p[1]),
-                7,
-                stroke(style::FIT, 2),
-            )))?;
-        }
         if detail {
-            // Side by side right of the stop line, the sampled flights' first.
-            let bars = [(s.stop_sampled, SAMPLED), (s.stop_delta, style::ENVELOPE)];
-            let drawn = bars.into_iter().filter_map(|(b, c)| Some((b?, c)));
-            for (k, ([p05, mid, p95], c)) in drawn.enumerate() {
-                let x = axis.shifted(m, 0.014 + 0.016 * k as f64);
-                let (xa, xb) = (axis.shifted(x, -0.004), axis.shifted(x, 0.004));
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(x, p05), (x, p95)],
-                    stroke(c, 2),
-                )))?;
-                for v in [p05, p95] {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(xa, v), (xb, v)],
-                        stroke(c, 2),
-                    )))?;
+            for (name, [m0, m1], [_, a1]) in &s.shots {
+                let x = m1.min(hi);
+                if x > lo && *m0 < hi {
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((axis.shifted(x, 0.004), *a1))
+                            + Text::new(
+                                name.to_string(),
+                                (0, -2),
+                                text_style(style::NOTE_PX, &style::MUTED, HPos::Left, VPos::Bottom),
+                            ),
+                    ))?;
                 }
-                chart.draw_series(std::iter::once(Circle::new((x, mid), 5, fill(c))))?;
             }
         }
+        Ok(())
     }
-    // What is missing, said where it would be.
-    let mut missing = vec![];
-    if s.peaks.is_empty() {
-        missing.push("no \u{3b1}_t peak");
+
+    /// The stop, its amplitude (the last peak, ringed) and (in the zoom) its spreads.
+    fn stop<DB: Backend>(&self, chart: &mut RChart<'_, DB>) -> Drawn {
+        let (s, r, axis, y, detail) = (self.s, self.r, self.axis, self.y.clone(), self.detail);
+        let label = |px: f64, c: &'static RGBColor, h: HPos| text_style(px, c, h, VPos::Top);
+        let row2 = LABEL_ROWS.1;
+        if let Some(m) = s.stop.filter(|m| axis.contains(*m)) {
+            chart.draw_series(DashedLineSeries::new(
+                [(m, y.start), (m, y.end)],
+                6,
+                5,
+                stroke(style::INK, 1),
+            ))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((axis.shifted(m, -0.006), y.end))
+                    + Text::new(
+                        format!("stop: {}", r.stop.condition),
+                        (0, row2),
+                        label(style::NOTE_PX, &style::INK, HPos::Right),
+                    ),
+            ))?;
+            if let Some(p) = s.last_peak.filter(|p| axis.contains(p[0])) {
+                chart.draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    7,
+                    stroke(style::FIT, 2),
+                )))?;
+            }
+            if detail {
+                // Side by side right of the stop line, the sampled flights' first.
+                let bars = [(s.stop_sampled, SAMPLED), (s.stop_delta, style::ENVELOPE)];
+                let drawn = bars.into_iter().filter_map(|(b, c)| Some((b?, c)));
+                for (k, ([p05, mid, p95], c)) in drawn.enumerate() {
+                    let x = axis.shifted(m, 0.014 + 0.016 * k as f64);
+                    let (xa, xb) = (axis.shifted(x, -0.004), axis.shifted(x, 0.004));
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(x, p05), (x, p95)],
+                        stroke(c, 2),
+                    )))?;
+                    for v in [p05, p95] {
+                        chart.draw_series(std::iter::once(PathElement::new(
+                            vec![(xa, v), (xb, v)],
+                            stroke(c, 2),
+                        )))?;
+                    }
+                    chart.draw_series(std::iter::once(Circle::new((x, mid), 5, fill(c))))?;
+                }
+            }
+        }
+        Ok(())
     }
-    if s.envelope.is_empty() {
-        missing.push("no energy-method envelope");
+
+    /// What is missing, said where it would be.
+    fn missing<DB: Backend>(&self, chart: &mut RChart<'_, DB>) -> Drawn {
+        let (s, r, axis, y) = (self.s, self.r, self.axis, self.y.clone());
+        let label = |px: f64, c: &'static RGBColor, h: HPos| text_style(px, c, h, VPos::Top);
+        let row2 = LABEL_ROWS.1;
+        let mut missing = vec![];
+        if s.peaks.is_empty() {
+            missing.push("no \u{3b1}_t peak");
+        }
+        if s.envelope.is_empty() {
+            missing.push("no energy-method envelope");
+        }
+        if r.samples > 0 && s.sampled.is_empty() {
+            missing.push("no sampled band");
+        }
+        if !missing.is_empty() {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((axis.at(0.01), y.end))
+                    + Text::new(
+                        missing.join("; "),
+                        (0, row2),
+                        label(style::NOTE_PX, &style::FLAGGED, HPos::Left),
+                    ),
+            ))?;
+        }
+        Ok(())
     }
-    if r.samples > 0 && s.sampled.is_empty() {
-        missing.push("no sampled band");
-    }
-    if !missing.is_empty() {
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((axis.at(0.01), y.end))
-                + Text::new(
-                    missing.join("; "),
-                    (0, row2),
-                    label(style::NOTE_PX, &style::FLAGGED, HPos::Left),
-                ),
-        ))?;
-    }
-    Ok(())
 }
 
 fn alpha_caption(r: &FlightResult) -> String {

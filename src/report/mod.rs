@@ -85,21 +85,32 @@ pub fn write_shot_report(
     shot: &Shot,
     out_dir: &Path,
 ) -> Result<ReportFiles, ReportError> {
-    write_shot_report_with(fit, shot, out_dir, None)
+    write_shot_report_with(fit, shot, out_dir, &ShotReportOptions::default())
 }
 
-/// [`write_shot_report`] with a slender-body estimate of the body set beside the fit on its own
-/// page section ([`crate::analysis::slender`]).
+/// What `rangefit report` adds to a shot report.
+#[derive(Debug, Clone, Default)]
+pub struct ShotReportOptions {
+    /// A slender-body estimate of the body to set beside the fit on its own page section
+    /// ([`crate::analysis::slender`]).
+    pub estimate: Option<crate::analysis::slender::SlenderEstimate>,
+    /// The stability pages' limit-cycle question range, deg (`--up-to`; `None`: the default).
+    pub up_to_deg: Option<f64>,
+}
+
+/// [`write_shot_report`] with `options`: a slender-body estimate beside the fit, the stability
+/// pages' question range.
 pub fn write_shot_report_with(
     fit: &FitResult,
     shot: &Shot,
     out_dir: &Path,
-    estimate: Option<&crate::analysis::slender::SlenderEstimate>,
+    options: &ShotReportOptions,
 ) -> Result<ReportFiles, ReportError> {
     use rayon::prelude::*;
     kit::create_dir(out_dir)?;
     let mut d = ReportData::new(fit, shot)?;
-    d.estimate = estimate.cloned();
+    d.estimate = options.estimate.clone();
+    d.up_to_deg = options.up_to_deg;
     let made = utc_now();
     let stem = file_stem(&fit.shot);
     // Figures (PNG) and the PDF are independent: render them side by side.

@@ -249,14 +249,17 @@ pub fn shot_stability_section(
     d: &ReportData,
     first_figure: usize,
 ) -> Result<usize, ReportError> {
-    use crate::analysis::stability::{analyse, AnalysisSettings};
+    use crate::analysis::stability::{analyse, AnalysisSettings, QuestionSettings};
     let src = StabilitySource::of_fit(d.fit);
     let result = analyse(
         &src,
         &AnalysisSettings {
             machs: vec![],
             amplitudes_deg: vec![],
-            ..Default::default()
+            question: QuestionSettings {
+                up_to_deg: d.up_to_deg,
+                ..Default::default()
+            },
         },
     );
     stability_section(
