@@ -3,7 +3,7 @@
 
 use super::data::*;
 use crate::analysis::stability::StabilityModel;
-use crate::report::kit::axes::{extent, padded, panel, Area, DrawError};
+use crate::report::kit::axes::{extent, padded, panel, Area, Chart, DrawError};
 use crate::report::style::{self, fill, font, stroke};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -19,30 +19,8 @@ pub(super) fn amplitude_figure<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let m: &StabilityModel = &d.source.model;
     let a_max = d.amplitude_max_deg();
-    let grid: Vec<f64> = (0..CURVE_POINTS)
-        .map(|i| a_max * i as f64 / (CURVE_POINTS - 1) as f64)
-        .collect();
-    let curves: Vec<MachCurve> = d
-        .result
-        .machs
-        .iter()
-        .map(|&mach| {
-            let pts = grid
-                .iter()
-                .map(|&a| {
-                    let e = if xi {
-                        m.xi(a.to_radians(), mach)
-                    } else {
-                        m.cmqs_planar(a.to_radians(), mach)
-                    };
-                    (a, e.value, e.sigma.unwrap_or(0.0))
-                })
-                .collect();
-            (mach, pts)
-        })
-        .collect();
+    let curves = mach_curves(d, xi, a_max);
     let mut keys: Vec<(RGBColor, String, bool)> = curves
         .iter()
         .enumerate()
@@ -134,41 +112,92 @@ where
         )))?;
     }
     if xi {
-        for lc in &d.result.limit_cycles {
-            let Some(i) = d.result.machs.iter().position(|m| *m == lc.mach) else {
-                continue;
-            };
-            let c = colour(i);
-            let p = (lc.amplitude_deg, 0.0);
-            if lc.stable {
-                chart.draw_series(std::iter::once(Circle::new(p, 8, fill(c))))?;
-            } else {
-                chart.draw_series(std::iter::once(Circle::new(p, 8, stroke(c, 3))))?;
-            }
-        }
+        draw_limit_cycles(&mut chart, d)?;
     }
     if compare {
-        for r in d.compare_drawn() {
-            let i = d
-                .result
-                .machs
-                .iter()
-                .enumerate()
-                .min_by(|a, b| (a.1 - r.mach).abs().total_cmp(&(b.1 - r.mach).abs()))
-                .map_or(0, |(i, _)| i);
-            let c = colour(i);
-            if let Some(s) = r.cmqs_sigma {
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(r.amplitude_deg, r.cmqs - s), (r.amplitude_deg, r.cmqs + s)],
-                    stroke(style::SIGMA_BAR, 2),
-                )))?;
-            }
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((r.amplitude_deg, r.cmqs))
-                    + Rectangle::new([(-7, -7), (7, 7)], fill(c))
-                    + Rectangle::new([(-7, -7), (7, 7)], stroke(style::INK, 1)),
-            ))?;
+        draw_compared(&mut chart, d)?;
+    }
+    Ok(())
+}
+
+/// The point estimate's limit cycles on ξ = 0, in their Mach's colour (filled: stable).
+fn draw_limit_cycles<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    d: &StabilityData,
+) -> Result<(), DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    for lc in &d.result.limit_cycles {
+        let Some(i) = d.result.machs.iter().position(|m| *m == lc.mach) else {
+            continue;
+        };
+        let c = colour(i);
+        let p = (lc.amplitude_deg, 0.0);
+        if lc.stable {
+            chart.draw_series(std::iter::once(Circle::new(p, 8, fill(c))))?;
+        } else {
+            chart.draw_series(std::iter::once(Circle::new(p, 8, stroke(c, 3))))?;
         }
     }
     Ok(())
+}
+
+/// The compared table's points with their σ bars, each in the colour of the nearest Mach.
+fn draw_compared<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    d: &StabilityData,
+) -> Result<(), DrawError>
+where
+    DB::ErrorType: 'static,
+{
+    for r in d.compare_drawn() {
+        let i = d
+            .result
+            .machs
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - r.mach).abs().total_cmp(&(b.1 - r.mach).abs()))
+            .map_or(0, |(i, _)| i);
+        let c = colour(i);
+        if let Some(s) = r.cmqs_sigma {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(r.amplitude_deg, r.cmqs - s), (r.amplitude_deg, r.cmqs + s)],
+                stroke(style::SIGMA_BAR, 2),
+            )))?;
+        }
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((r.amplitude_deg, r.cmqs))
+                + Rectangle::new([(-7, -7), (7, 7)], fill(c))
+                + Rectangle::new([(-7, -7), (7, 7)], stroke(style::INK, 1)),
+        ))?;
+    }
+    Ok(())
+}
+
+/// ξ (`xi`) or the effective damping at [`CURVE_POINTS`] amplitudes over `[0, a_max]` deg, with
+/// its 1σ, at each Mach of the result.
+fn mach_curves(d: &StabilityData, xi: bool, a_max: f64) -> Vec<MachCurve> {
+    let m: &StabilityModel = &d.source.model;
+    let grid: Vec<f64> = (0..CURVE_POINTS)
+        .map(|i| a_max * i as f64 / (CURVE_POINTS - 1) as f64)
+        .collect();
+    d.result
+        .machs
+        .iter()
+        .map(|&mach| {
+            let pts = grid
+                .iter()
+                .map(|&a| {
+                    let e = if xi {
+                        m.xi(a.to_radians(), mach)
+                    } else {
+                        m.cmqs_planar(a.to_radians(), mach)
+                    };
+                    (a, e.value, e.sigma.unwrap_or(0.0))
+                })
+                .collect();
+            (mach, pts)
+        })
+        .collect()
 }

@@ -4,6 +4,7 @@
 use super::data::StabilityData;
 use super::StabilityFigure;
 use crate::analysis::stability::result::StabilitySource;
+use crate::analysis::stability::StabilityResult;
 use crate::report::data::ReportData;
 use crate::report::kit::document::{BODY, MARGIN_X, SMALL};
 use crate::report::kit::format::format_estimate;
@@ -62,6 +63,44 @@ pub fn stability_section(
 ) -> Result<usize, ReportError> {
     let r = d.result;
     doc.heading(&format!("Dynamic stability \u{2014} {}", r.source));
+    method_paragraph(doc, r);
+    source_values(doc, r);
+    amplitude_table(doc, r);
+    limit_cycle_table(doc, r);
+    if let Some(q) = &r.limit_cycle_question {
+        doc.space(8.0);
+        doc.paragraph(
+            &format!(
+                "Limit cycles below {:.1}\u{b0} ({}), from {} samples of the terms' {} \
+                 distribution (seed {}): a cycle or none when its probability is \u{2265} {:.2}, \
+                 else undetermined, with the amplitude up to which the number of cycles is \
+                 decided.",
+                q.up_to_deg,
+                q.range_source(),
+                q.samples,
+                if r.uncertainty == Some(crate::fit::result::group::Uncertainty::Total) {
+                    "total (with the shot-to-shot scatter)"
+                } else {
+                    "statistical"
+                },
+                q.seed,
+                q.decided_probability
+            ),
+            BODY,
+            true,
+        );
+        for a in &r.limit_cycles_answer {
+            doc.paragraph(&format!("M {:.3}: {}", a.mach, a.statement), BODY, true);
+        }
+    }
+    for (i, fig) in figures.iter().enumerate() {
+        doc.push_page(figure_page(fig, first_figure + i, d)?);
+    }
+    Ok(first_figure + figures.len())
+}
+
+/// The method in words: about the trim or about 0°.
+fn method_paragraph(doc: &mut Document, r: &StabilityResult) {
     if let Some(a) = &r.about {
         doc.paragraph(
             &format!(
@@ -102,6 +141,10 @@ pub fn stability_section(
             true,
         );
     }
+}
+
+/// The inertia and growth factors, the data's ranges, the trim along Mach, and the notes.
+fn source_values(doc: &mut Document, r: &StabilityResult) {
     let mut kv: Vec<(String, String)> = vec![
         ("m D\u{b2}/2I_y".into(), format!("{:.4}", r.inertia_factor)),
         (
@@ -136,6 +179,10 @@ pub fn stability_section(
     for n in &r.notes {
         doc.paragraph(&format!("Note: {n}"), BODY, true);
     }
+}
+
+/// The effective damping, ξ and growth at each Mach and amplitude.
+fn amplitude_table(doc: &mut Document, r: &StabilityResult) {
     let x = |f: f64| MARGIN_X + f;
     let cols = [
         Column::new("Mach", x(50.0), Align::Right),
@@ -173,6 +220,11 @@ pub fn stability_section(
     doc.space(8.0);
     doc.table(&cols, &rows, SMALL);
     doc.space(8.0);
+}
+
+/// The point estimate's zeros of ξ at each Mach.
+fn limit_cycle_table(doc: &mut Document, r: &StabilityResult) {
+    let x = |f: f64| MARGIN_X + f;
     let lc_cols = [
         Column::new("Mach", x(50.0), Align::Right),
         Column::new("point estimate's zero A* (deg)", x(250.0), Align::Right),
@@ -211,36 +263,6 @@ pub fn stability_section(
         })
         .collect();
     doc.table(&lc_cols, &lc_rows, SMALL);
-    if let Some(q) = &r.limit_cycle_question {
-        doc.space(8.0);
-        doc.paragraph(
-            &format!(
-                "Limit cycles below {:.1}\u{b0} ({}), from {} samples of the terms' {} \
-                 distribution (seed {}): a cycle or none when its probability is \u{2265} {:.2}, \
-                 else undetermined, with the amplitude up to which the number of cycles is \
-                 decided.",
-                q.up_to_deg,
-                q.range_source(),
-                q.samples,
-                if r.uncertainty == Some(crate::fit::result::group::Uncertainty::Total) {
-                    "total (with the shot-to-shot scatter)"
-                } else {
-                    "statistical"
-                },
-                q.seed,
-                q.decided_probability
-            ),
-            BODY,
-            true,
-        );
-        for a in &r.limit_cycles_answer {
-            doc.paragraph(&format!("M {:.3}: {}", a.mach, a.statement), BODY, true);
-        }
-    }
-    for (i, fig) in figures.iter().enumerate() {
-        doc.push_page(figure_page(fig, first_figure + i, d)?);
-    }
-    Ok(first_figure + figures.len())
 }
 
 /// The stability section of a shot report (default Mach grid and amplitudes).
