@@ -281,42 +281,7 @@ impl Campaign {
                 "expected at least one shot file or pattern".into(),
             ));
         }
-        let mut shots = Vec::new();
-        for (i, entry) in file.shots.iter().enumerate() {
-            let joined = dir.join(entry);
-            if entry.contains(['*', '?', '[']) {
-                let pattern = joined.to_string_lossy().into_owned();
-                let paths = glob::glob(&pattern).map_err(|e| {
-                    field(
-                        format!("shots[{i}]"),
-                        format!("'{entry}' is not a valid glob pattern: {e}"),
-                    )
-                })?;
-                let before = shots.len();
-                for p in paths {
-                    match p {
-                        Ok(p) if p.is_file() => shots.push(p),
-                        Ok(_) => {}
-                        Err(e) => {
-                            return Err(field(
-                                format!("shots[{i}]"),
-                                format!("'{entry}': cannot list {}", e.path().display()),
-                            ))
-                        }
-                    }
-                }
-                if shots.len() == before {
-                    return Err(field(
-                        format!("shots[{i}]"),
-                        format!("pattern '{entry}' matches no file (looked for {pattern})"),
-                    ));
-                }
-            } else {
-                shots.push(joined);
-            }
-        }
-        shots.sort();
-        shots.dedup();
+        let shots = shot_paths(&file.shots, &dir, path)?;
 
         // The configuration named by field `name` (`fallback` when none is); one that is not
         // there is an error of the campaign file, which names it.
@@ -390,24 +355,7 @@ impl Campaign {
         }
         let mut rules = Vec::new();
         for (i, r) in file.group_rule.iter().enumerate() {
-            if !(r.mach_bin_width.is_finite() && r.mach_bin_width > 0.0) {
-                return Err(field(
-                    format!("group_rule[{i}].mach_bin_width"),
-                    format!("expected a number > 0, found {}", r.mach_bin_width),
-                ));
-            }
-            if !r.mach_bin_origin.is_finite() {
-                return Err(field(
-                    format!("group_rule[{i}].mach_bin_origin"),
-                    format!("expected a finite number, found {}", r.mach_bin_origin),
-                ));
-            }
-            if r.min_shots < 2 {
-                return Err(field(
-                    format!("group_rule[{i}].min_shots"),
-                    format!("a group needs at least 2 shots, found {}", r.min_shots),
-                ));
-            }
+            check_rule(r, i, &field)?;
             rules.push(GroupRule {
                 mach_bin_width: r.mach_bin_width,
                 mach_bin_origin: r.mach_bin_origin,
@@ -416,17 +364,7 @@ impl Campaign {
             });
         }
         let db = file.database;
-        for (name, v) in [
-            ("mach_step", db.mach_step),
-            ("alpha_t_step_deg", db.alpha_t_step_deg),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(field(
-                    format!("database.{name}"),
-                    format!("expected a number > 0, found {v}"),
-                ));
-            }
-        }
+        check_database(&db, &field)?;
         let select = match &file.select {
             None => None,
             Some(f) => Some(crate::fit::studies::select::settings_from_file(
@@ -507,6 +445,96 @@ impl Campaign {
     pub fn config_for(&self, id: &str) -> &ConfigSource {
         self.overrides.get(id).unwrap_or(&self.config)
     }
+}
+
+/// The shot files of the campaign's `shots` entries (relative to `dir`, the campaign file's
+/// folder; a pattern expanded, sorted, without repeats); a pattern that matches nothing is an
+/// error of its entry.
+fn shot_paths(entries: &[String], dir: &Path, path: &Path) -> Result<Vec<PathBuf>, CampaignError> {
+    let field = |f: String, m: String| CampaignError::from(InputError::field(path, f, m));
+    let mut shots = Vec::new();
+    for (i, entry) in entries.iter().enumerate() {
+        let joined = dir.join(entry);
+        if entry.contains(['*', '?', '[']) {
+            let pattern = joined.to_string_lossy().into_owned();
+            let paths = glob::glob(&pattern).map_err(|e| {
+                field(
+                    format!("shots[{i}]"),
+                    format!("'{entry}' is not a valid glob pattern: {e}"),
+                )
+            })?;
+            let before = shots.len();
+            for p in paths {
+                match p {
+                    Ok(p) if p.is_file() => shots.push(p),
+                    Ok(_) => {}
+                    Err(e) => {
+                        return Err(field(
+                            format!("shots[{i}]"),
+                            format!("'{entry}': cannot list {}", e.path().display()),
+                        ))
+                    }
+                }
+            }
+            if shots.len() == before {
+                return Err(field(
+                    format!("shots[{i}]"),
+                    format!("pattern '{entry}' matches no file (looked for {pattern})"),
+                ));
+            }
+        } else {
+            shots.push(joined);
+        }
+    }
+    shots.sort();
+    shots.dedup();
+    Ok(shots)
+}
+
+/// A group rule's numbers: a bin width > 0, a finite origin, at least 2 shots.
+fn check_rule(
+    r: &GroupRuleFile,
+    i: usize,
+    field: &dyn Fn(String, String) -> CampaignError,
+) -> Result<(), CampaignError> {
+    if !(r.mach_bin_width.is_finite() && r.mach_bin_width > 0.0) {
+        return Err(field(
+            format!("group_rule[{i}].mach_bin_width"),
+            format!("expected a number > 0, found {}", r.mach_bin_width),
+        ));
+    }
+    if !r.mach_bin_origin.is_finite() {
+        return Err(field(
+            format!("group_rule[{i}].mach_bin_origin"),
+            format!("expected a finite number, found {}", r.mach_bin_origin),
+        ));
+    }
+    if r.min_shots < 2 {
+        return Err(field(
+            format!("group_rule[{i}].min_shots"),
+            format!("a group needs at least 2 shots, found {}", r.min_shots),
+        ));
+    }
+    Ok(())
+}
+
+/// The database's grid steps, each > 0.
+fn check_database(
+    db: &DatabaseFile,
+    field: &dyn Fn(String, String) -> CampaignError,
+) -> Result<(), CampaignError> {
+    for (name, v) in [
+        ("mach_step", db.mach_step),
+        ("alpha_t_step_deg", db.alpha_t_step_deg),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(field(
+                format!("database.{name}"),
+                format!("expected a number > 0, found {v}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

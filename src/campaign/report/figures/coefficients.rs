@@ -87,41 +87,8 @@ pub(super) fn coefficients<DB: Backend>(d: &CampaignData, area: &Area<DB>, title
     let panels = body.split_evenly((rows, 2));
     let xr = padded(extent(d.sources.iter().flat_map(|s| s.mach_range)), 0.04);
     for (&(c, a), pa) in d.terms.iter().zip(&panels) {
-        let pts: Vec<PartPoint> = d
-            .sources
-            .iter()
-            .zip(&d.explicit)
-            .filter_map(|(s, &explicit)| {
-                let (value, sigma) = s.alpha_term_at(c, a, s.mean_mach)?;
-                Some(PartPoint {
-                    mach: s.mean_mach,
-                    span: s.mach_range,
-                    value,
-                    sigma,
-                    kind: s.kind,
-                    explicit,
-                })
-            })
-            .collect();
-        // Range: every value, and the groups' ±σ; single-shot bars only where they do not swamp it.
-        let base = extent(pts.iter().flat_map(|p| {
-            let s = if p.kind == SourceKind::Group {
-                p.sigma.unwrap_or(0.0)
-            } else {
-                0.0
-            };
-            [p.value - s, p.value + s]
-        }));
-        let (blo, bhi) = base.unwrap_or((0.0, 1.0));
-        let allow = 0.6 * (bhi - blo).max(1e-3 * blo.abs().max(bhi.abs())).max(1e-12);
-        let full = extent(pts.iter().flat_map(|p| {
-            let s = p.sigma.unwrap_or(0.0);
-            [
-                (p.value - s).max(blo - allow),
-                (p.value + s).min(bhi + allow),
-            ]
-        }));
-        let yr = padded(full, 0.08);
+        let pts = part_points(d, c, a);
+        let yr = part_range(&pts);
         let mut chart = panel(
             pa,
             &part_caption(d, c, a),
@@ -130,99 +97,155 @@ pub(super) fn coefficients<DB: Backend>(d: &CampaignData, area: &Area<DB>, title
             "Mach number M",
             &format!("{c} \u{3b1}_t{} part", superscript(a)),
         )?;
-        let clip = |y: f64| y.clamp(yr.start, yr.end);
         // Singles first, groups on top.
         for pass in [SourceKind::Single, SourceKind::Group] {
             for p in pts.iter().filter(|p| p.kind == pass) {
-                let (m, span, v, sg, kind, ex) =
-                    (p.mach, p.span, p.value, p.sigma, p.kind, p.explicit);
-                let group = kind == SourceKind::Group;
-                let ink = if group { style::INK } else { style::FIT };
-                if let Some(s) = sg {
-                    let (lo, hi) = (v - s, v + s);
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(m, clip(lo)), (m, clip(hi))],
-                        stroke(ink, if group { 2 } else { 1 }),
-                    )))?;
-                    for (end, clipped, up) in [(hi, hi > yr.end, true), (lo, lo < yr.start, false)]
-                    {
-                        if clipped {
-                            chart.draw_series(std::iter::once(
-                                EmptyElement::at((m, clip(end)))
-                                    + Polygon::new(
-                                        if up {
-                                            vec![(-5, 9), (5, 9), (0, 0)]
-                                        } else {
-                                            vec![(-5, -9), (5, -9), (0, 0)]
-                                        },
-                                        fill(ink),
-                                    ),
-                            ))?;
-                        }
-                    }
-                }
-                if group {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        vec![(span[0], v), (span[1], v)],
-                        stroke(style::INK, 2),
-                    )))?;
-                    for e in span {
-                        chart.draw_series(std::iter::once(
-                            EmptyElement::at((e, v))
-                                + PathElement::new(vec![(0, -6), (0, 6)], stroke(style::INK, 2)),
-                        ))?;
-                    }
-                    let r = 6;
-                    let sq = [(-r, -r), (r, r)];
-                    if ex {
-                        chart.draw_series(std::iter::once(
-                            EmptyElement::at((m, v))
-                                + Rectangle::new(sq, fill(style::PAPER))
-                                + Rectangle::new(sq, stroke(style::INK, 2)),
-                        ))?;
-                    } else {
-                        chart.draw_series(std::iter::once(
-                            EmptyElement::at((m, v)) + Rectangle::new(sq, fill(style::INK)),
-                        ))?;
-                    }
-                } else {
-                    chart.draw_series(std::iter::once(Circle::new(
-                        (m, v),
-                        style::POINT_R,
-                        fill(style::FIT),
-                    )))?;
-                }
+                draw_point(&mut chart, p, &yr)?;
             }
         }
     }
-    // A free cell (odd number of panels) says how to read the figure.
     if let Some(free) = panels.get(d.terms.len()) {
-        let lines = [
-            format!(
-                "Each point: one fit's part at its mean Mach (M_ref = {}).",
-                d.mach_ref_text()
-            ),
-            format!(
-                "{} single-shot fits, {} group fits (converged).",
-                d.singles(),
-                d.groups()
-            ),
-            format!(
-                "Group bars: 1\u{3c3} {}vertically, the group's Mach span horizontally.",
-                match d.run.campaign.uncertainty {
-                    Uncertainty::Total => "total (with the shot-to-shot scatter) ",
-                    Uncertainty::Statistical => "",
-                }
-            ),
-            "Arrowheads: a 1\u{3c3} bar that runs off the panel.".to_string(),
-        ];
-        for (i, l) in lines.iter().enumerate() {
-            free.draw(&Text::new(
-                l.clone(),
-                (40, 70 + 34 * i as i32),
-                text_style(style::TICK_PX, &style::MUTED, HPos::Left, VPos::Top),
+        reading_note(free, d)?;
+    }
+    Ok(())
+}
+
+/// Each converged source's part `c`·α_t^`a` at its mean Mach, with its σ.
+fn part_points(d: &CampaignData, c: Coefficient, a: u32) -> Vec<PartPoint> {
+    d.sources
+        .iter()
+        .zip(&d.explicit)
+        .filter_map(|(s, &explicit)| {
+            let (value, sigma) = s.alpha_term_at(c, a, s.mean_mach)?;
+            Some(PartPoint {
+                mach: s.mean_mach,
+                span: s.mach_range,
+                value,
+                sigma,
+                kind: s.kind,
+                explicit,
+            })
+        })
+        .collect()
+}
+
+/// The panel's value range: every value and the groups' ±σ; single-shot bars only where they do
+/// not swamp it.
+fn part_range(pts: &[PartPoint]) -> std::ops::Range<f64> {
+    let base = extent(pts.iter().flat_map(|p| {
+        let s = if p.kind == SourceKind::Group {
+            p.sigma.unwrap_or(0.0)
+        } else {
+            0.0
+        };
+        [p.value - s, p.value + s]
+    }));
+    let (blo, bhi) = base.unwrap_or((0.0, 1.0));
+    let allow = 0.6 * (bhi - blo).max(1e-3 * blo.abs().max(bhi.abs())).max(1e-12);
+    let full = extent(pts.iter().flat_map(|p| {
+        let s = p.sigma.unwrap_or(0.0);
+        [
+            (p.value - s).max(blo - allow),
+            (p.value + s).min(bhi + allow),
+        ]
+    }));
+    padded(full, 0.08)
+}
+
+/// One source's point: a single fit's dot with its bar, or a group's square (open: explicit) with
+/// its σ bar and its Mach span; a bar that runs off the panel ends in an arrowhead.
+fn draw_point<DB: Backend>(
+    chart: &mut crate::report::kit::axes::Chart<'_, DB>,
+    p: &PartPoint,
+    yr: &std::ops::Range<f64>,
+) -> Drawn {
+    let clip = |y: f64| y.clamp(yr.start, yr.end);
+    let (m, span, v, sg, kind, ex) = (p.mach, p.span, p.value, p.sigma, p.kind, p.explicit);
+    let group = kind == SourceKind::Group;
+    let ink = if group { style::INK } else { style::FIT };
+    if let Some(s) = sg {
+        let (lo, hi) = (v - s, v + s);
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(m, clip(lo)), (m, clip(hi))],
+            stroke(ink, if group { 2 } else { 1 }),
+        )))?;
+        for (end, clipped, up) in [(hi, hi > yr.end, true), (lo, lo < yr.start, false)] {
+            if clipped {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((m, clip(end)))
+                        + Polygon::new(
+                            if up {
+                                vec![(-5, 9), (5, 9), (0, 0)]
+                            } else {
+                                vec![(-5, -9), (5, -9), (0, 0)]
+                            },
+                            fill(ink),
+                        ),
+                ))?;
+            }
+        }
+    }
+    if group {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(span[0], v), (span[1], v)],
+            stroke(style::INK, 2),
+        )))?;
+        for e in span {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((e, v))
+                    + PathElement::new(vec![(0, -6), (0, 6)], stroke(style::INK, 2)),
             ))?;
         }
+        let r = 6;
+        let sq = [(-r, -r), (r, r)];
+        if ex {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((m, v))
+                    + Rectangle::new(sq, fill(style::PAPER))
+                    + Rectangle::new(sq, stroke(style::INK, 2)),
+            ))?;
+        } else {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((m, v)) + Rectangle::new(sq, fill(style::INK)),
+            ))?;
+        }
+    } else {
+        chart.draw_series(std::iter::once(Circle::new(
+            (m, v),
+            style::POINT_R,
+            fill(style::FIT),
+        )))?;
+    }
+    Ok(())
+}
+
+/// The free cell (odd number of panels) says how to read the figure.
+fn reading_note<DB: Backend>(free: &Area<DB>, d: &CampaignData) -> Drawn {
+    let lines = [
+        format!(
+            "Each point: one fit's part at its mean Mach (M_ref = {}).",
+            d.mach_ref_text()
+        ),
+        format!(
+            "{} single-shot fits, {} group fits (converged).",
+            d.singles(),
+            d.groups()
+        ),
+        format!(
+            "Group bars: 1\u{3c3} {}vertically, the group's Mach span horizontally.",
+            match d.run.campaign.uncertainty {
+                Uncertainty::Total => "total (with the shot-to-shot scatter) ",
+                Uncertainty::Statistical => "",
+            }
+        ),
+        "Arrowheads: a 1\u{3c3} bar that runs off the panel.".to_string(),
+    ];
+    for (i, l) in lines.iter().enumerate() {
+        free.draw(&Text::new(
+            l.clone(),
+            (40, 70 + 34 * i as i32),
+            text_style(style::TICK_PX, &style::MUTED, HPos::Left, VPos::Top),
+        ))?;
     }
     Ok(())
 }
