@@ -36,6 +36,24 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         f.path().display()
     )?;
 
+    rows_lines(s, shot)?;
+    speed_lines(s, shot)?;
+    writeln!(s, "{}", attitude_line(shot))?;
+
+    if shot.warnings.is_empty() {
+        writeln!(s, "warnings: none")?;
+    } else {
+        writeln!(s, "warnings: {}", shot.warnings.len())?;
+        for w in &shot.warnings {
+            writeln!(s, "  {w}")?;
+        }
+    }
+    Ok(())
+}
+
+/// The rows against the facility's stations, the missing cells per channel, the time span.
+fn rows_lines(s: &mut String, shot: &Shot) -> std::fmt::Result {
+    let f = &shot.facility;
     let known = shot
         .observations
         .iter()
@@ -83,7 +101,11 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         )?,
         _ => writeln!(s, "time: n/a (no rows)")?,
     }
+    Ok(())
+}
 
+/// The speed from x(t) (line and cubic fits), the air, and the Mach and Reynolds numbers.
+fn speed_lines(s: &mut String, shot: &Shot) -> std::fmt::Result {
     let pts: Vec<(f64, f64)> = shot
         .observations
         .iter()
@@ -142,17 +164,6 @@ fn write_summary(s: &mut String, shot: &Shot) -> std::fmt::Result {
         fmt_e(reynolds(v_start)),
         fmt_e(reynolds(v_end))
     )?;
-
-    writeln!(s, "{}", attitude_line(shot))?;
-
-    if shot.warnings.is_empty() {
-        writeln!(s, "warnings: none")?;
-    } else {
-        writeln!(s, "warnings: {}", shot.warnings.len())?;
-        for w in &shot.warnings {
-            writeln!(s, "  {w}")?;
-        }
-    }
     Ok(())
 }
 

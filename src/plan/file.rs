@@ -159,32 +159,7 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         return Err(field("shot", "expected at least one [[shot]]".into()));
     }
     for (i, s) in f.shot.iter().enumerate() {
-        if s.initial.is_none() && !(s.mach.is_finite() && s.mach > 0.0) {
-            return Err(field(
-                &format!("shot[{}].mach", i + 1),
-                format!("expected a Mach number > 0, found {}", s.mach),
-            ));
-        }
-        if let Some(n) = s.twist_calibres {
-            let at = format!("shot[{}].twist_calibres", i + 1);
-            crate::physics::linear_theory::check_twist(n).map_err(|m| field(&at, m))?;
-            let p_given = s.p_rad_s != 0.0 || s.initial.is_some_and(|i| i.p_rad_s != 0.0);
-            if p_given {
-                return Err(field(&at, "give the twist or p_rad_s, not both".into()));
-            }
-        }
-        if !(s.alpha0_deg.is_finite() && (0.0..90.0).contains(&s.alpha0_deg)) {
-            return Err(field(
-                &format!("shot[{}].alpha0_deg", i + 1),
-                format!("expected 0 ≤ alpha0_deg < 90, found {}", s.alpha0_deg),
-            ));
-        }
-        if s.count == 0 {
-            return Err(field(
-                &format!("shot[{}].count", i + 1),
-                "expected ≥ 1".into(),
-            ));
-        }
+        check_shot(s, i + 1, &field)?;
     }
     let mut aero = aero_from_file(&f.aero, f.mach_ref).map_err(|e| field("aero", e))?;
     // The expected tables need their values (`tables.Cmqs.values: missing …`).
@@ -224,7 +199,63 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         relative_humidity: f.atmosphere.relative_humidity,
         gas: facility.gas,
     };
-    let template = SimulationSpec {
+    let template = template_of(&f, path);
+    let sweep_alpha0_deg = f
+        .sweep
+        .alpha0_deg
+        .clone()
+        .unwrap_or_else(|| (1..=7).map(|k| 2.0 * k as f64).collect());
+    Ok(Plan {
+        path: path.to_path_buf(),
+        facility,
+        body,
+        atmosphere,
+        aero,
+        config,
+        template,
+        shots: f.shot,
+        sweep_alpha0_deg,
+        max_shots: f.sweep.max_shots.unwrap_or(6).max(1),
+    })
+}
+
+/// Planned shot `n` (from 1): a Mach number unless its initial state is given, a twist or a spin
+/// (not both), `0 ≤ alpha0_deg < 90`, a count ≥ 1.
+fn check_shot(
+    s: &PlannedShot,
+    n: usize,
+    field: &dyn Fn(&str, String) -> InputError,
+) -> Result<(), InputError> {
+    if s.initial.is_none() && !(s.mach.is_finite() && s.mach > 0.0) {
+        return Err(field(
+            &format!("shot[{}].mach", n),
+            format!("expected a Mach number > 0, found {}", s.mach),
+        ));
+    }
+    if let Some(n) = s.twist_calibres {
+        let at = format!("shot[{}].twist_calibres", n);
+        crate::physics::linear_theory::check_twist(n).map_err(|m| field(&at, m))?;
+        let p_given = s.p_rad_s != 0.0 || s.initial.is_some_and(|i| i.p_rad_s != 0.0);
+        if p_given {
+            return Err(field(&at, "give the twist or p_rad_s, not both".into()));
+        }
+    }
+    if !(s.alpha0_deg.is_finite() && (0.0..90.0).contains(&s.alpha0_deg)) {
+        return Err(field(
+            &format!("shot[{}].alpha0_deg", n),
+            format!("expected 0 ≤ alpha0_deg < 90, found {}", s.alpha0_deg),
+        ));
+    }
+    if s.count == 0 {
+        return Err(field(&format!("shot[{}].count", n), "expected ≥ 1".into()));
+    }
+    Ok(())
+}
+
+/// The simulation spec every planned shot is flown from (its initial state replaced by each
+/// shot's).
+fn template_of(f: &PlanFile, path: &Path) -> SimulationSpec {
+    SimulationSpec {
         id: "plan".into(),
         facility: f.facility.clone(),
         seed: 0,
@@ -249,22 +280,5 @@ pub fn load_plan(path: &Path) -> Result<Plan, InputError> {
         missing_fraction: None,
         outlier: vec![],
         path: path.to_path_buf(),
-    };
-    let sweep_alpha0_deg = f
-        .sweep
-        .alpha0_deg
-        .clone()
-        .unwrap_or_else(|| (1..=7).map(|k| 2.0 * k as f64).collect());
-    Ok(Plan {
-        path: path.to_path_buf(),
-        facility,
-        body,
-        atmosphere,
-        aero,
-        config,
-        template,
-        shots: f.shot,
-        sweep_alpha0_deg,
-        max_shots: f.sweep.max_shots.unwrap_or(6).max(1),
-    })
+    }
 }

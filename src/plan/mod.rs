@@ -25,8 +25,9 @@ use crate::analysis::stability::{
 };
 use crate::fit::build::{ProblemSpec, Stage};
 use crate::fit::config::{FitConfig, TermKey};
+use crate::fit::core::problem::FitProblem;
 use crate::fit::core::problem::ParamKind;
-use crate::fit::core::uncertainty::covariance;
+use crate::fit::core::uncertainty::{covariance, Covariance};
 use crate::input::{Facility, Observation, Shot};
 use crate::physics::frames::euler_from_quat;
 use crate::physics::{AeroModel, Atmosphere, BodyProperties, FlightContext};
@@ -322,21 +323,7 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                 })
                 .filter(|c| !c.near_singular());
             condition = cov.condition;
-            let aero: Vec<(usize, TermKey)> = problem
-                .params
-                .iter()
-                .enumerate()
-                .filter_map(|(i, p)| match p.kind {
-                    ParamKind::Aero(k) => Some((i, k)),
-                    _ => None,
-                })
-                .collect();
-            aero_cov = Some((
-                aero.iter().map(|a| a.1).collect(),
-                DMatrix::from_fn(aero.len(), aero.len(), |r, c| {
-                    cov.crb[(aero[r].0, aero[c].0)]
-                }),
-            ));
+            aero_cov = Some(aero_block(&problem, &cov));
             let singular = cov.near_singular();
             if singular {
                 flags.push(format!(
@@ -345,28 +332,14 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
                     cov.weakest_direction(|i| problem.params[i].name.clone())
                 ));
             }
-            for (i, p) in problem.params.iter().enumerate() {
-                if let ParamKind::Aero(k) = p.kind {
-                    let t = terms.iter_mut().find(|t| t.key == k.key()).expect("term");
-                    let s = cov.crb[(i, i)].max(0.0).sqrt();
-                    let weak = cov
-                        .weakest
-                        .iter()
-                        .take(3)
-                        .any(|w| w.0 == i && w.1.abs() > 0.2);
-                    t.sigma_predicted = (s > 0.0).then_some(s);
-                    t.sigma_shots_alone = alone.as_ref().map(|c| c.crb[(i, i)].max(0.0).sqrt());
-                    t.identified = s > 0.0 && s <= t.value.abs() && !(singular && weak);
-                    if !t.identified {
-                        flags.push(format!(
-                            "{}: predicted σ {:.3e} vs expected |value| {:.3e}: not identified by this plan",
-                            t.key,
-                            s,
-                            t.value.abs()
-                        ));
-                    }
-                }
-            }
+            assess_terms(
+                &problem,
+                &cov,
+                alone.as_ref(),
+                singular,
+                &mut terms,
+                &mut flags,
+            );
         }
     }
     let (lo, hi) = flights
@@ -398,6 +371,60 @@ pub fn predict(plan: &Plan, flights: &[&PlannedFlight], label: &str) -> Predicti
         flags,
         limit_cycles,
         trims,
+    }
+}
+
+/// The covariance of the aerodynamic terms alone, with their keys in parameter order.
+fn aero_block(problem: &FitProblem, cov: &Covariance) -> (Vec<TermKey>, DMatrix<f64>) {
+    let aero: Vec<(usize, TermKey)> = problem
+        .params
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| match p.kind {
+            ParamKind::Aero(k) => Some((i, k)),
+            _ => None,
+        })
+        .collect();
+    (
+        aero.iter().map(|a| a.1).collect(),
+        DMatrix::from_fn(aero.len(), aero.len(), |r, c| {
+            cov.crb[(aero[r].0, aero[c].0)]
+        }),
+    )
+}
+
+/// Each free term's predicted σ (and the shots' alone, with priors) and whether the plan
+/// identifies it: σ > 0, at most the expected |value|, and not a weak direction of a
+/// near-singular information matrix; a term that is not identified is flagged.
+fn assess_terms(
+    problem: &FitProblem,
+    cov: &Covariance,
+    alone: Option<&Covariance>,
+    singular: bool,
+    terms: &mut [PredictedTerm],
+    flags: &mut Vec<String>,
+) {
+    for (i, p) in problem.params.iter().enumerate() {
+        if let ParamKind::Aero(k) = p.kind {
+            let t = terms.iter_mut().find(|t| t.key == k.key()).expect("term");
+            let s = cov.crb[(i, i)].max(0.0).sqrt();
+            let weak = cov
+                .weakest
+                .iter()
+                .take(3)
+                .any(|w| w.0 == i && w.1.abs() > 0.2);
+            t.sigma_predicted = (s > 0.0).then_some(s);
+            t.sigma_shots_alone = alone.map(|c| c.crb[(i, i)].max(0.0).sqrt());
+            t.identified = s > 0.0 && s <= t.value.abs() && !(singular && weak);
+            if !t.identified {
+                flags.push(format!(
+                    "{}: predicted σ {:.3e} vs expected |value| {:.3e}: not identified by this plan",
+                    t.key,
+                    s,
+                    t.value.abs()
+                ));
+            }
+        }
     }
 }
 
