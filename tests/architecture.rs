@@ -763,13 +763,18 @@ const FIT_FUNCTION_LINES_MAX: usize = 120;
 
 /// Every function of `src/fit/` and its length in lines (from its `fn` line to its closing brace).
 fn fit_functions() -> Vec<(String, usize)> {
+    functions_of(Some("fit"))
+}
+
+/// Every function of `src/` (of the top-level module `top` when given) and its length in lines.
+fn functions_of(top: Option<&str>) -> Vec<(String, usize)> {
     let root = src_dir();
     let mut all = Vec::new();
     sources(&root, &root, &mut all);
     let mut out = Vec::new();
     for s in all
         .iter()
-        .filter(|s| s.module.first().is_some_and(|m| m == "fit"))
+        .filter(|s| top.is_none_or(|t| s.module.first().is_some_and(|m| m == t)))
     {
         let code = strip(&std::fs::read_to_string(&s.file).unwrap());
         let lines: Vec<&str> = code.lines().collect();
@@ -823,4 +828,31 @@ fn no_function_of_fit_is_longer_than_the_limit() {
         "longer than {FIT_FUNCTION_LINES_MAX} lines:\n{}",
         long.join("\n")
     );
+}
+
+/// The functions of `src/` still longer than [`FIT_FUNCTION_LINES_MAX`] (issue 37 asks for none):
+/// the campaign scheduler, whose task closure shares the run's locks. The list may only shrink:
+/// a function on it that is short now fails the test until it is taken off.
+const LONG_FUNCTIONS_LEFT: &[&str] = &["campaign::run::run_campaign"];
+
+#[test]
+fn no_function_of_src_is_longer_than_the_limit() {
+    let all = functions_of(None);
+    let long: Vec<String> = all
+        .iter()
+        .filter(|(f, n)| *n > FIT_FUNCTION_LINES_MAX && !LONG_FUNCTIONS_LEFT.contains(&f.as_str()))
+        .map(|(f, n)| format!("{f}: {n} lines"))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "longer than {FIT_FUNCTION_LINES_MAX} lines:\n{}",
+        long.join("\n")
+    );
+    for f in LONG_FUNCTIONS_LEFT {
+        let n = all.iter().find(|(g, _)| g == f).map_or(0, |(_, n)| *n);
+        assert!(
+            n > FIT_FUNCTION_LINES_MAX,
+            "{f} is {n} lines now: take it off LONG_FUNCTIONS_LEFT"
+        );
+    }
 }

@@ -17,7 +17,6 @@ use rangefit::campaign::{outputs, run_campaign};
 use rangefit::campaign::{Campaign, RunOptions, Silent};
 use rangefit::fit::config::{ConfigError, FitConfigFile};
 use rangefit::fit::studies::select::load_config;
-use rangefit::fit::studies::whiteness::test_fit;
 use rangefit::fit::{fit_shot, FitConfig, FitResult};
 use rangefit::input::InputError;
 use std::error::Error as StdError;
@@ -390,14 +389,18 @@ fn fit(
 ) -> PyResult<PyFitResult> {
     let s = Arc::clone(&shot.inner);
     let config = config.map_or_else(|| Arc::new(FitConfig::default()), |c| Arc::clone(&c.inner));
-    let result = py.detach(|| {
-        let mut f = fit_shot(&s, &config)?;
-        if whiteness {
-            test_fit(&s, &config, &mut f);
-        }
-        Ok::<_, rangefit::fit::FitError>(f)
-    });
-    let f = result.map_err(|e| to_py_in(py, &e, &shot.inner.path))?;
+    use rangefit::app::fit::{fit_job, FitJob, JobError};
+    let job = FitJob {
+        config: &config,
+        select: None,
+        whiteness,
+        monte_carlo: None,
+    };
+    let f = match py.detach(|| fit_job(&s, &job, &|| {})) {
+        Ok(o) => o.fit,
+        Err(JobError::Fit(e)) => return Err(to_py_in(py, &e, &shot.inner.path)),
+        Err(e) => return Err(plain(py, e.to_string())),
+    };
     Ok(PyFitResult {
         inner: Arc::new(f),
         shot: Some(Arc::clone(&shot.inner)),

@@ -4,6 +4,7 @@
 //! Python converts types, and neither holds a rule of its own.
 
 pub mod campaign;
+pub mod fit;
 pub mod flight;
 pub mod plan;
 pub mod report;

@@ -376,36 +376,12 @@ pub fn run_campaign(
     // 3. Fit the shots that loaded, and each group once it is ready.
     let n_fits = records.iter().filter(|r| r.shot.is_some()).count();
     observer.fits_started(n_fits, explicit.len());
-    // A shot's record waits in `inputs` until its fit takes it; every final record is in `done`.
-    let done: Vec<OnceLock<ShotRecord>> = records.iter().map(|_| OnceLock::new()).collect();
-    let mut inputs: Vec<Mutex<Option<ShotRecord>>> = Vec::with_capacity(records.len());
-    let mut initial: Vec<(Priority, Task)> = Vec::new();
-    for (i, rec) in records.into_iter().enumerate() {
-        if rec.shot.is_some() {
-            initial.push((
-                Priority::Shot {
-                    unlocks_group: !unlocks[i].is_empty(),
-                    path_order: std::cmp::Reverse(i),
-                },
-                Task::Shot(i),
-            ));
-            inputs.push(Mutex::new(Some(rec)));
-        } else {
-            observer.shot_finished(&rec);
-            let _ = done[i].set(rec);
-            inputs.push(Mutex::new(None));
-        }
-    }
-    let mut waiting: Vec<Option<PlannedGroup>> = Vec::with_capacity(explicit.len());
-    for (k, g) in explicit.into_iter().enumerate() {
-        if pending[k] == 0 {
-            // No member to wait for (none loaded): ready now (and skipped, saying why).
-            initial.push(group_task(k, g));
-            waiting.push(None);
-        } else {
-            waiting.push(Some(g));
-        }
-    }
+    let Seeded {
+        done,
+        inputs,
+        mut initial,
+        waiting,
+    } = seed_tasks(records, &unlocks, explicit, &pending, observer, &group_task);
     let n_explicit = waiting.len();
     let progress = Mutex::new(Progress {
         pending,
@@ -502,6 +478,104 @@ pub fn run_campaign(
         })
     })
     .map_err(pool_error)?;
+    let clock = Clock {
+        t0,
+        t1,
+        load_s,
+        jobs,
+    };
+    Ok(finish_run(
+        campaign, progress, done, groups_out, warnings, clock,
+    ))
+}
+
+/// A campaign's tasks at the start: the shots that loaded (each waiting in `inputs` for its fit),
+/// the explicit groups with no member to wait for; the others wait in `waiting`.
+struct Seeded {
+    /// Every shot's final record, once it has one (unloaded shots have theirs now).
+    done: Vec<OnceLock<ShotRecord>>,
+    /// A shot's record until its fit takes it.
+    inputs: Vec<Mutex<Option<ShotRecord>>>,
+    /// The tasks to start with.
+    initial: Vec<(Priority, Task)>,
+    /// The explicit groups still waiting for members (`None`: started).
+    waiting: Vec<Option<PlannedGroup>>,
+}
+
+/// Seed the campaign's tasks ([`Seeded`]): a shot that did not load is final now (and told to
+/// the observer); a loaded one is a task, ahead when it unlocks a group.
+fn seed_tasks(
+    records: Vec<ShotRecord>,
+    unlocks: &[Vec<usize>],
+    explicit: Vec<PlannedGroup>,
+    pending: &[usize],
+    observer: &dyn Observer,
+    group_task: &dyn Fn(usize, PlannedGroup) -> (Priority, Task),
+) -> Seeded {
+    let done: Vec<OnceLock<ShotRecord>> = records.iter().map(|_| OnceLock::new()).collect();
+    let mut inputs: Vec<Mutex<Option<ShotRecord>>> = Vec::with_capacity(records.len());
+    let mut initial: Vec<(Priority, Task)> = Vec::new();
+    for (i, rec) in records.into_iter().enumerate() {
+        if rec.shot.is_some() {
+            initial.push((
+                Priority::Shot {
+                    unlocks_group: !unlocks[i].is_empty(),
+                    path_order: std::cmp::Reverse(i),
+                },
+                Task::Shot(i),
+            ));
+            inputs.push(Mutex::new(Some(rec)));
+        } else {
+            observer.shot_finished(&rec);
+            let _ = done[i].set(rec);
+            inputs.push(Mutex::new(None));
+        }
+    }
+    let mut waiting: Vec<Option<PlannedGroup>> = Vec::with_capacity(explicit.len());
+    for (k, g) in explicit.into_iter().enumerate() {
+        if pending[k] == 0 {
+            // No member to wait for (none loaded): ready now (and skipped, saying why).
+            initial.push(group_task(k, g));
+            waiting.push(None);
+        } else {
+            waiting.push(Some(g));
+        }
+    }
+    Seeded {
+        done,
+        inputs,
+        initial,
+        waiting,
+    }
+}
+
+/// When the campaign's phases started and how many threads ran them.
+struct Clock {
+    /// The start of the run.
+    t0: Instant,
+    /// The start of the fits.
+    t1: Instant,
+    /// Time spent loading the shots, s.
+    load_s: f64,
+    /// Worker threads.
+    jobs: usize,
+}
+
+/// The run from its final records, groups and progress, with its timing.
+fn finish_run(
+    campaign: &Campaign,
+    progress: Mutex<Progress>,
+    done: Vec<OnceLock<ShotRecord>>,
+    groups_out: Mutex<BTreeMap<usize, GroupRecord>>,
+    warnings: Vec<String>,
+    clock: Clock,
+) -> CampaignRun {
+    let Clock {
+        t0,
+        t1,
+        load_s,
+        jobs,
+    } = clock;
     let p = progress
         .into_inner()
         .unwrap_or_else(PoisonError::into_inner);
@@ -536,13 +610,13 @@ pub fn run_campaign(
             .filter_map(|g| g.result.as_ref().map(|r| (g.name.clone(), r.elapsed_s)))
             .collect(),
     };
-    Ok(CampaignRun {
+    CampaignRun {
         campaign: campaign.clone(),
         shots: records,
         groups,
         warnings,
         timing,
-    })
+    }
 }
 
 /// The campaign's explicit groups, named uniquely, and what the scheduler needs of them.

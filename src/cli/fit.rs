@@ -1,15 +1,14 @@
 //! `rangefit fit SHOT.toml [--config FIT.toml] [--out DIR] [--reject-outliers] [--report]
 //! [--select [--criterion bic|pse]] [--monte-carlo N [--seed S] [--jobs J]]`
 
-use crate::fit::result::summary::{residual_csv, summary_text};
-use crate::fit::studies::monte_carlo::{monte_carlo, MonteCarloSettings};
-use crate::fit::studies::select::{load_config, select_and_fit, Criterion};
-use crate::fit::studies::whiteness::test_fit;
-use crate::fit::{fit_shot, FitConfig};
-use crate::output::write_atomic;
+use crate::app::fit::{fit_job, write_fit, FitJob, JobError};
+use crate::fit::result::summary::summary_text;
+use crate::fit::studies::monte_carlo::MonteCarloSettings;
+use crate::fit::studies::select::{load_config, Criterion};
+use crate::fit::FitConfig;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `rangefit fit`.
@@ -68,35 +67,41 @@ fn progress(n: usize, prefix: &str) -> ProgressBar {
     bar
 }
 
-/// Where a fit's JSON and residuals go: `<id>.fit.json`, `<id>.residuals.csv` — unless the fit
-/// did not converge and the folder holds a converged result of the same shot, which is kept: the
-/// new result is then `<id>.unconverged.fit.json` (and `.residuals.csv`) beside it, and a line on
-/// standard error says so.
-fn result_paths(out: &Path, fit: &crate::fit::FitResult) -> (PathBuf, PathBuf) {
-    let json = out.join(format!("{}.fit.json", fit.shot));
-    let csv = out.join(format!("{}.residuals.csv", fit.shot));
-    if fit.status.is_success() {
-        return (json, csv);
+/// What a shot's fit says on the terminal: its summary (quiet: one status line and the flags as
+/// warnings) and the files written.
+fn print_fit(
+    fit: &crate::fit::FitResult,
+    quiet: bool,
+    [json, csv]: [&PathBuf; 2],
+    report: Option<&(crate::report::ReportFiles, Vec<PathBuf>)>,
+) {
+    if quiet {
+        outln!(
+            "{}: {}, χ²_ν = {:.3}",
+            fit.shot,
+            fit.status,
+            fit.reduced_chi2
+        );
+        // Quiet is less to read, not less to know: the flags (a χ² beyond the noise band, an
+        // unidentified term, …) still reach standard error.
+        for fl in &fit.flags {
+            errln!("warning: {}: [{}] {}", fit.shot, fl.kind, fl.message);
+        }
+        return;
     }
-    let kept = std::fs::read_to_string(&json)
-        .ok()
-        .and_then(|t| serde_json::from_str::<crate::fit::FitResult>(&t).ok())
-        .filter(|old| old.status.is_success() && old.shot == fit.shot);
-    if kept.is_none() {
-        return (json, csv);
+    outln!("{}", summary_text(fit));
+    outln!("wrote {} and {}", json.display(), csv.display());
+    if let Some((files, hist)) = report {
+        outln!(
+            "wrote {} ({} pages) and {} figures",
+            files.pdf.display(),
+            files.pdf_pages,
+            files.figures.len()
+        );
+        for h in hist {
+            outln!("wrote {}", h.display());
+        }
     }
-    let alt = out.join(format!("{}.unconverged.fit.json", fit.shot));
-    errln!(
-        "{}: this fit did not converge ({}): the converged result in {} is kept, this one is written to {}",
-        fit.shot,
-        fit.status,
-        json.display(),
-        alt.display()
-    );
-    (
-        alt,
-        out.join(format!("{}.unconverged.residuals.csv", fit.shot)),
-    )
 }
 
 /// Fit each shot; exit 0 when all converged, 1 when some did not, 2 on bad input, 3 when the
@@ -137,51 +142,42 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         for w in &shot.warnings {
             errln!("warning: {w}");
         }
-        let fitted = match &select {
-            Some(s) => select_and_fit(&shot, &config, s),
-            None => fit_shot(&shot, &config),
+        let mc = args.monte_carlo.map(|n| MonteCarloSettings {
+            n,
+            seed: args.seed,
+            jobs: args.jobs,
+        });
+        let job = FitJob {
+            config: &config,
+            select: select.as_ref(),
+            whiteness: true,
+            monte_carlo: mc,
         };
-        let mut fit = match fitted {
-            Ok(f) => f,
-            Err(e) => {
+        let bar = mc.map_or_else(ProgressBar::hidden, |m| progress(m.n, "refits"));
+        let outcome = fit_job(&shot, &job, &|| bar.inc(1));
+        bar.finish_and_clear();
+        let fit = match outcome {
+            Ok(o) => {
+                for n in &o.notes {
+                    errln!("{n}");
+                }
+                o.fit
+            }
+            Err(JobError::Fit(e)) => {
                 errln!("cannot fit: {e}");
                 bad_input += 1;
                 continue;
             }
+            Err(e) => return Err(e.into()),
         };
-        // The whiteness test at the chosen model's configuration (selection changes the terms).
-        let used = test_fit(&shot, &config, &mut fit);
-        if let Some(n) = args.monte_carlo {
-            if fit.status.is_success() {
-                let bar = progress(n, "refits");
-                let mc = monte_carlo(
-                    &shot,
-                    &used,
-                    &fit,
-                    MonteCarloSettings {
-                        n,
-                        seed: args.seed,
-                        jobs: args.jobs,
-                    },
-                    &|| bar.inc(1),
-                )?;
-                bar.finish_and_clear();
-                fit.monte_carlo = Some(mc);
-            } else {
-                errln!(
-                    "{}: Monte Carlo skipped: the fit did not converge",
-                    fit.shot
-                );
-            }
-        }
         // The files first, then the terminal: a reader who stops reading loses nothing.
-        let (json, csv) = result_paths(&args.out, &fit);
-        write_atomic(&json, serde_json::to_string_pretty(&fit)?.as_bytes())
-            .map_err(|e| crate::cli::output_error(&json, &e))?;
-        write_atomic(&csv, residual_csv(&fit).as_bytes())
-            .map_err(|e| crate::cli::output_error(&csv, &e))?;
+        let written = write_fit(&fit, &args.out)?;
+        if let Some(n) = &written.kept_note {
+            errln!("{n}");
+        }
+        let (json, csv) = (&written.json, &written.csv);
         // A kept converged result keeps its report too.
-        let kept = json.to_string_lossy().ends_with(".unconverged.fit.json");
+        let kept = written.kept();
         if args.report && kept {
             errln!(
                 "{}: no report written for it (the converged result's is kept)",
@@ -196,39 +192,10 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         } else {
             None
         };
-        if args.quiet {
-            outln!(
-                "{}: {}, χ²_ν = {:.3}",
-                fit.shot,
-                fit.status,
-                fit.reduced_chi2
-            );
-            // Quiet is less to read, not less to know: the flags (a χ² beyond the noise band, an
-            // unidentified term, …) still reach standard error.
-            for fl in &fit.flags {
-                errln!("warning: {}: [{}] {}", fit.shot, fl.kind, fl.message);
-            }
-        } else {
-            outln!("{}", summary_text(&fit));
-        }
         if !fit.status.is_success() {
             not_converged += 1;
         }
-        if args.quiet {
-            continue;
-        }
-        outln!("wrote {} and {}", json.display(), csv.display());
-        if let Some((files, hist)) = report {
-            outln!(
-                "wrote {} ({} pages) and {} figures",
-                files.pdf.display(),
-                files.pdf_pages,
-                files.figures.len()
-            );
-            for h in &hist {
-                outln!("wrote {}", h.display());
-            }
-        }
+        print_fit(&fit, args.quiet, [json, csv], report.as_ref());
     }
     Ok(if bad_input > 0 {
         ExitCode::from(2)
