@@ -30,6 +30,9 @@ pub enum JobError {
     /// The shot could not be fitted (bad input for the fit).
     #[error("cannot fit: {0}")]
     Fit(#[from] FitError),
+    /// A setting out of its range.
+    #[error(transparent)]
+    Setting(#[from] crate::input::SettingError),
     /// The Monte Carlo's threads could not start.
     #[error("Monte Carlo: cannot start the worker threads: {0}")]
     Threads(#[from] rayon::ThreadPoolBuildError),
@@ -50,6 +53,9 @@ pub fn fit_job(
     job: &FitJob,
     tick: &(dyn Fn() + Sync),
 ) -> Result<JobOutcome, JobError> {
+    if let Some(m) = &job.monte_carlo {
+        m.validate()?;
+    }
     let mut fit = match job.select {
         Some(s) => select_and_fit(shot, job.config, s)?,
         None => fit_shot(shot, job.config)?,

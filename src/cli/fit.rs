@@ -122,8 +122,14 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
     if let (Some(s), Some(c)) = (select.as_mut(), args.criterion) {
         s.criterion = c;
     }
-    if args.monte_carlo == Some(0) || args.monte_carlo == Some(1) {
-        anyhow::bail!("--monte-carlo: need at least 2 replicas for a standard deviation");
+    let mc = args.monte_carlo.map(|n| MonteCarloSettings {
+        n,
+        seed: args.seed,
+        jobs: args.jobs,
+    });
+    if let Some(m) = mc {
+        m.validate()
+            .map_err(|e| anyhow::anyhow!("{}: {}", e.option(), e.message))?;
     }
     if args.reject_outliers {
         config.settings.reject_outliers = true;
@@ -142,11 +148,6 @@ pub fn run(args: FitArgs) -> anyhow::Result<ExitCode> {
         for w in &shot.warnings {
             errln!("warning: {w}");
         }
-        let mc = args.monte_carlo.map(|n| MonteCarloSettings {
-            n,
-            seed: args.seed,
-            jobs: args.jobs,
-        });
         let job = FitJob {
             config: &config,
             select: select.as_ref(),

@@ -973,9 +973,13 @@ impl AlphaPanel<'_> {
         let (s, r, axis, y) = (self.s, self.r, self.axis, self.y.clone());
         let label = |px: f64, c: &'static RGBColor, h: HPos| text_style(px, c, h, VPos::Top);
         let row2 = LABEL_ROWS.1;
-        let mut missing = vec![];
+        let no_peak = match s.about {
+            Some(_) => format!("no peak of {}", s.angle()),
+            None => "no \u{3b1}_t peak".to_string(),
+        };
+        let mut missing: Vec<&str> = vec![];
         if s.peaks.is_empty() {
-            missing.push("no \u{3b1}_t peak");
+            missing.push(&no_peak);
         }
         if s.envelope.is_empty() {
             missing.push("no energy-method envelope");

@@ -43,6 +43,25 @@ pub struct MonteCarloSettings {
     pub jobs: usize,
 }
 
+/// Fewest replicas: a standard deviation needs two.
+pub const MIN_REPLICAS: usize = 2;
+
+impl MonteCarloSettings {
+    /// At least [`MIN_REPLICAS`] replicas.
+    pub fn validate(&self) -> Result<(), crate::input::SettingError> {
+        if self.n < MIN_REPLICAS {
+            return Err(crate::input::SettingError::new(
+                "monte_carlo",
+                format!(
+                    "need at least {MIN_REPLICAS} replicas for a standard deviation, found {}",
+                    self.n
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Scale of the stated σ's in the replicas: `√χ²_ν = √(χ²/(m − n))`, the factor the
 /// covariance σ carries (1 when undefined: no degrees of freedom or no finite χ²).
 fn noise_scale(fit: &FitResult) -> f64 {
